@@ -1,0 +1,2 @@
+//! `radartrack`: ego-speed from a TI IWR1843 radar, phase-based and Doppler-based.
+fn main() {}
