@@ -122,12 +122,14 @@ impl RadarConfig {
                 return bad(format!("{name} must be a positive number, got {value}"));
             }
         }
-        for (name, value) in [("idle_time_s", self.idle_time_s), ("adc_start_time_s", self.adc_start_time_s)] {
+        for (name, value) in
+            [("idle_time_s", self.idle_time_s), ("adc_start_time_s", self.adc_start_time_s)]
+        {
             if !(value.is_finite() && value >= 0.0) {
                 return bad(format!("{name} must be zero or positive, got {value}"));
             }
         }
-        if self.samples_per_chirp < 2 || self.samples_per_chirp % 2 != 0 {
+        if self.samples_per_chirp < 2 || !self.samples_per_chirp.is_multiple_of(2) {
             return bad(format!(
                 "samples_per_chirp must be even and at least 2 (samples travel in pairs on two LVDS lanes), got {}",
                 self.samples_per_chirp
@@ -172,7 +174,10 @@ impl RadarConfig {
     /// Number of distinct TX antennas used.
     pub fn tx_count(&self) -> usize {
         let mut seen = [false; 256];
-        self.tx_of_slot.iter().filter(|&&tx| !std::mem::replace(&mut seen[usize::from(tx)], true)).count()
+        self.tx_of_slot
+            .iter()
+            .filter(|&&tx| !std::mem::replace(&mut seen[usize::from(tx)], true))
+            .count()
     }
 
     /// Duration of the ADC sampling window, s.
@@ -192,7 +197,8 @@ impl RadarConfig {
 
     /// Frequency at the centre of the sampled part of the ramp, Hz.
     pub fn centre_freq_hz(&self) -> f64 {
-        self.start_freq_hz + self.slope_hz_per_s * (self.adc_start_time_s + 0.5 * self.sampling_time_s())
+        self.start_freq_hz
+            + self.slope_hz_per_s * (self.adc_start_time_s + 0.5 * self.sampling_time_s())
     }
 
     /// Highest frequency the ramp reaches, Hz.
@@ -314,8 +320,16 @@ mod tests {
         assert!(close(c.chirp_period_s(), 72e-6, 1e-9));
         assert!(close(c.loop_period_s(), 216e-6, 1e-9));
         // The README quotes the nominal (77 GHz, c ≈ 3e8) figures.
-        assert!(close(c.nominal_velocity_resolution_mps(), 0.0496, 0.002), "{}", c.nominal_velocity_resolution_mps());
-        assert!(close(c.nominal_max_radial_velocity_mps(), 4.5, 0.002), "{}", c.nominal_max_radial_velocity_mps());
+        assert!(
+            close(c.nominal_velocity_resolution_mps(), 0.0496, 0.002),
+            "{}",
+            c.nominal_velocity_resolution_mps()
+        );
+        assert!(
+            close(c.nominal_max_radial_velocity_mps(), 4.5, 0.002),
+            "{}",
+            c.nominal_max_radial_velocity_mps()
+        );
         assert_eq!(c.chirps_per_frame(), 546);
         assert_eq!(c.frame_bytes(), 2_236_416);
         assert_eq!(c.frame_bytes().div_ceil(1456), 1536);

@@ -138,7 +138,8 @@ mod tests {
         let layout = FrameLayout { loops: 2, slots: 3, rx: 4, samples: 8 };
         let mut frame = AdcFrame::new(layout);
         frame.chirp_mut(1, 2, 3)[0] = Complex::new(7, -7);
-        let flat = ((1 * 3 + 2) * 4 + 3) * 8;
+        let (l, s, r) = (1, 2, 3);
+        let flat = ((l * 3 + s) * 4 + r) * 8;
         assert_eq!(frame.samples()[flat], Complex::new(7, -7));
         assert_eq!(layout.frame_bytes(), 2 * 3 * 4 * 8 * 4);
     }

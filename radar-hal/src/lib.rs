@@ -1,5 +1,6 @@
 #![doc = include_str!("../README.md")]
 
+pub mod antenna;
 mod config;
 mod device;
 mod error;

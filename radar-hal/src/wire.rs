@@ -70,10 +70,12 @@ pub fn encode(samples: &[Complex<i16>], order: IqOrder, bytes: &mut [u8]) -> Res
 }
 
 fn check_sizes(bytes: usize, samples: usize) -> Result<(), Error> {
-    if samples % 2 != 0 || bytes != samples * 4 {
+    if !samples.is_multiple_of(2) || bytes != samples * 4 {
         return Err(Error::new(
             ErrorKind::InvalidConfig,
-            format!("wire layout needs 4 bytes per sample in pairs: {bytes} bytes for {samples} samples"),
+            format!(
+                "wire layout needs 4 bytes per sample in pairs: {bytes} bytes for {samples} samples"
+            ),
         ));
     }
     Ok(())
@@ -99,7 +101,10 @@ mod tests {
     #[test]
     fn rejects_mismatched_sizes() {
         let mut s = [Complex::new(0, 0); 2];
-        assert_eq!(decode(&[0; 7], IqOrder::QFirst, &mut s).unwrap_err().kind(), ErrorKind::InvalidConfig);
+        assert_eq!(
+            decode(&[0; 7], IqOrder::QFirst, &mut s).unwrap_err().kind(),
+            ErrorKind::InvalidConfig
+        );
     }
 
     proptest! {
