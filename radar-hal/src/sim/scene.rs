@@ -71,16 +71,19 @@ pub struct Knot {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     knots: Vec<Knot>,
+    /// Position at each knot's time (the first knot's at `max(time, 0)`), so that a position costs one
+    /// interval's integration however long the run.
+    knot_positions_m: Vec<[f64; 3]>,
 }
 
-/// Sub-steps per second used to integrate position (Simpson's rule on each step; exact for the
-/// piecewise-linear speed of a fixed heading).
-const INTEGRATION_STEPS_PER_S: f64 = 200.0;
+/// Simpson steps used to integrate position inside one knot interval (exact for a piecewise-linear
+/// speed at a fixed heading; error far below a micrometre for the slow heading changes of the scenes).
+const SIMPSON_STEPS: usize = 32;
 
 impl Trajectory {
     /// Constant speed along a constant heading.
     pub fn constant(speed_mps: f64, heading_rad: f64) -> Self {
-        Self { knots: vec![Knot { time_s: 0.0, speed_mps, heading_rad }] }
+        Self::from_knots(vec![Knot { time_s: 0.0, speed_mps, heading_rad }])
     }
 
     /// A stationary platform.
@@ -100,12 +103,43 @@ impl Trajectory {
             "trajectory knots must be sorted by time"
         );
         assert!(knots.iter().all(|k| k.1 >= 0.0), "trajectory speeds must be non-negative");
-        Self {
-            knots: knots
+        Self::from_knots(
+            knots
                 .iter()
                 .map(|&(time_s, speed_mps, heading_rad)| Knot { time_s, speed_mps, heading_rad })
                 .collect(),
+        )
+    }
+
+    fn from_knots(knots: Vec<Knot>) -> Self {
+        let mut t = Self { knots, knot_positions_m: Vec::new() };
+        let mut p = [0.0; 3];
+        let mut prev = 0.0;
+        for i in 0..t.knots.len() {
+            let time = t.knots[i].time_s.max(0.0);
+            p = add(p, t.integrate(prev, time));
+            t.knot_positions_m.push(p);
+            prev = time;
         }
+        t
+    }
+
+    /// Displacement from `a` to `b`, both inside one knot interval (or beyond the ends).
+    fn integrate(&self, a: f64, b: f64) -> [f64; 3] {
+        if b <= a {
+            return [0.0; 3];
+        }
+        let h = (b - a) / SIMPSON_STEPS as f64;
+        let mut d = [0.0; 3];
+        for i in 0..SIMPSON_STEPS {
+            let t0 = a + i as f64 * h;
+            let (v0, vm, v1) =
+                (self.velocity_at(t0), self.velocity_at(t0 + 0.5 * h), self.velocity_at(t0 + h));
+            for k in 0..3 {
+                d[k] += h / 6.0 * (v0[k] + 4.0 * vm[k] + v1[k]);
+            }
+        }
+        d
     }
 
     /// The knots.
@@ -142,29 +176,18 @@ impl Trajectory {
     /// Position at `t_s` (≥ 0) in the world frame, m; the platform starts at the origin.
     pub fn position_at(&self, t_s: f64) -> [f64; 3] {
         let t_s = t_s.max(0.0);
-        // Integrate each knot interval separately so the kinks of the speed profile fall on step edges.
-        let mut edges: Vec<f64> = vec![0.0];
-        edges.extend(self.knots.iter().map(|k| k.time_s).filter(|&t| t > 0.0 && t < t_s));
-        edges.push(t_s);
-        let mut p = [0.0; 3];
-        for w in edges.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let steps = ((b - a) * INTEGRATION_STEPS_PER_S).ceil().max(1.0) as usize;
-            let h = (b - a) / steps as f64;
-            for i in 0..steps {
-                let t0 = a + i as f64 * h;
-                let (v0, vm, v1) = (
-                    self.velocity_at(t0),
-                    self.velocity_at(t0 + 0.5 * h),
-                    self.velocity_at(t0 + h),
-                );
-                for d in 0..3 {
-                    p[d] += h / 6.0 * (v0[d] + 4.0 * vm[d] + v1[d]);
-                }
+        // The last knot at or before t_s; before the first knot, integrate from 0.
+        match self.knots.iter().rposition(|k| k.time_s.max(0.0) <= t_s) {
+            Some(i) => {
+                add(self.knot_positions_m[i], self.integrate(self.knots[i].time_s.max(0.0), t_s))
             }
+            None => self.integrate(0.0, t_s),
         }
-        p
     }
+}
+
+fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 /// A scene: reflectors, the platform's trajectory, and the receiver's properties.
