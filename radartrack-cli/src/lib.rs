@@ -1,1 +1,61 @@
-//! The `radartrack` command as a library, so that end-to-end tests can build the same binary.
+//! The `radartrack` command as a library, so that end-to-end tests build and run exactly the same binary.
+//!
+//! Commands: `simulate` (and, as the workspace grows, `demo`, `estimate`, `info`, `configure`, `capture`,
+//! `run`, `convert`). Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error.
+
+mod args;
+mod commands;
+mod exit;
+
+use std::process::ExitCode;
+
+use clap::Parser as _;
+
+use crate::args::{Cli, Command};
+
+/// Runs `radartrack` with the process's arguments and returns its exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(err) => {
+            let code = if err.use_stderr() { 2 } else { 0 };
+            // clap prints help, version and usage errors itself.
+            if err.print().is_err() {
+                return ExitCode::from(2);
+            }
+            return ExitCode::from(code);
+        }
+    };
+    init_logging(&cli.log);
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) if exit::is_broken_pipe(&err) => ExitCode::SUCCESS,
+        Err(err) => {
+            report(&err);
+            exit::code_for(&err)
+        }
+    }
+}
+
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Simulate(args) => commands::simulate::run(&args),
+    }
+}
+
+#[expect(clippy::print_stderr, reason = "the one place errors reach the user")]
+fn report(err: &anyhow::Error) {
+    eprintln!("radartrack: error: {err:#}");
+}
+
+fn init_logging(level: &str) {
+    let filter = std::env::var("RADARTRACK_LOG").unwrap_or_else(|_| level.to_owned());
+    let filter = tracing_subscriber::EnvFilter::try_new(&filter)
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    // A second initialisation (tests calling main twice) is harmless; ignore it.
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+}

@@ -1,2 +1,5 @@
-//! The `radartrack` binary, built inside this package so its tests can run it as a real process.
-fn main() {}
+//! The `radartrack` binary, built inside this package so its end-to-end tests can run it as a real process.
+
+fn main() -> std::process::ExitCode {
+    radartrack_cli::main()
+}

@@ -1,0 +1,74 @@
+//! Command-line arguments.
+
+use std::{net::SocketAddr, path::PathBuf};
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Ego-speed of a robot, drone or hand-held stick from one TI IWR1843 radar: phase-based (RadarTrack)
+/// beside the classic Doppler-based estimate, live or from recordings.
+#[derive(Debug, Parser)]
+#[command(name = "radartrack", version, about, long_about = None, propagate_version = true)]
+pub(crate) struct Cli {
+    /// Log verbosity: error, warn, info, debug or trace (also RADARTRACK_LOG).
+    #[arg(long, global = true, default_value = "warn", value_name = "LEVEL")]
+    pub(crate) log: String,
+    #[command(subcommand)]
+    pub(crate) command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum Command {
+    /// Write a capture directory from the simulated radar, with ground truth in truth.csv.
+    Simulate(SimulateArgs),
+}
+
+/// Arguments of `radartrack simulate`.
+#[derive(Debug, Args)]
+pub(crate) struct SimulateArgs {
+    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique.
+    #[arg(long, default_value = "corridor", value_name = "NAME")]
+    pub(crate) scene: String,
+    /// Capture directory to create (must not exist, or be empty).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+    /// Number of frames to write.
+    #[arg(long, default_value_t = 40, value_name = "N")]
+    pub(crate) frames: u64,
+    /// Seed of the receiver noise.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub(crate) seed: u64,
+    /// Radar configuration (.cfg); default: the RadarTrack profile.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) cfg: Option<PathBuf>,
+}
+
+/// Output format of estimates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum Format {
+    /// Comma-separated values with a header line.
+    Csv,
+    /// One JSON object per line, with the covariance.
+    Jsonl,
+}
+
+/// Which estimators run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum Method {
+    /// Phase-based (RadarTrack) only.
+    Phase,
+    /// Doppler-based only.
+    Doppler,
+    /// Both, side by side.
+    Both,
+}
+
+/// Where the dashboard listens.
+#[derive(Debug, Args, Clone)]
+pub(crate) struct DashboardArgs {
+    /// Address of the live dashboard (use 0.0.0.0:8080 to watch from another machine).
+    #[arg(long, default_value = "127.0.0.1:8080", value_name = "ADDR")]
+    pub(crate) dashboard: SocketAddr,
+    /// Do not serve the dashboard.
+    #[arg(long)]
+    pub(crate) no_dashboard: bool,
+}
