@@ -6,6 +6,7 @@
 mod args;
 mod commands;
 mod exit;
+mod session;
 
 use std::process::ExitCode;
 

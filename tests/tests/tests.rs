@@ -1,1 +1,8 @@
-//! End-to-end tests.
+//! End-to-end tests: the real `radartrack` binary against the simulated radar, the loopback DCA1000
+//! emulator and the pty radar CLI emulator, plus workspace tidiness checks.
+
+#![allow(clippy::unwrap_used, reason = "test helpers: a failed unwrap is a failed test")]
+
+mod simulate;
+mod tidy;
+mod util;
