@@ -6,7 +6,9 @@
 mod args;
 mod commands;
 mod exit;
+mod mcap_sink;
 mod session;
+mod sink;
 
 use std::process::ExitCode;
 
