@@ -1,1 +1,18 @@
 #![doc = include_str!("../README.md")]
+
+mod cfg_file;
+mod command;
+mod firmware;
+mod model;
+mod num;
+#[cfg(test)]
+mod testutil;
+mod validate;
+
+pub use crate::{
+    cfg_file::{CfgFile, Line, LineContent, MAX_LINE_CHARS, ParseError, Spanned},
+    command::*,
+    firmware::{Firmware, UnknownFirmware},
+    num::{Arg, ArgKind, Num},
+    validate::{L3_CAPACITY_BYTES, L3Budget, Violation, l3_budget, validate},
+};
