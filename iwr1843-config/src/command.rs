@@ -173,6 +173,7 @@ macro_rules! commands {
             }
         }
 
+        crate::command::from_impls!(SensorStart, CompRangeBiasAndRxChanPhase, CalibMonCfg, RfMonitor);
         $(
             impl From<$variant> for CliCommand {
                 fn from(c: $variant) -> Self {
@@ -183,6 +184,18 @@ macro_rules! commands {
     };
 }
 pub(crate) use commands;
+
+/// `From<Command> for CliCommand` for the hand-written variants.
+macro_rules! from_impls {
+    ($($variant:ident),*) => {$(
+        impl From<$variant> for CliCommand {
+            fn from(c: $variant) -> Self {
+                Self::$variant(c)
+            }
+        }
+    )*};
+}
+pub(crate) use from_impls;
 
 /// Checks a fixed argument count.
 pub(crate) fn check_count(

@@ -2,6 +2,7 @@
 
 mod cfg_file;
 mod command;
+mod convert;
 mod firmware;
 mod model;
 mod num;
@@ -12,6 +13,7 @@ mod validate;
 pub use crate::{
     cfg_file::{CfgFile, Line, LineContent, MAX_LINE_CHARS, ParseError, Spanned},
     command::*,
+    convert::{ConvertError, from_radar_config, to_radar_config},
     firmware::{Firmware, UnknownFirmware},
     num::{Arg, ArgKind, Num},
     validate::{L3_CAPACITY_BYTES, L3Budget, Violation, l3_budget, validate},
