@@ -6,6 +6,7 @@ mod convert;
 mod firmware;
 mod model;
 mod num;
+mod profile;
 #[cfg(test)]
 mod testutil;
 mod validate;
@@ -16,5 +17,6 @@ pub use crate::{
     convert::{ConvertError, from_radar_config, to_radar_config},
     firmware::{Firmware, UnknownFirmware},
     num::{Arg, ArgKind, Num},
+    profile::{Profile, ProfileError},
     validate::{L3_CAPACITY_BYTES, L3Budget, Violation, l3_budget, validate},
 };

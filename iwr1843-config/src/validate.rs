@@ -2,7 +2,7 @@
 
 use crate::{CfgFile, CliCommand, Firmware, model::Model};
 
-mod chip;
+pub(crate) mod chip;
 mod demo;
 
 pub use demo::{L3_CAPACITY_BYTES, L3Budget, l3_budget};
