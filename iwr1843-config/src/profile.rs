@@ -319,7 +319,7 @@ impl Profile {
         Ok(config)
     }
 
-    /// The `.cfg` for the profile's firmware, checked with [`validate`](crate::validate).
+    /// The `.cfg` for the profile's firmware, checked with [`validate()`](crate::validate()).
     ///
     /// # Errors
     ///
