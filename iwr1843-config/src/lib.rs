@@ -9,6 +9,7 @@ mod num;
 mod profile;
 #[cfg(test)]
 mod testutil;
+mod transport;
 mod validate;
 
 pub use crate::{
@@ -18,5 +19,8 @@ pub use crate::{
     firmware::{Firmware, UnknownFirmware},
     num::{Arg, ArgKind, Num},
     profile::{Profile, ProfileError},
+    transport::{
+        Answer, CliTransport, MAX_SEND_BYTES, PROMPT, TransportError, Verdict, error_meaning,
+    },
     validate::{L3_CAPACITY_BYTES, L3Budget, Violation, l3_budget, validate},
 };
