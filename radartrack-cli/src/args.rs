@@ -20,6 +20,8 @@ pub(crate) struct Cli {
 pub(crate) enum Command {
     /// Write a capture directory from the simulated radar, with ground truth in truth.csv.
     Simulate(SimulateArgs),
+    /// Show the figures a .cfg gives (resolutions, limits, data rate) and every limit it breaks.
+    Info(InfoArgs),
 }
 
 /// Arguments of `radartrack simulate`.
@@ -71,4 +73,23 @@ pub(crate) struct DashboardArgs {
     /// Do not serve the dashboard.
     #[arg(long)]
     pub(crate) no_dashboard: bool,
+}
+
+/// Arguments of `radartrack info`.
+#[derive(Debug, Args)]
+pub(crate) struct InfoArgs {
+    /// Radar configuration (.cfg, mmWave SDK CLI commands).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) cfg: PathBuf,
+    /// Radar firmware whose limits apply: demo (SDK out-of-box demo) or studio-cli (alias raw).
+    #[arg(long, default_value = "demo", value_name = "NAME", value_parser = parse_firmware)]
+    pub(crate) firmware: iwr1843_config::Firmware,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub(crate) json: bool,
+}
+
+/// Parses a firmware name (`demo`, `studio-cli`, `raw`).
+pub(crate) fn parse_firmware(s: &str) -> Result<iwr1843_config::Firmware, String> {
+    s.parse().map_err(|e: iwr1843_config::UnknownFirmware| e.to_string())
 }

@@ -1,11 +1,36 @@
 //! One module per subcommand.
 
+pub(crate) mod info;
 pub(crate) mod simulate;
 
+use std::path::Path;
+
+use anyhow::Context as _;
+use iwr1843_config::{CfgFile, Firmware};
 use radar_hal::RadarConfig;
 
-/// The SDK CLI lines of `config` (placeholder until iwr1843-config renders them).
-pub(crate) fn cfg_text(config: &RadarConfig) -> String {
-    let _ = config;
-    String::from("% radartrack: RadarTrack profile\n")
+use crate::exit::usage;
+
+/// A parsed `.cfg` file and the radar configuration it describes.
+pub(crate) struct LoadedCfg {
+    pub(crate) cfg: CfgFile,
+    pub(crate) config: RadarConfig,
+}
+
+/// Reads, parses and converts the `.cfg` at `path`; every failure is a usage error naming the file.
+pub(crate) fn load_cfg(path: &Path) -> anyhow::Result<LoadedCfg> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| usage(format!("cannot read configuration {}: {e}", path.display())))?;
+    let cfg =
+        CfgFile::parse_bytes(&bytes).map_err(|e| usage(format!("{}: {e}", path.display())))?;
+    let config = iwr1843_config::to_radar_config(&cfg)
+        .map_err(|e| usage(format!("{}: {e}", path.display())))?;
+    Ok(LoadedCfg { cfg, config })
+}
+
+/// The SDK CLI lines of `config` for `firmware`.
+pub(crate) fn cfg_text(config: &RadarConfig, firmware: Firmware) -> anyhow::Result<String> {
+    let cfg = iwr1843_config::from_radar_config(config, firmware)
+        .context("cannot render the configuration as .cfg")?;
+    Ok(cfg.to_string())
 }

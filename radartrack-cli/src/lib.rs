@@ -43,6 +43,7 @@ pub fn main() -> ExitCode {
 fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Info(args) => commands::info::run(&args),
     }
 }
 

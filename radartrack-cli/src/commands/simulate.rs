@@ -16,13 +16,25 @@ use crate::{args::SimulateArgs, exit::usage};
 
 pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let scene = scene_by_name(&args.scene)?;
-    let config = RadarConfig::radartrack();
+    let (config, cfg_text) = match &args.cfg {
+        Some(path) => {
+            let loaded = crate::commands::load_cfg(path)?;
+            (loaded.config, loaded.cfg.to_string())
+        }
+        None => {
+            let config = RadarConfig::radartrack();
+            let text = crate::commands::cfg_text(&config, iwr1843_config::Firmware::StudioCli)?;
+            (config, text)
+        }
+    };
     if args.frames == 0 {
         return Err(usage("--frames must be at least 1"));
     }
+    let sim = SimRadar::new(config.clone(), scene, args.seed)
+        .map_err(|e| usage(format!("cannot simulate this configuration: {e}")))?;
     prepare_out_dir(&args.out)?;
-    let mut sim = SimRadar::new(config.clone(), scene, args.seed)?.with_frame_limit(args.frames);
-    write_capture(&mut sim, &config, &args.out)
+    let mut sim = sim.with_frame_limit(args.frames);
+    write_capture(&mut sim, &config, &cfg_text, &args.out)
 }
 
 /// The built-in scene `name`, or a usage error listing the names.
@@ -51,14 +63,19 @@ pub(crate) fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_capture(sim: &mut SimRadar, config: &RadarConfig, dir: &Path) -> anyhow::Result<()> {
+fn write_capture(
+    sim: &mut SimRadar,
+    config: &RadarConfig,
+    cfg_text: &str,
+    dir: &Path,
+) -> anyhow::Result<()> {
     let create = |name: &str| -> anyhow::Result<BufWriter<fs::File>> {
         let path = dir.join(name);
         Ok(BufWriter::new(
             fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
         ))
     };
-    fs::write(dir.join("capture.cfg"), crate::commands::cfg_text(config))
+    fs::write(dir.join("capture.cfg"), cfg_text)
         .with_context(|| format!("cannot write {}", dir.join("capture.cfg").display()))?;
     let mut adc = create("adc_data.bin")?;
     let mut frames_csv = create("frames.csv")?;
