@@ -1,0 +1,163 @@
+use super::*;
+
+/// Seed of the synthetic clouds in this file.
+const SEED: u64 = 0xE60_2026;
+
+struct Gen(u64);
+
+impl Gen {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn normal(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+fn point(range_m: f64, azimuth_rad: f64, radial_velocity_mps: f64) -> Point {
+    Point { range_m, azimuth_rad, radial_velocity_mps, snr_db: 30.0, ..Point::default() }
+}
+
+/// `n_static` static points seen from velocity `v` with radial noise `noise_mps`, then `movers`
+/// points with their own random velocity; returns the cloud and which points are static.
+fn cloud(
+    v: [f64; 2],
+    n_static: usize,
+    movers: usize,
+    noise_mps: f64,
+    seed: u64,
+) -> (Vec<Point>, Vec<bool>) {
+    let mut g = Gen(seed);
+    let mut pts = Vec::new();
+    let mut truth = Vec::new();
+    for i in 0..n_static + movers {
+        let az = (g.uniform() - 0.5) * 100f64.to_radians();
+        let range = 0.8 + 8.0 * g.uniform();
+        let mut vr = -(v[0] * az.sin() + v[1] * az.cos()) + noise_mps * g.normal();
+        let is_static = i < n_static;
+        if !is_static {
+            // A person walking at up to ±1.5 m/s of their own, at least 0.3 m/s off the static profile.
+            let own = (0.3 + 1.2 * g.uniform()) * if g.uniform() < 0.5 { -1.0 } else { 1.0 };
+            vr += own;
+        }
+        pts.push(point(range, az, vr));
+        truth.push(is_static);
+    }
+    (pts, truth)
+}
+
+#[test]
+fn recovers_velocity_and_separates_movers() {
+    let v = [0.3, 1.1];
+    let (pts, truth) = cloud(v, 40, 12, 0.004, SEED);
+    let ego = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!(
+        (ego.velocity_mps[0] - v[0]).abs() < 0.005 && (ego.velocity_mps[1] - v[1]).abs() < 0.005,
+        "{ego:?}"
+    );
+    assert!((ego.heading_rad - v[0].atan2(v[1])).abs() < 0.01);
+    assert!(ego.sigma_mps() < 0.005, "{}", ego.sigma_mps());
+    let leaked = ego.inliers.iter().filter(|&&i| !truth[i]).count();
+    assert_eq!(leaked, 0, "movers among inliers: {:?}", ego.inliers);
+    assert_eq!(ego.inliers.len(), 40);
+    assert_eq!(ego.outliers.len(), 12);
+}
+
+#[test]
+fn standstill_reports_zero_with_fixed_covariance() {
+    let (mut pts, _) = cloud([0.0, 0.0], 30, 0, 0.002, SEED);
+    pts.push(point(3.0, 0.1, 1.2)); // one person walking by
+    let ego = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!(ego.zero_velocity);
+    assert!(ego.speed_mps.abs() < 1e-12);
+    assert!((ego.covariance[0] - 0.005f64.powi(2)).abs() < 1e-12);
+    assert_eq!(ego.outliers, vec![30]);
+}
+
+#[test]
+fn gates_near_range_snr_and_field_of_view() {
+    let mut pts = vec![
+        point(0.2, 0.0, -1.0),                          // too near
+        point(0.45, 0.0, 0.0),                          // leakage: near and zero Doppler
+        point(3.0, 80f64.to_radians(), -0.2),           // outside the field of view
+        Point { snr_db: 5.0, ..point(3.0, 0.0, -1.0) }, // too weak
+    ];
+    let mut ego = DopplerEgo::new(DopplerParams::default());
+    let err = ego.estimate(&pts).unwrap_err();
+    assert_eq!(err, NoEstimate::TooFewPoints { gated: 0, needed: 5 });
+    assert!(ego.labels().iter().all(|&c| c == PointClass::Gated));
+    pts.push(point(3.0, 0.0, -1.0));
+    assert_eq!(ego.estimate(&pts).unwrap_err(), NoEstimate::TooFewPoints { gated: 1, needed: 5 });
+}
+
+#[test]
+fn one_direction_is_ill_conditioned() {
+    let pts: Vec<Point> = (0..10).map(|i| point(1.0 + f64::from(i), 0.3, -0.8)).collect();
+    let err = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap_err();
+    assert!(matches!(err, NoEstimate::IllConditioned { .. }), "{err}");
+}
+
+#[test]
+fn rejects_fit_whose_sigma_exceeds_the_bound() {
+    let (pts, _) = cloud([0.0, 1.0], 30, 0, 0.03, SEED);
+    let params = DopplerParams { max_sigma_mps: 0.002, ..DopplerParams::default() };
+    let err = DopplerEgo::new(params).estimate(&pts).unwrap_err();
+    assert!(matches!(err, NoEstimate::SigmaTooLarge { .. }), "{err}");
+    assert!(DopplerEgo::new(DopplerParams::default()).estimate(&pts).is_ok());
+}
+
+#[test]
+fn ransac_iteration_count_follows_the_formula() {
+    assert_eq!(DopplerParams::default().ransac_iterations(), 33);
+    let reve = DopplerParams { ransac_outlier_probability: 0.4, ..DopplerParams::default() };
+    // ⌈ln(1e-4) / ln(1 − 0.6²)⌉ = ⌈20.6⌉.
+    assert_eq!(reve.ransac_iterations(), 21);
+}
+
+#[test]
+#[expect(
+    clippy::float_cmp,
+    reason = "the transform only permutes and negates, so the values are exact"
+)]
+fn rep103_swaps_axes_and_rotates_covariance() {
+    // Radar: 1 m/s forward (y) and 0.2 m/s right (x) → REP-103: x = 1 forward, y = −0.2 (left positive).
+    let (v, p) = rep103_from_radar([0.2, 1.0], [4.0, 0.5, 0.5, 9.0]);
+    assert_eq!(v, [1.0, -0.2]);
+    assert_eq!(p, [9.0, -0.5, -0.5, 4.0]);
+}
+
+#[test]
+fn estimate_into_reuses_its_buffers() {
+    let (pts, _) = cloud([0.1, 0.7], 50, 10, 0.004, SEED);
+    let mut ego = DopplerEgo::new(DopplerParams::default());
+    let mut out = EgoVelocity::default();
+    ego.estimate_into(&pts, &mut out).unwrap();
+    let (pi, po) = (out.inliers.as_ptr(), out.outliers.as_ptr());
+    for _ in 0..3 {
+        ego.estimate_into(&pts, &mut out).unwrap();
+        assert_eq!((out.inliers.as_ptr(), out.outliers.as_ptr()), (pi, po));
+    }
+}
+
+#[test]
+fn mad_split_leaks_fewer_movers_than_the_kde_split_in_a_crowd() {
+    let v = [0.0, 1.0];
+    let (mut kde, mut mad) = (SplitCounts::default(), SplitCounts::default());
+    let mut labels = Vec::new();
+    for k in 0..20 {
+        let (pts, truth) = cloud(v, 40, 15, 0.004, SEED + k);
+        split_kde(&pts, 0.0, &mut labels);
+        kde.add(SplitCounts::tally(&labels, &truth));
+        split_mad(&pts, 0.0, 0.01, &mut labels);
+        mad.add(SplitCounts::tally(&labels, &truth));
+    }
+    assert!(mad.static_kept as f64 >= 0.98 * mad.static_total as f64, "{mad:?}");
+    assert!(mad.movers_leaked <= kde.movers_leaked, "mad {mad:?} kde {kde:?}");
+    assert!(mad.movers_leaked * 20 <= mad.movers_total, "{mad:?}");
+}

@@ -1,0 +1,479 @@
+//! The radar DSP chain: range FFT → range–Doppler → CFAR → azimuth → point cloud.
+//!
+//! [`DspPlan`] is made once per [`RadarConfig`] (FFT plans, windows, steering vectors, scratch);
+//! [`DspPlan::process`] then turns each [`AdcFrame`] into a [`DspOutput`] the caller made once with
+//! [`DspOutput::new`], without allocating.
+
+mod angle;
+mod cfar;
+mod cube;
+mod window;
+
+#[cfg(test)]
+mod tests;
+#[cfg(test)]
+mod testutil;
+
+use std::{f64::consts::TAU, sync::Arc};
+
+use num_complex::Complex;
+use radar_hal::{AdcFrame, FrameLayout, RadarConfig};
+use rustfft::{Fft, FftPlanner};
+
+use self::{angle::BeamScan, cfar::Detection};
+pub use self::{
+    angle::{AzimuthElement, ELEMENT_SPACING_M},
+    cfar::CfarParams,
+    cube::{DopplerCube, RangeCube},
+    window::HANN_COHERENT_GAIN,
+};
+use crate::cloud::Point;
+
+/// Why a [`DspPlan`] cannot be made.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DspError {
+    /// The radar configuration is not self-consistent.
+    #[error("invalid radar configuration")]
+    InvalidConfig(#[source] radar_hal::Error),
+    /// A TX or RX index the IWR1843 does not have.
+    #[error("{what} index {index} is not an IWR1843 antenna (expected 0..={max})")]
+    UnknownAntenna {
+        /// "TX" or "RX".
+        what: &'static str,
+        /// The index given.
+        index: u8,
+        /// The largest valid index.
+        max: u8,
+    },
+    /// The TX slots give fewer than two azimuth (z = 0) virtual elements.
+    #[error("the configuration gives {elements} azimuth virtual element(s), at least 2 are needed")]
+    NoAzimuthArray {
+        /// Azimuth elements found.
+        elements: usize,
+    },
+    /// Too few loops for a Doppler spectrum with peak interpolation.
+    #[error("loops_per_frame is {loops}, at least 4 are needed for the Doppler FFT")]
+    TooFewLoops {
+        /// Loops per frame in the configuration.
+        loops: usize,
+    },
+    /// A [`DspParams`] field is out of range.
+    #[error("DSP parameter {name} is {value}, expected {expected}")]
+    InvalidParam {
+        /// The field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it should be.
+        expected: &'static str,
+    },
+}
+
+/// Tunable parameters of the chain; the defaults suit the RadarTrack profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DspParams {
+    /// CFAR on the integrated range–Doppler map.
+    pub cfar: CfarParams,
+    /// First range bin searched for detections: bin 0 holds the ADC's DC offset.
+    pub first_range_bin: usize,
+    /// Most points per frame; the strongest are kept.
+    pub max_points: usize,
+    /// Azimuth scan half-width, rad (the IWR1843BOOST patch antennas see about ±60°).
+    pub max_azimuth_rad: f64,
+    /// Angles in the azimuth scan grid (uniform over ±`max_azimuth_rad`).
+    pub azimuth_grid_len: usize,
+}
+
+impl Default for DspParams {
+    /// CFAR defaults, range bins from 1, 512 points, ±80° in 1° steps.
+    fn default() -> Self {
+        Self {
+            cfar: CfarParams::default(),
+            first_range_bin: 1,
+            max_points: 512,
+            max_azimuth_rad: 80f64.to_radians(),
+            azimuth_grid_len: 161,
+        }
+    }
+}
+
+impl DspParams {
+    fn check(&self) -> Result<(), DspError> {
+        let bad =
+            |name, value: f64, expected| Err(DspError::InvalidParam { name, value, expected });
+        if self.max_points == 0 {
+            return bad("max_points", 0.0, "at least 1");
+        }
+        if self.azimuth_grid_len < 3 {
+            return bad("azimuth_grid_len", self.azimuth_grid_len as f64, "at least 3");
+        }
+        if !(self.max_azimuth_rad > 0.0 && self.max_azimuth_rad <= std::f64::consts::FRAC_PI_2) {
+            return bad("max_azimuth_rad", self.max_azimuth_rad, "in (0, π/2]");
+        }
+        if !self.cfar.threshold_db.is_finite() {
+            return bad("cfar.threshold_db", self.cfar.threshold_db, "a finite number");
+        }
+        if self.cfar.training_cells == 0 {
+            return bad("cfar.training_cells", 0.0, "at least 1");
+        }
+        Ok(())
+    }
+}
+
+/// Range bins transformed along Doppler together, so each strided read of the range cube uses a
+/// whole cache line (8 × 8 bytes).
+const DOPPLER_BLOCK: usize = 8;
+
+/// The plan of the DSP chain for one [`RadarConfig`]: FFT plans, windows, azimuth steering vectors
+/// and scratch, made once.
+///
+/// # Transforms
+///
+/// - **Range FFT**, per chirp and RX: N = `samples_per_chirp` points, periodic Hann window (coherent
+///   gain ½, ENBW 1.5 bins, −31 dB first sidelobe), normalised by 1/Σw so a complex tone of amplitude A
+///   (ADC counts) centred on a bin reads |X| = A. All N bins are kept: complex baseband puts ranges
+///   0 … `max_range_m` in bins 0 … N − 1, bin k at k·`range_resolution_m`.
+/// - **Doppler FFT**, per range bin and virtual antenna, over the `loops_per_frame` chirps of one TX:
+///   M = loops points (no zero padding, so the Hann interpolator below is exact), periodic Hann,
+///   normalised by 1/Σw, then **fft-shifted**: index j holds the signed bin j − ⌊M/2⌋, radial velocity
+///   (j − ⌊M/2⌋)·λ/(2·M·T_loop), receding positive (the phase of a receding reflector grows).
+/// - **Non-coherent integration**: the power map is Σ |X|² over all virtual antennas (ADC counts²).
+/// - **CFAR** ([`CfarParams`]) on that map; at most `max_points` strongest detections.
+/// - **Sub-bin refinement** of range and Doppler with Grandke's Hann interpolator on the square root of
+///   the integrated power (exact for one tone), so the radial velocity is not quantised to a bin.
+/// - **TDM-MIMO compensation**: slot s of a loop starts s·T_chirp after slot 0, so a reflector at
+///   Doppler f (cycles per loop) adds 2π·f·s·T_chirp/T_loop to that slot's phase; it is removed (at the
+///   refined f) before the angle is estimated.
+/// - **Azimuth**: Bartlett scan on the 8-element z = 0 virtual array, parabolic refinement.
+#[derive(Clone)]
+pub struct DspPlan {
+    layout: FrameLayout,
+    doppler_bins: usize,
+    range_fft: Arc<dyn Fft<f32>>,
+    doppler_fft: Arc<dyn Fft<f32>>,
+    range_window: Vec<f32>,
+    doppler_window: Vec<f32>,
+    fft_scratch: Vec<Complex<f32>>,
+    columns: Vec<Complex<f32>>,
+    elements: Vec<AzimuthElement>,
+    element_values: Vec<Complex<f32>>,
+    /// Start of each slot after slot 0, in loop periods.
+    slot_delay_loops: Vec<f64>,
+    beam: BeamScan,
+    detections: Vec<Detection>,
+    range_bin_m: f64,
+    velocity_bin_mps: f64,
+    params: DspParams,
+}
+
+impl std::fmt::Debug for DspPlan {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DspPlan")
+            .field("layout", &self.layout)
+            .field("doppler_bins", &self.doppler_bins)
+            .field("range_bin_m", &self.range_bin_m)
+            .field("velocity_bin_mps", &self.velocity_bin_mps)
+            .field("params", &self.params)
+            .finish_non_exhaustive()
+    }
+}
+
+impl DspPlan {
+    /// A plan with [`DspParams::default`].
+    ///
+    /// # Errors
+    ///
+    /// As [`with_params`](Self::with_params).
+    pub fn new(config: &RadarConfig) -> Result<Self, DspError> {
+        Self::with_params(config, DspParams::default())
+    }
+
+    /// A plan for `config` with `params`.
+    ///
+    /// # Errors
+    ///
+    /// [`DspError::InvalidConfig`] when `config.check()` fails, [`DspError::UnknownAntenna`] /
+    /// [`DspError::NoAzimuthArray`] for antenna sets without an azimuth row, [`DspError::TooFewLoops`],
+    /// [`DspError::InvalidParam`].
+    pub fn with_params(config: &RadarConfig, params: DspParams) -> Result<Self, DspError> {
+        config.check().map_err(DspError::InvalidConfig)?;
+        params.check()?;
+        let layout = config.layout();
+        if layout.loops < 4 {
+            return Err(DspError::TooFewLoops { loops: layout.loops });
+        }
+        let elements = angle::azimuth_elements(config)?;
+        let mut planner = FftPlanner::<f32>::new();
+        let range_fft = planner.plan_fft_forward(layout.samples);
+        let doppler_fft = planner.plan_fft_forward(layout.loops);
+        let scratch_len =
+            range_fft.get_inplace_scratch_len().max(doppler_fft.get_inplace_scratch_len());
+        let range_window = window::hann_periodic(
+            layout.samples,
+            1.0 / (HANN_COHERENT_GAIN * layout.samples as f64),
+        );
+        let doppler_window =
+            window::hann_periodic(layout.loops, 1.0 / (HANN_COHERENT_GAIN * layout.loops as f64));
+        let loop_period_s = config.loop_period_s();
+        let slot_delay_loops =
+            (0..layout.slots).map(|s| config.chirp_start_s(0, s) / loop_period_s).collect();
+        let wavelength_m = config.wavelength_m();
+        Ok(Self {
+            layout,
+            doppler_bins: layout.loops,
+            range_fft,
+            doppler_fft,
+            range_window,
+            doppler_window,
+            fft_scratch: vec![Complex::default(); scratch_len],
+            columns: vec![Complex::default(); DOPPLER_BLOCK * layout.loops],
+            element_values: vec![Complex::default(); elements.len()],
+            beam: BeamScan::new(
+                &elements,
+                wavelength_m,
+                params.max_azimuth_rad,
+                params.azimuth_grid_len,
+            ),
+            elements,
+            slot_delay_loops,
+            // Local maxima of a 3 × 3 neighbourhood are never adjacent, so there are at most
+            // ⌈N/2⌉·⌈M/2⌉ of them: the detection list never grows past this.
+            detections: Vec::with_capacity(layout.samples.div_ceil(2) * layout.loops.div_ceil(2)),
+            range_bin_m: config.range_resolution_m(),
+            velocity_bin_mps: wavelength_m / (2.0 * layout.loops as f64 * loop_period_s),
+            params,
+        })
+    }
+
+    /// The frame shape this plan processes.
+    pub fn layout(&self) -> FrameLayout {
+        self.layout
+    }
+
+    /// Range bins (= samples per chirp).
+    pub fn range_bins(&self) -> usize {
+        self.layout.samples
+    }
+
+    /// Doppler bins (= loops per frame).
+    pub fn doppler_bins(&self) -> usize {
+        self.doppler_bins
+    }
+
+    /// Range spanned by one range bin, m.
+    pub fn range_bin_m(&self) -> f64 {
+        self.range_bin_m
+    }
+
+    /// Radial velocity spanned by one Doppler bin, m/s.
+    pub fn velocity_bin_mps(&self) -> f64 {
+        self.velocity_bin_mps
+    }
+
+    /// The azimuth virtual array.
+    pub fn azimuth_elements(&self) -> &[AzimuthElement] {
+        &self.elements
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &DspParams {
+        &self.params
+    }
+
+    /// Runs the whole chain on `frame`, overwriting `out`. Allocation-free.
+    ///
+    /// # Panics
+    ///
+    /// If `frame` or `out` does not match this plan's layout (`out` must come from
+    /// [`DspOutput::new`] with this plan).
+    pub fn process(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
+        assert_eq!(frame.layout(), self.layout, "frame layout does not match the DSP plan");
+        assert_eq!(out.layout, self.layout, "DspOutput was made for another plan");
+        self.range_fft_into(frame, out);
+        self.range_doppler_into(out);
+        cfar::detect(
+            &out.power_map,
+            self.layout.samples,
+            self.doppler_bins,
+            self.params.first_range_bin,
+            &self.params.cfar,
+            &mut self.detections,
+        );
+        self.detections.sort_unstable_by(|a, b| b.power.total_cmp(&a.power));
+        self.detections.truncate(self.params.max_points);
+        out.points.clear();
+        for i in 0..self.detections.len() {
+            let point = self.point_of(self.detections[i], out);
+            out.points.push(point);
+        }
+    }
+
+    /// Range FFT of every chirp and RX into the range cube; mean power per bin into the profile.
+    fn range_fft_into(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
+        let n = self.layout.samples;
+        for (chirp_in, chirp_out) in
+            frame.samples().chunks_exact(n).zip(out.range_cube.chunks_exact_mut(n))
+        {
+            for ((x, w), y) in chirp_in.iter().zip(&self.range_window).zip(chirp_out.iter_mut()) {
+                *y = Complex::new(f32::from(x.re) * w, f32::from(x.im) * w);
+            }
+        }
+        self.range_fft.process_with_scratch(&mut out.range_cube, &mut self.fft_scratch);
+        out.range_profile.fill(0.0);
+        for chirp in out.range_cube.chunks_exact(n) {
+            for (p, x) in out.range_profile.iter_mut().zip(chirp) {
+                *p += x.norm_sqr();
+            }
+        }
+        let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
+        out.range_profile.iter_mut().for_each(|p| *p /= chirps);
+    }
+
+    /// Doppler FFT per range bin and virtual antenna into the Doppler cube (fft-shifted), and the
+    /// non-coherent sum into the power map.
+    fn range_doppler_into(&mut self, out: &mut DspOutput) {
+        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
+        let m = self.doppler_bins;
+        let virt = slots * rx;
+        let half = m / 2;
+        out.power_map.fill(0.0);
+        for v in 0..virt {
+            for rb in (0..n).step_by(DOPPLER_BLOCK) {
+                let width = DOPPLER_BLOCK.min(n - rb);
+                let columns = &mut self.columns[..width * m];
+                for l in 0..loops {
+                    let base = (l * virt + v) * n + rb;
+                    let w = self.doppler_window[l];
+                    for (b, x) in out.range_cube[base..base + width].iter().enumerate() {
+                        columns[b * m + l] = x * w;
+                    }
+                }
+                self.doppler_fft.process_with_scratch(columns, &mut self.fft_scratch);
+                for (b, spectrum) in columns.chunks_exact(m).enumerate() {
+                    let r = rb + b;
+                    let dst = &mut out.doppler_cube[(r * virt + v) * m..(r * virt + v + 1) * m];
+                    // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
+                    // negative bins m − half … m − 1 to 0 … half − 1.
+                    dst[half..].copy_from_slice(&spectrum[..m - half]);
+                    dst[..half].copy_from_slice(&spectrum[m - half..]);
+                    for (p, x) in out.power_map[r * m..(r + 1) * m].iter_mut().zip(dst.iter()) {
+                        *p += x.norm_sqr();
+                    }
+                }
+            }
+        }
+    }
+
+    /// Refines one detection and estimates its azimuth.
+    fn point_of(&mut self, det: Detection, out: &DspOutput) -> Point {
+        let (n, m) = (self.layout.samples, self.doppler_bins);
+        let (r, d) = (det.range_bin, det.doppler_bin);
+        let map = |rr: usize, dd: usize| f64::from(out.power_map[rr * m + dd]).sqrt();
+        let peak = map(r, d);
+        let left_r = if r > 0 { map(r - 1, d) } else { 0.0 };
+        let right_r = if r + 1 < n { map(r + 1, d) } else { 0.0 };
+        let dr = window::hann_peak_offset(left_r, peak, right_r);
+        let dd = window::hann_peak_offset(map(r, (d + m - 1) % m), peak, map(r, (d + 1) % m));
+        let signed_bin = (d as f64 - (m / 2) as f64) + dd;
+        let cycles_per_loop = signed_bin / m as f64;
+        let virt = self.layout.slots * self.layout.rx;
+        for (value, e) in self.element_values.iter_mut().zip(&self.elements) {
+            let v = e.slot * self.layout.rx + e.rx_idx;
+            let x = out.doppler_cube[(r * virt + v) * m + d];
+            let phase = -TAU * cycles_per_loop * self.slot_delay_loops[e.slot];
+            *value = x * Complex::from_polar(1.0, phase as f32);
+        }
+        let azimuth_rad = self.beam.estimate(&self.element_values);
+        Point {
+            range_m: (r as f64 + dr) * self.range_bin_m,
+            azimuth_rad,
+            radial_velocity_mps: signed_bin * self.velocity_bin_mps,
+            snr_db: 10.0
+                * (f64::from(det.power) / f64::from(det.noise).max(f64::MIN_POSITIVE)).log10(),
+            power: f64::from(det.power),
+            range_bin: r,
+            doppler_bin: d,
+        }
+    }
+}
+
+/// Everything [`DspPlan::process`] produces for one frame, in buffers allocated once.
+#[derive(Debug, Clone)]
+pub struct DspOutput {
+    layout: FrameLayout,
+    doppler_bins: usize,
+    range_bin_m: f64,
+    velocity_bin_mps: f64,
+    range_cube: Vec<Complex<f32>>,
+    doppler_cube: Vec<Complex<f32>>,
+    power_map: Vec<f32>,
+    range_profile: Vec<f32>,
+    points: Vec<Point>,
+}
+
+impl DspOutput {
+    /// Buffers sized for `plan` (about 10 MB for the RadarTrack profile).
+    pub fn new(plan: &DspPlan) -> Self {
+        let l = plan.layout;
+        let m = plan.doppler_bins;
+        Self {
+            layout: l,
+            doppler_bins: m,
+            range_bin_m: plan.range_bin_m,
+            velocity_bin_mps: plan.velocity_bin_mps,
+            range_cube: vec![Complex::default(); l.sample_count()],
+            doppler_cube: vec![Complex::default(); l.samples * l.slots * l.rx * m],
+            power_map: vec![0.0; l.samples * m],
+            range_profile: vec![0.0; l.samples],
+            points: Vec::with_capacity(plan.params.max_points),
+        }
+    }
+
+    /// The complex range spectra, loop × slot × RX × range bin (see [`RangeCube`]).
+    pub fn range_cube(&self) -> RangeCube<'_> {
+        RangeCube::new(&self.range_cube, self.layout)
+    }
+
+    /// The complex Doppler spectra, range bin × slot × RX × Doppler bin (see [`DopplerCube`]).
+    pub fn doppler_cube(&self) -> DopplerCube<'_> {
+        DopplerCube::new(&self.doppler_cube, self.layout, self.doppler_bins)
+    }
+
+    /// The integrated range–Doppler power map, `range_bins × doppler_bins` row-major by range,
+    /// fft-shifted along Doppler, Σ|X|² over the virtual antennas in ADC counts².
+    pub fn power_map(&self) -> &[f32] {
+        &self.power_map
+    }
+
+    /// Mean power per range bin over all chirps and RX (|X|², ADC counts²; a tone of amplitude A
+    /// centred on a bin reads A²).
+    pub fn range_profile(&self) -> &[f32] {
+        &self.range_profile
+    }
+
+    /// The detections of the last frame, strongest first.
+    pub fn points(&self) -> &[Point] {
+        &self.points
+    }
+
+    /// Range bins.
+    pub fn range_bins(&self) -> usize {
+        self.layout.samples
+    }
+
+    /// Doppler bins.
+    pub fn doppler_bins(&self) -> usize {
+        self.doppler_bins
+    }
+
+    /// Range spanned by one range bin, m.
+    pub fn range_bin_m(&self) -> f64 {
+        self.range_bin_m
+    }
+
+    /// Radial velocity spanned by one Doppler bin, m/s.
+    pub fn velocity_bin_mps(&self) -> f64 {
+        self.velocity_bin_mps
+    }
+}

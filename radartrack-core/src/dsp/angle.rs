@@ -1,0 +1,186 @@
+//! Azimuth angle of arrival on the horizontal virtual array (Bartlett beam scan).
+
+use std::f64::consts::{PI, TAU};
+
+use num_complex::Complex;
+use radar_hal::{RadarConfig, SPEED_OF_LIGHT_MPS};
+
+use super::DspError;
+
+/// IWR1843BOOST element spacing, m: half a wavelength at 77 GHz.
+// TODO(dsp): use `radar_hal::antenna::ELEMENT_SPACING_M` once the antenna module is on main.
+pub const ELEMENT_SPACING_M: f64 = SPEED_OF_LIGHT_MPS / 77e9 / 2.0;
+
+/// Position (x, z) of a TX antenna in element spacings: TX0 at x = 0, TX1 at x = 2d raised by d, TX2
+/// at x = 4d (IWR1843BOOST).
+fn tx_position(tx: u8) -> Option<(f64, f64)> {
+    match tx {
+        0 => Some((0.0, 0.0)),
+        1 => Some((2.0, 1.0)),
+        2 => Some((4.0, 0.0)),
+        _ => None,
+    }
+}
+
+/// One element of the azimuth virtual array.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AzimuthElement {
+    /// Chirp slot of the element's TX.
+    pub slot: usize,
+    /// Position of the RX in the frame's RX order.
+    pub rx_idx: usize,
+    /// Virtual position x_tx + x_rx, m.
+    pub x_m: f64,
+}
+
+/// The elements of the azimuth row (the TX with z = 0) of a configuration, in slot then RX order.
+///
+/// # Errors
+///
+/// [`DspError::UnknownAntenna`] for a TX or RX index the IWR1843 does not have,
+/// [`DspError::NoAzimuthArray`] when fewer than two azimuth elements remain.
+pub(super) fn azimuth_elements(config: &RadarConfig) -> Result<Vec<AzimuthElement>, DspError> {
+    let mut elements = Vec::new();
+    for (slot, &tx) in config.tx_of_slot.iter().enumerate() {
+        let (tx_x, tx_z) =
+            tx_position(tx).ok_or(DspError::UnknownAntenna { what: "TX", index: tx, max: 2 })?;
+        for (rx_idx, &rx) in config.rx_channels.iter().enumerate() {
+            if rx > 3 {
+                return Err(DspError::UnknownAntenna { what: "RX", index: rx, max: 3 });
+            }
+            // The elevated TX only adds elevation information; azimuth uses the z = 0 row.
+            if tx_z == 0.0 {
+                elements.push(AzimuthElement {
+                    slot,
+                    rx_idx,
+                    x_m: (tx_x + f64::from(rx)) * ELEMENT_SPACING_M,
+                });
+            }
+        }
+    }
+    if elements.len() < 2 {
+        return Err(DspError::NoAzimuthArray { elements: elements.len() });
+    }
+    Ok(elements)
+}
+
+/// A precomputed Bartlett beam scan over a uniform azimuth grid.
+///
+/// A far-field reflector at azimuth θ (positive towards +x) is closer to an element at larger x, so
+/// element m sees the phase −2π·x_m·sin θ/λ (with the radar's +2πfτ phase convention). The scan
+/// correlates the element values with those steering vectors and returns the power-maximising angle,
+/// refined by a parabola through the three best grid points.
+#[derive(Debug, Clone)]
+pub(super) struct BeamScan {
+    angles_rad: Vec<f64>,
+    /// conj(steering), `angles × elements`, row-major.
+    weights: Vec<Complex<f32>>,
+    elements: usize,
+    power: Vec<f32>,
+}
+
+impl BeamScan {
+    /// A scan over `grid_len` angles spread uniformly over ±`max_azimuth_rad`.
+    ///
+    /// # Panics
+    ///
+    /// If `grid_len < 3`.
+    pub(super) fn new(
+        elements: &[AzimuthElement],
+        wavelength_m: f64,
+        max_azimuth_rad: f64,
+        grid_len: usize,
+    ) -> Self {
+        assert!(grid_len >= 3, "the azimuth grid needs at least 3 angles");
+        let step = 2.0 * max_azimuth_rad / (grid_len - 1) as f64;
+        let angles_rad: Vec<f64> =
+            (0..grid_len).map(|i| -max_azimuth_rad + step * i as f64).collect();
+        let mut weights = Vec::with_capacity(grid_len * elements.len());
+        for &theta in &angles_rad {
+            for e in elements {
+                let phase = TAU * e.x_m * theta.sin() / wavelength_m;
+                weights.push(Complex::from_polar(1.0, phase as f32));
+            }
+        }
+        Self { angles_rad, weights, elements: elements.len(), power: vec![0.0; grid_len] }
+    }
+
+    /// The azimuth of the strongest arrival in `values` (one per element, in element order), rad.
+    ///
+    /// # Panics
+    ///
+    /// If `values.len()` differs from the number of elements.
+    pub(super) fn estimate(&mut self, values: &[Complex<f32>]) -> f64 {
+        assert_eq!(values.len(), self.elements, "one value per azimuth element");
+        let (mut best, mut best_power) = (0, f32::NEG_INFINITY);
+        for (i, (row, p)) in
+            self.weights.chunks_exact(self.elements).zip(&mut self.power).enumerate()
+        {
+            let sum: Complex<f32> = row.iter().zip(values).map(|(w, v)| w * v).sum();
+            *p = sum.norm_sqr();
+            if *p > best_power {
+                (best, best_power) = (i, *p);
+            }
+        }
+        let step = self.angles_rad[1] - self.angles_rad[0];
+        let offset = if best > 0 && best + 1 < self.power.len() {
+            super::window::parabolic_peak_offset(
+                f64::from(self.power[best - 1]),
+                f64::from(self.power[best]),
+                f64::from(self.power[best + 1]),
+            )
+        } else {
+            0.0
+        };
+        (self.angles_rad[best] + offset * step).clamp(-PI / 2.0, PI / 2.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn radartrack_profile_has_eight_azimuth_elements_in_a_row() {
+        let config = RadarConfig::radartrack();
+        let el = azimuth_elements(&config).unwrap();
+        assert_eq!(el.len(), 8);
+        // tx_of_slot = [0, 2, 1]: slot 0 (TX0) gives x = 0..3 d, slot 1 (TX2) gives x = 4..7 d.
+        for (i, e) in el.iter().enumerate() {
+            assert!((e.x_m / ELEMENT_SPACING_M - i as f64).abs() < 1e-9);
+            assert_eq!(e.slot, i / 4);
+        }
+    }
+
+    #[test]
+    fn rejects_configuration_with_only_the_elevated_tx() {
+        let mut config = RadarConfig::radartrack();
+        config.tx_of_slot = vec![1];
+        config.rx_channels = vec![0];
+        assert!(matches!(azimuth_elements(&config), Err(DspError::NoAzimuthArray { elements: 0 })));
+        config.tx_of_slot = vec![5];
+        assert!(matches!(
+            azimuth_elements(&config),
+            Err(DspError::UnknownAntenna { what: "TX", .. })
+        ));
+    }
+
+    #[test]
+    fn beam_scan_finds_plane_wave_azimuth() {
+        let config = RadarConfig::radartrack();
+        let el = azimuth_elements(&config).unwrap();
+        let lambda = config.wavelength_m();
+        let mut scan = BeamScan::new(&el, lambda, 80f64.to_radians(), 161);
+        for deg in [-55.0f64, -20.3, 0.0, 7.7, 33.0, 60.0] {
+            let theta = deg.to_radians();
+            let values: Vec<Complex<f32>> = el
+                .iter()
+                .map(|e| {
+                    Complex::from_polar(3.0, (0.4 - TAU * e.x_m * theta.sin() / lambda) as f32)
+                })
+                .collect();
+            let est = scan.estimate(&values).to_degrees();
+            assert!((est - deg).abs() < 0.3, "{deg}° estimated as {est}°");
+        }
+    }
+}

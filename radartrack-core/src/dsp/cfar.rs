@@ -1,0 +1,184 @@
+//! Cell-averaging CFAR on the integrated range–Doppler power map.
+
+/// Parameters of the two-pass cell-averaging CFAR.
+///
+/// A cell under test is a detection when it is a local maximum of its 3 × 3 neighbourhood (so one
+/// reflector gives one point) and its power exceeds `threshold_db` over **both** noise estimates: the
+/// mean of `training_cells` cells on each side along range (skipping `guard_cells` next to it; at the
+/// map's edges only the cells that exist are averaged) and the same along Doppler (cyclic, since the
+/// Doppler axis wraps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CfarParams {
+    /// Cells skipped on each side of the cell under test.
+    pub guard_cells: usize,
+    /// Cells averaged on each side, beyond the guard cells.
+    pub training_cells: usize,
+    /// Detection threshold over the noise estimate, dB.
+    pub threshold_db: f64,
+}
+
+impl Default for CfarParams {
+    /// Guard 2, training 8 on each side, 13 dB. The noise cells of the integrated map (12 antennas)
+    /// are a χ² with 24 degrees of freedom, so 13 dB gives a false-alarm rate far below one cell per
+    /// frame on noise alone.
+    fn default() -> Self {
+        Self { guard_cells: 2, training_cells: 8, threshold_db: 13.0 }
+    }
+}
+
+/// One CFAR detection: a cell and its noise estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Detection {
+    /// Range bin.
+    pub(super) range_bin: usize,
+    /// Doppler bin (fft-shifted index).
+    pub(super) doppler_bin: usize,
+    /// Power of the cell (linear).
+    pub(super) power: f32,
+    /// The larger of the two noise estimates (linear).
+    pub(super) noise: f32,
+}
+
+/// Detects the cells of `map` (`range_bins × doppler_bins`, row-major by range) that pass the CFAR,
+/// for range bins in `first_range_bin..`, appending them to `out` (cleared first).
+///
+/// # Panics
+///
+/// If `map.len() != range_bins * doppler_bins`.
+pub(super) fn detect(
+    map: &[f32],
+    range_bins: usize,
+    doppler_bins: usize,
+    first_range_bin: usize,
+    params: &CfarParams,
+    out: &mut Vec<Detection>,
+) {
+    assert_eq!(map.len(), range_bins * doppler_bins, "map size does not match its shape");
+    out.clear();
+    let scale = 10f64.powf(params.threshold_db / 10.0) as f32;
+    let at = |r: usize, d: usize| map[r * doppler_bins + d];
+    for r in first_range_bin..range_bins {
+        for d in 0..doppler_bins {
+            let p = at(r, d);
+            if !is_local_max(map, range_bins, doppler_bins, r, d) {
+                continue;
+            }
+            let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
+            if p.is_nan() || p <= scale * noise_r {
+                continue;
+            }
+            let noise_d = doppler_noise(&map[r * doppler_bins..(r + 1) * doppler_bins], d, params);
+            if p <= scale * noise_d {
+                continue;
+            }
+            out.push(Detection {
+                range_bin: r,
+                doppler_bin: d,
+                power: p,
+                noise: noise_r.max(noise_d),
+            });
+        }
+    }
+}
+
+/// Whether (r, d) beats its earlier neighbours strictly and its later ones or ties, so a plateau
+/// yields exactly one maximum.
+fn is_local_max(map: &[f32], range_bins: usize, doppler_bins: usize, r: usize, d: usize) -> bool {
+    let p = map[r * doppler_bins + d];
+    for dr in -1isize..=1 {
+        let Some(rr) = r.checked_add_signed(dr).filter(|&rr| rr < range_bins) else { continue };
+        for dd in -1isize..=1 {
+            if dr == 0 && dd == 0 {
+                continue;
+            }
+            let ddx = (d as isize + dd).rem_euclid(doppler_bins as isize) as usize;
+            let q = map[rr * doppler_bins + ddx];
+            let earlier = dr < 0 || (dr == 0 && dd < 0);
+            if q > p || (earlier && q >= p) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+fn range_noise(
+    map: &[f32],
+    range_bins: usize,
+    doppler_bins: usize,
+    r: usize,
+    d: usize,
+    params: &CfarParams,
+) -> f32 {
+    let (g, t) = (params.guard_cells, params.training_cells);
+    let mut sum = 0.0f64;
+    let mut n = 0usize;
+    for k in g + 1..=g + t {
+        if let Some(rr) = r.checked_sub(k) {
+            sum += f64::from(map[rr * doppler_bins + d]);
+            n += 1;
+        }
+        if r + k < range_bins {
+            sum += f64::from(map[(r + k) * doppler_bins + d]);
+            n += 1;
+        }
+    }
+    if n == 0 { f32::INFINITY } else { (sum / n as f64) as f32 }
+}
+
+fn doppler_noise(row: &[f32], d: usize, params: &CfarParams) -> f32 {
+    let len = row.len();
+    let (g, t) = (params.guard_cells, params.training_cells);
+    let mut sum = 0.0f64;
+    let mut n = 0usize;
+    for k in g + 1..=g + t {
+        if 2 * k >= len {
+            break;
+        }
+        sum += f64::from(row[(d + len - k) % len]) + f64::from(row[(d + k) % len]);
+        n += 2;
+    }
+    if n == 0 { f32::INFINITY } else { (sum / n as f64) as f32 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_isolated_peaks_and_reports_their_snr() {
+        let (nr, nd) = (64, 32);
+        let mut map = vec![1.0f32; nr * nd];
+        map[20 * nd + 5] = 100.0;
+        map[20 * nd + 6] = 50.0; // shoulder of the same peak: not a second detection
+        map[40 * nd + 31] = 30.0;
+        map[50 * nd + 10] = 10.0; // 10 dB: under the 13 dB threshold
+        let mut out = Vec::new();
+        detect(&map, nr, nd, 0, &CfarParams::default(), &mut out);
+        let cells: Vec<(usize, usize)> = out.iter().map(|d| (d.range_bin, d.doppler_bin)).collect();
+        assert_eq!(cells, vec![(20, 5), (40, 31)]);
+        assert!((out[0].noise - 1.0).abs() < 0.1, "{:?}", out[0]);
+    }
+
+    #[test]
+    fn skips_range_bins_before_the_first() {
+        let (nr, nd) = (32, 16);
+        let mut map = vec![1.0f32; nr * nd];
+        map[2 * nd + 3] = 1000.0;
+        let mut out = Vec::new();
+        detect(&map, nr, nd, 3, &CfarParams::default(), &mut out);
+        assert!(out.is_empty());
+        detect(&map, nr, nd, 0, &CfarParams::default(), &mut out);
+        assert_eq!(out.len(), 1);
+    }
+
+    #[test]
+    fn doppler_window_wraps_around() {
+        let nd = 32;
+        let mut row = vec![1.0f32; nd];
+        row[nd - 4] = 9.0; // a training cell of d = 0 across the wrap (k = 4)
+        let p = CfarParams { guard_cells: 2, training_cells: 2, threshold_db: 0.0 };
+        // Training cells of d = 0: k = 3, 4 on both sides → (1 + 9 + 1 + 1) / 4.
+        assert!((doppler_noise(&row, 0, &p) - 3.0).abs() < 1e-6);
+    }
+}

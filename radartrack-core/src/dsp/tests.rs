@@ -1,0 +1,289 @@
+use std::f64::consts::TAU;
+
+use num_complex::Complex;
+use radar_hal::RadarConfig;
+
+use super::{
+    testutil::{Reflector, Rng, synth_frame},
+    *,
+};
+
+/// Seed of every synthetic frame in this file.
+const SEED: u64 = 0xD5B_2026;
+/// Relative tolerance of an f32 FFT against the f64 direct DFT.
+const FFT_REL_TOL: f64 = 1e-4;
+
+/// Direct DFT X[k] = Σ x[n]·e^(−j2πkn/N), in f64.
+fn naive_dft(x: &[Complex<f64>]) -> Vec<Complex<f64>> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            x.iter()
+                .enumerate()
+                .map(|(i, v)| v * Complex::from_polar(1.0, -TAU * (k * i) as f64 / n as f64))
+                .sum()
+        })
+        .collect()
+}
+
+fn hann(n: usize) -> Vec<f64> {
+    (0..n).map(|i| 0.5 - 0.5 * (TAU * i as f64 / n as f64).cos()).collect()
+}
+
+fn random_frame(config: &RadarConfig) -> AdcFrame {
+    let mut frame = AdcFrame::new(config.layout());
+    let mut rng = Rng(SEED);
+    for s in frame.samples_mut() {
+        *s = Complex::new(
+            (rng.next_u64() % 2001) as i16 - 1000,
+            (rng.next_u64() % 2001) as i16 - 1000,
+        );
+    }
+    frame
+}
+
+fn max_abs_diff(a: &[Complex<f32>], b: &[Complex<f64>]) -> (f64, f64) {
+    let diff = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (Complex::new(f64::from(x.re), f64::from(x.im)) - y).norm())
+        .fold(0.0, f64::max);
+    let scale = b.iter().map(|y| y.norm()).fold(0.0, f64::max);
+    (diff, scale)
+}
+
+fn run(config: &RadarConfig, frame: &AdcFrame) -> (DspPlan, DspOutput) {
+    let mut plan = DspPlan::new(config).unwrap();
+    let mut out = DspOutput::new(&plan);
+    plan.process(frame, &mut out);
+    (plan, out)
+}
+
+#[test]
+fn range_fft_matches_direct_dft_of_windowed_chirp() {
+    let config = RadarConfig::radartrack();
+    let frame = random_frame(&config);
+    let (_, out) = run(&config, &frame);
+    let n = config.samples_per_chirp;
+    let w = hann(n);
+    let norm: f64 = w.iter().sum();
+    for (l, s, r) in [(0, 0, 0), (57, 2, 3), (181, 1, 2)] {
+        let x: Vec<Complex<f64>> = frame
+            .chirp(l, s, r)
+            .iter()
+            .zip(&w)
+            .map(|(v, wn)| Complex::new(f64::from(v.re), f64::from(v.im)) * (wn / norm))
+            .collect();
+        let (diff, scale) = max_abs_diff(out.range_cube().spectrum(l, s, r), &naive_dft(&x));
+        assert!(diff <= FFT_REL_TOL * scale, "chirp ({l},{s},{r}): {diff} vs {scale}");
+    }
+}
+
+#[test]
+fn doppler_fft_matches_direct_dft_over_loops_fftshifted() {
+    let config = RadarConfig::radartrack();
+    let frame = random_frame(&config);
+    let (plan, out) = run(&config, &frame);
+    let m = plan.doppler_bins();
+    let w = hann(m);
+    let norm: f64 = w.iter().sum();
+    let cube = out.range_cube();
+    for (rb, s, r) in [(0, 0, 0), (13, 1, 3), (255, 2, 1)] {
+        let x: Vec<Complex<f64>> = (0..m)
+            .map(|l| {
+                let v = cube.bin(l, s, r, rb);
+                Complex::new(f64::from(v.re), f64::from(v.im)) * (w[l] / norm)
+            })
+            .collect();
+        let dft = naive_dft(&x);
+        // Shifted index j holds the signed bin j − m/2.
+        let shifted: Vec<Complex<f64>> = (0..m).map(|j| dft[(j + m - m / 2) % m]).collect();
+        let (diff, scale) = max_abs_diff(out.doppler_cube().spectrum(rb, s, r), &shifted);
+        assert!(diff <= FFT_REL_TOL * scale, "bin ({rb},{s},{r}): {diff} vs {scale}");
+    }
+}
+
+#[test]
+fn power_map_and_range_profile_are_the_documented_sums() {
+    let config = RadarConfig::radartrack();
+    let frame = random_frame(&config);
+    let (plan, out) = run(&config, &frame);
+    let (m, l) = (plan.doppler_bins(), config.layout());
+    for (rb, j) in [(3, 0), (100, 91), (255, 181)] {
+        let expect: f64 = (0..l.slots)
+            .flat_map(|s| (0..l.rx).map(move |r| (s, r)))
+            .map(|(s, r)| f64::from(out.doppler_cube().spectrum(rb, s, r)[j].norm_sqr()))
+            .sum();
+        let got = f64::from(out.power_map()[rb * m + j]);
+        assert!((got - expect).abs() <= 1e-4 * expect, "({rb},{j}): {got} vs {expect}");
+    }
+    let rb = 42;
+    let mut mean = 0.0;
+    for lp in 0..l.loops {
+        for s in 0..l.slots {
+            for r in 0..l.rx {
+                mean += f64::from(out.range_cube().bin(lp, s, r, rb).norm_sqr());
+            }
+        }
+    }
+    mean /= (l.loops * l.slots * l.rx) as f64;
+    let got = f64::from(out.range_profile()[rb]);
+    assert!((got - mean).abs() <= 1e-4 * mean, "{got} vs {mean}");
+}
+
+#[test]
+fn tone_on_a_bin_reads_its_amplitude() {
+    // A static reflector exactly on range bin 40 and at zero Doppler: |X| = A in the range cube, the
+    // Doppler cube, A² in the range profile and 12·A² in the power map.
+    let config = RadarConfig::radartrack();
+    let range_m = 40.0 * config.range_resolution_m();
+    let refl = Reflector { range_m, azimuth_rad: 0.0, radial_velocity_mps: 0.0, amplitude: 1000.0 };
+    let frame = synth_frame(&config, &[refl], 0.0, SEED);
+    let (plan, out) = run(&config, &frame);
+    let a = f64::from(out.range_cube().bin(5, 0, 0, 40).norm());
+    assert!((a - 1000.0).abs() < 2.0, "{a}");
+    let m = plan.doppler_bins();
+    let d = f64::from(out.doppler_cube().spectrum(40, 1, 2)[m / 2].norm());
+    assert!((d - 1000.0).abs() < 2.0, "{d}");
+    assert!((f64::from(out.range_profile()[40]) / 1e6 - 1.0).abs() < 0.005);
+    assert!((f64::from(out.power_map()[40 * m + m / 2]) / 12e6 - 1.0).abs() < 0.005);
+}
+
+fn assert_detected(
+    config: &RadarConfig,
+    plan: &DspPlan,
+    points: &[Point],
+    refl: &Reflector,
+) -> Point {
+    let p = points
+        .iter()
+        .min_by(|a, b| {
+            (a.range_m - refl.range_m).abs().total_cmp(&(b.range_m - refl.range_m).abs())
+        })
+        .copied()
+        .unwrap_or_else(|| panic!("no points for {refl:?}"));
+    let range_err_bins = (p.range_m - refl.range_m).abs() / config.range_resolution_m();
+    // The reflector moves during the frame; compare with its mid-frame range.
+    let mid_range = refl.range_m + refl.radial_velocity_mps * config.active_frame_time_s() / 2.0;
+    let mid_err_bins = (p.range_m - mid_range).abs() / config.range_resolution_m();
+    assert!(
+        range_err_bins.min(mid_err_bins) < 1.0,
+        "range {} vs {} ({refl:?})",
+        p.range_m,
+        refl.range_m
+    );
+    let az_err_deg = (p.azimuth_rad - refl.azimuth_rad).abs().to_degrees();
+    assert!(
+        az_err_deg < 3.0,
+        "azimuth {}° vs {}°",
+        p.azimuth_rad.to_degrees(),
+        refl.azimuth_rad.to_degrees()
+    );
+    let v_err_bins =
+        (p.radial_velocity_mps - refl.radial_velocity_mps).abs() / plan.velocity_bin_mps();
+    assert!(v_err_bins < 1.0, "velocity {} vs {}", p.radial_velocity_mps, refl.radial_velocity_mps);
+    p
+}
+
+#[test]
+fn detects_synthetic_reflectors_within_a_bin_and_a_few_degrees() {
+    let config = RadarConfig::radartrack();
+    let reflectors = [
+        Reflector {
+            range_m: 1.7,
+            azimuth_rad: (-35f64).to_radians(),
+            radial_velocity_mps: -0.61,
+            amplitude: 300.0,
+        },
+        Reflector { range_m: 3.33, azimuth_rad: 0.05, radial_velocity_mps: 0.9, amplitude: 200.0 },
+        Reflector {
+            range_m: 6.1,
+            azimuth_rad: 40f64.to_radians(),
+            radial_velocity_mps: -1.95,
+            amplitude: 200.0,
+        },
+        Reflector {
+            range_m: 8.4,
+            azimuth_rad: (-10f64).to_radians(),
+            radial_velocity_mps: 0.0,
+            amplitude: 150.0,
+        },
+    ];
+    let frame = synth_frame(&config, &reflectors, 20.0, SEED);
+    let (plan, out) = run(&config, &frame);
+    assert!(out.points().len() >= reflectors.len(), "{} points", out.points().len());
+    for refl in &reflectors {
+        let p = assert_detected(&config, &plan, out.points(), refl);
+        assert!(p.snr_db > 20.0, "{p:?}");
+    }
+}
+
+#[test]
+fn sub_bin_doppler_interpolation_resolves_a_fraction_of_a_bin() {
+    let config = RadarConfig::radartrack();
+    let bin = DspPlan::new(&config).unwrap().velocity_bin_mps();
+    for frac in [0.0, 0.13, 0.29, 0.5, 0.71] {
+        let v = (-7.0 - frac) * bin;
+        let refl =
+            Reflector { range_m: 2.5, azimuth_rad: 0.2, radial_velocity_mps: v, amplitude: 400.0 };
+        let frame = synth_frame(&config, &[refl], 10.0, SEED);
+        let (_, out) = run(&config, &frame);
+        let p = out.points()[0];
+        // Within 5 % of a bin (2.4 mm/s), where the bin-quantised estimate errs by up to half a bin.
+        assert!(
+            (p.radial_velocity_mps - v).abs() < 0.05 * bin,
+            "{} vs {v} (bin {bin})",
+            p.radial_velocity_mps
+        );
+    }
+}
+
+#[test]
+fn tdm_phase_compensation_keeps_fast_reflector_angles() {
+    // At 3 m/s the Doppler phase advance between slot 0 and slot 1 is about 0.7 rad: uncompensated,
+    // it would tilt the 8-element array and bias the angle by several degrees.
+    let config = RadarConfig::radartrack();
+    for (v, deg) in [(3.0, 25.0), (-3.2, -40.0), (2.5, 0.0)] {
+        let refl = Reflector {
+            range_m: 4.0,
+            azimuth_rad: f64::to_radians(deg),
+            radial_velocity_mps: v,
+            amplitude: 300.0,
+        };
+        let frame = synth_frame(&config, &[refl], 10.0, SEED);
+        let (_, out) = run(&config, &frame);
+        let az = out.points()[0].azimuth_rad.to_degrees();
+        assert!((az - deg).abs() < 1.0, "{v} m/s at {deg}°: estimated {az}°");
+    }
+}
+
+#[test]
+fn noise_alone_gives_few_false_alarms() {
+    let config = RadarConfig::radartrack();
+    let frame = synth_frame(&config, &[], 30.0, SEED);
+    let (plan, out) = run(&config, &frame);
+    let cells = plan.range_bins() * plan.doppler_bins();
+    assert!(out.points().len() < 5, "{} false alarms in {cells} cells", out.points().len());
+}
+
+#[test]
+fn rejects_invalid_configurations_and_params() {
+    let mut config = RadarConfig::radartrack();
+    config.sample_rate_hz = 0.0;
+    assert!(matches!(DspPlan::new(&config), Err(DspError::InvalidConfig(_))));
+    let mut config = RadarConfig::radartrack();
+    config.loops_per_frame = 2;
+    assert!(matches!(DspPlan::new(&config), Err(DspError::TooFewLoops { loops: 2 })));
+    let params = DspParams { max_points: 0, ..DspParams::default() };
+    let err = DspPlan::with_params(&RadarConfig::radartrack(), params).unwrap_err();
+    assert!(err.to_string().contains("max_points"), "{err}");
+}
+
+#[test]
+fn reports_physical_bin_sizes_from_the_configuration() {
+    let config = RadarConfig::radartrack();
+    let plan = DspPlan::new(&config).unwrap();
+    assert!((plan.range_bin_m() - config.range_resolution_m()).abs() < 1e-12);
+    assert!((plan.velocity_bin_mps() - config.velocity_resolution_mps()).abs() < 1e-12);
+    assert_eq!((plan.range_bins(), plan.doppler_bins()), (256, 182));
+}

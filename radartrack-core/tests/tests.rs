@@ -1,0 +1,3 @@
+//! Integration tests of `radartrack-core`: one binary, a module per area.
+
+mod alloc;
