@@ -1,1 +1,7 @@
 #![doc = include_str!("../README.md")]
+
+pub mod phase;
+
+pub use crate::phase::{
+    PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector,
+};

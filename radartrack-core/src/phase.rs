@@ -1,0 +1,602 @@
+//! Phase-based ego-speed (RadarTrack): the platform's speed from the phase of static reflectors across
+//! the chirps of one frame, which resolves speeds far below one Doppler bin.
+//!
+//! # Method
+//!
+//! Per frame ([`PhaseEstimator::estimate`]):
+//!
+//! 1. **Reflectors** (the paper's Algorithm 1). Static reflectors come from the caller (the Doppler
+//!    stage's inliers) as range, azimuth and elevation at the frame start. They are followed across
+//!    frames ([`PhaseOptions::track_max_misses`]): between frames each is moved by the platform's own
+//!    displacement, so one that migrates through range bins (about one bin per frame at 1 m/s) is still
+//!    found, and one the Doppler stage misses for a frame still counts. Each reflector's bin is the
+//!    strongest local maximum of the frame's range profile within
+//!    [`PhaseOptions::peak_search_bins`] of its range that lies above the
+//!    [`PhaseOptions::peak_percentile`] of the profile; a bin claimed by several reflectors goes to the
+//!    one whose range is closest to it, and the [`PhaseOptions::max_bins`] strongest bins are used.
+//! 2. **Phase.** At each bin and virtual antenna, the complex range spectrum on the loops of that TX
+//!    (Hann window, unnormalised FFT: see [Range spectrum](#range-spectrum)), unwrapped symmetrically (π threshold).
+//! 3. **Speed per (bin, antenna)** by [`PhaseMethod`]: a least-squares phase slope fed to the kinematic
+//!    relation, or the paper's per-chirp-pair quartic. Both pick the physically consistent root
+//!    (the root of the unsquared relation `ṙ·r(t) = v·(v·t − K)`, not the smallest-magnitude root,
+//!    which is a biased spurious one) and account for each virtual antenna's phase centre and each TX's slot time.
+//! 4. **Aggregate** (Algorithm 2): binned mode over all (bin, antenna) speeds, then the median of the
+//!    speeds in and next to the modal bin; uncertainty `1.4826·MAD/√reflectors`.
+//! 5. **Stationary**: when the aggregate is within [`PhaseOptions::stationary_sigmas`] uncertainties of
+//!    zero, the platform is reported stationary with speed exactly 0.
+//!
+//! # Range spectrum
+//!
+//! Each chirp's `i16` samples are multiplied by a symmetric Hann window `½ − ½·cos(2πn/(N−1))` and
+//! transformed by an unnormalised forward FFT (rustfft; units ADC counts, coherent gain `(N−1)/2`). Bin
+//! `k` is range `k·Δr` (complex baseband, `Δr = RadarConfig::range_resolution_m`). A full FFT per chirp
+//! is cheaper than a direct DFT at ten to twenty bins. The symmetric window keeps the phase of a
+//! reflector anywhere in its main lobe at `φ₀ + 4π·r/λ` with λ at the centre of the sampled band, so
+//! range migration within the frame does not bend the phase.
+//!
+//! # Sign and units
+//!
+//! With the TI complex-baseband convention (which the simulator follows) a receding reflector's
+//! range-bin phase **increases** with time: `φ = φ₀ + 4π·r/λ` ([`PHASE_SIGN`]). A static reflector ahead
+//! of a platform moving forward therefore shows a decreasing phase. Speeds are m/s, signed along the
+//! given heading α (positive: moving along α); angles are radians from boresight, positive to the right
+//! (x right, y forward, z up). Timing (loop period `T_loop = slots × (idle + ramp end)`, slot offsets)
+//! and the wavelength (centre of the sampled band) come from the [`RadarConfig`], never from constants.
+//!
+//! # Which method is the default
+//!
+//! [`PhaseMethod::Slope`]. A least-squares fit over all loops is the minimum-variance estimate of the
+//! phase rate under white phase noise; the quartic route takes the median of 181 noisy one-loop phase
+//! advances and then a ±10 % trim around it, which at low speed (a few mm/s, where one-loop advances are
+//! dominated by noise) keeps few values and is much noisier, and costs 181 root solves per series
+//! instead of one. The measured comparison is in the crate's `BENCHMARKS.md` section on the phase
+//! estimator and in the `slope_beats_quartic_at_sub_doppler_speed` test.
+
+mod aggregate;
+mod kinematics;
+mod series;
+mod spectrum;
+mod tracking;
+
+use std::f64::consts::PI;
+
+use num_complex::Complex;
+use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig};
+
+use self::{
+    aggregate::{Sample, aggregate},
+    series::{SeriesGeometry, slope, unwrap},
+    spectrum::RangeSpectrum,
+    tracking::{Tracker, norm},
+};
+
+/// Sign of the range-bin phase rate of a receding reflector: `+1`, the TI convention
+/// `φ = φ₀ + 4π·r/λ` (a receding reflector's phase increases). The one place the convention lives.
+pub const PHASE_SIGN: f64 = 1.0;
+
+/// A static reflector at the frame start, relative to the radar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticReflector {
+    /// Range from the radar origin, m.
+    pub range_m: f64,
+    /// Azimuth from boresight, rad, positive to the right (`atan2(x, y)`).
+    pub azimuth_rad: f64,
+    /// Elevation above the horizontal plane, rad (0 when unknown).
+    pub elevation_rad: f64,
+}
+
+impl StaticReflector {
+    /// A reflector in the horizontal plane.
+    pub fn new(range_m: f64, azimuth_rad: f64) -> Self {
+        Self { range_m, azimuth_rad, elevation_rad: 0.0 }
+    }
+
+    /// The reflector at position `position_m` (x right, y forward, z up) relative to the radar.
+    pub fn from_position(position_m: [f64; 3]) -> Self {
+        let [x, y, z] = position_m;
+        let range_m = norm(position_m);
+        Self {
+            range_m,
+            azimuth_rad: x.atan2(y),
+            elevation_rad: (z / range_m.max(f64::MIN_POSITIVE)).asin(),
+        }
+    }
+
+    /// Position relative to the radar, m (x right, y forward, z up).
+    pub fn position_m(&self) -> [f64; 3] {
+        let (sa, ca) = self.azimuth_rad.sin_cos();
+        let (se, ce) = self.elevation_rad.sin_cos();
+        [self.range_m * ce * sa, self.range_m * ce * ca, self.range_m * se]
+    }
+}
+
+/// How the speed of one (bin, antenna) series is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum PhaseMethod {
+    /// Least-squares slope of the unwrapped phase over all loops, fed to the kinematic relation at the
+    /// middle of the chirp train (the default; see the module docs for why).
+    #[default]
+    Slope,
+    /// The paper's route: one quartic per chirp pair, consistent root, median → ±10 % trim → mean.
+    Quartic,
+}
+
+/// Tuning of the [`PhaseEstimator`]. Every default is a physical or statistical choice, documented on
+/// its field; none is fitted to the simulator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseOptions {
+    /// Per-series method.
+    pub method: PhaseMethod,
+    /// Reflectors nearer than this are ignored, m (TX→RX leakage and the near-field sit there; the
+    /// authors zero the first 10 bins ≈ 0.43 m). Default 0.4 m.
+    pub min_range_m: f64,
+    /// How far from a reflector's range its peak may be, bins. Default 2 (a peak migrates about one bin
+    /// per frame at 1 m/s; the reflector ranges from a point cloud are good to about a bin).
+    pub peak_search_bins: usize,
+    /// A peak must exceed this quantile (0–1) of the frame's range profile. Default 0.75.
+    pub peak_percentile: f64,
+    /// At most this many bins (the strongest) are processed per frame. Default 24.
+    pub max_bins: usize,
+    /// Reflectors more than this off the heading are ignored, rad: the speed scales with
+    /// `1/cos(θ − α)`, so an azimuth error δθ costs `tan(θ − α)·δθ` relative error. Default 60°.
+    pub max_off_heading_rad: f64,
+    /// Absolute floor of the modal-bin width, m/s. Default 2 mm/s.
+    pub mode_width_abs_mps: f64,
+    /// Modal-bin width relative to the median speed. Default 1 %.
+    pub mode_width_rel: f64,
+    /// Trim half-width of the quartic method around the per-series median (relative). Default 0.1, the
+    /// authors' ±10 %.
+    pub quartic_trim: f64,
+    /// Series whose unwrapped phase scatters more than this around its linear fit are dropped, rad RMS.
+    /// Default 0.5 rad (an SNR of about 3 dB per chirp, where unwrapping starts to slip).
+    pub max_phase_rms_rad: f64,
+    /// The platform counts as stationary when `|speed| ≤ stationary_sigmas × σ`. Default 3.
+    pub stationary_sigmas: f64,
+    /// Most reflectors followed at once. Default 128.
+    pub max_tracks: usize,
+    /// Frames a reflector is followed without being reported again. Default 3.
+    pub track_max_misses: u32,
+    /// Gate for matching a reported reflector to a followed one, in range bins. Default 3.
+    pub track_gate_bins: f64,
+    /// Gate for matching a reported reflector to a followed one in azimuth, rad. Default 0.15 (≈ 9°).
+    pub track_gate_azimuth_rad: f64,
+}
+
+impl Default for PhaseOptions {
+    fn default() -> Self {
+        Self {
+            method: PhaseMethod::default(),
+            min_range_m: 0.4,
+            peak_search_bins: 2,
+            peak_percentile: 0.75,
+            max_bins: 24,
+            max_off_heading_rad: 60f64.to_radians(),
+            mode_width_abs_mps: 0.002,
+            mode_width_rel: 0.01,
+            quartic_trim: 0.1,
+            max_phase_rms_rad: 0.5,
+            stationary_sigmas: 3.0,
+            max_tracks: 128,
+            track_max_misses: 3,
+            track_gate_bins: 3.0,
+            track_gate_azimuth_rad: 0.15,
+        }
+    }
+}
+
+/// One frame's phase-based speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseSpeed {
+    /// Speed along the given heading, m/s (negative: moving against it). Exactly 0 when `stationary`.
+    pub speed_mps: f64,
+    /// One-sigma uncertainty of `speed_mps`, m/s (`1.4826·MAD/√reflectors_used` of the modal samples).
+    pub sigma_mps: f64,
+    /// Distinct reflectors among the samples that formed the estimate.
+    pub reflectors_used: usize,
+    /// Distinct virtual antennas among them.
+    pub antennas_used: usize,
+    /// (bin, antenna) series that formed the estimate.
+    pub series_used: usize,
+    /// The speed was indistinguishable from zero; `speed_mps` is then 0.
+    pub stationary: bool,
+    /// The per-series method used.
+    pub method: PhaseMethod,
+}
+
+/// Why a frame has no phase speed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PhaseNoEstimate {
+    /// The frame does not have the configuration's shape.
+    #[error("frame layout {found:?} does not match the configured layout {expected:?}")]
+    LayoutMismatch {
+        /// The configuration's layout.
+        expected: FrameLayout,
+        /// The frame's.
+        found: FrameLayout,
+    },
+    /// Part of the frame was zero-filled; its phases would be wrong.
+    #[error("frame incomplete: {zero_filled_bytes} bytes were zero-filled")]
+    FrameIncomplete {
+        /// Bytes that did not arrive.
+        zero_filled_bytes: usize,
+    },
+    /// The heading is not a finite angle.
+    #[error("heading must be a finite angle in radians, got {heading_rad}")]
+    InvalidHeading {
+        /// What was given.
+        heading_rad: f64,
+    },
+    /// A reflector is not a finite, positive-range position.
+    #[error(
+        "static reflector {index} must have a finite positive range and finite angles, got {reflector:?}"
+    )]
+    InvalidReflector {
+        /// Its index in the input.
+        index: usize,
+        /// What was given.
+        reflector: StaticReflector,
+    },
+    /// No static reflector is given or followed.
+    #[error("no static reflector to measure the phase of")]
+    NoStaticReflector,
+    /// Reflectors exist but none has a usable range peak or phase series.
+    #[error("none of the {reflectors} static reflectors has a usable range peak and phase series")]
+    NoUsableReflector {
+        /// Reflectors considered.
+        reflectors: usize,
+    },
+    /// The phase advances by about π per loop: the radial speed is at or beyond `±λ/(4·T_loop)`.
+    #[error("radial speed at or beyond the unambiguous limit ±{limit_mps:.3} m/s")]
+    BeyondUnambiguous {
+        /// `λ/(4·T_loop)`, m/s.
+        limit_mps: f64,
+    },
+}
+
+/// One candidate bin: the reflector and the peak it was given.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    position_m: [f64; 3],
+    bin: usize,
+    power: f64,
+    /// |peak bin − reflector range in bins|.
+    offset_bins: f64,
+}
+
+/// The phase-based ego-speed estimator for one radar configuration. Holds every buffer it needs and the
+/// reflectors it follows across frames; [`estimate`](Self::estimate) does not allocate.
+#[derive(Debug)]
+pub struct PhaseEstimator {
+    options: PhaseOptions,
+    layout: FrameLayout,
+    range_resolution_m: f64,
+    max_radial_mps: f64,
+    frame_period_s: f64,
+    profile_loops: [usize; 3],
+    /// Per virtual antenna (slot-major): phase centre, m, and TX slot start within a loop, s.
+    antenna_centres_m: Vec<[f64; 3]>,
+    slot_offsets_s: Vec<f64>,
+    geometry_base: SeriesGeometry,
+    spectrum: RangeSpectrum,
+    tracker: Tracker,
+    candidates: Vec<Candidate>,
+    bins: Vec<usize>,
+    sorted_profile: Vec<f64>,
+    series: Vec<Complex<f32>>,
+    phase: Vec<f64>,
+    diffs: Vec<f64>,
+    roots: Vec<f64>,
+    samples: Vec<Sample>,
+    scratch: Vec<f64>,
+    seen: Vec<bool>,
+    antennas_seen: Vec<bool>,
+    last_frame: Option<(u64, [f64; 3])>,
+}
+
+impl PhaseEstimator {
+    /// An estimator for frames of `config`, with default options.
+    pub fn new(config: &RadarConfig) -> Self {
+        Self::with_options(config, PhaseOptions::default())
+    }
+
+    /// An estimator for frames of `config` with `options`.
+    pub fn with_options(config: &RadarConfig, options: PhaseOptions) -> Self {
+        let layout = config.layout();
+        let antennas = layout.slots * layout.rx;
+        let loops = layout.loops;
+        let max_bins = options.max_bins.max(1);
+        let antenna_centres_m = antenna_phase_centres_m(config);
+        let slot_offsets_s =
+            (0..antennas).map(|a| (a / layout.rx) as f64 * config.chirp_period_s()).collect();
+        let geometry_base = SeriesGeometry {
+            k_m: 0.0,
+            r0_m: 0.0,
+            slot_offset_s: 0.0,
+            loop_period_s: config.loop_period_s(),
+            mps_per_rad_per_s: PHASE_SIGN * config.wavelength_m() / (4.0 * PI),
+        };
+        Self {
+            layout,
+            range_resolution_m: config.range_resolution_m(),
+            max_radial_mps: config.max_radial_velocity_mps(),
+            frame_period_s: config.frame_period_s,
+            profile_loops: [0, loops / 2, loops.saturating_sub(1)],
+            antenna_centres_m,
+            slot_offsets_s,
+            geometry_base,
+            spectrum: RangeSpectrum::new(layout),
+            tracker: Tracker::new(options.max_tracks, options.track_max_misses),
+            candidates: Vec::with_capacity(options.max_tracks),
+            bins: Vec::with_capacity(max_bins),
+            sorted_profile: vec![0.0; layout.samples],
+            series: vec![Complex::new(0.0, 0.0); max_bins * antennas * loops],
+            phase: vec![0.0; loops],
+            diffs: vec![0.0; loops],
+            roots: vec![0.0; loops],
+            samples: Vec::with_capacity(max_bins * antennas),
+            scratch: vec![0.0; max_bins * antennas],
+            seen: vec![false; max_bins],
+            antennas_seen: vec![false; antennas],
+            last_frame: None,
+            options,
+        }
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &PhaseOptions {
+        &self.options
+    }
+
+    /// Forgets the followed reflectors and the last speed (for a new stream).
+    pub fn reset(&mut self) {
+        self.tracker.clear();
+        self.last_frame = None;
+    }
+
+    /// The phase speed of one frame.
+    ///
+    /// `reflectors` are this frame's static reflectors at the frame start (may be empty when reflectors
+    /// followed from earlier frames should carry on); `heading_rad` is the platform's heading α.
+    ///
+    /// # Errors
+    ///
+    /// A [`PhaseNoEstimate`] saying why there is no estimate: wrong frame shape, incomplete frame, bad
+    /// heading or reflector, no static reflector, no usable one, or a speed at the unambiguous limit.
+    pub fn estimate(
+        &mut self,
+        frame: &AdcFrame,
+        meta: &FrameMeta,
+        reflectors: &[StaticReflector],
+        heading_rad: f64,
+    ) -> Result<PhaseSpeed, PhaseNoEstimate> {
+        if frame.layout() != self.layout {
+            return Err(PhaseNoEstimate::LayoutMismatch {
+                expected: self.layout,
+                found: frame.layout(),
+            });
+        }
+        if !meta.is_complete() {
+            return Err(PhaseNoEstimate::FrameIncomplete {
+                zero_filled_bytes: meta.zero_filled_bytes(),
+            });
+        }
+        if !heading_rad.is_finite() {
+            return Err(PhaseNoEstimate::InvalidHeading { heading_rad });
+        }
+        if let Some((index, reflector)) = reflectors.iter().enumerate().find(|(_, r)| {
+            !(r.range_m.is_finite()
+                && r.range_m > 0.0
+                && r.azimuth_rad.is_finite()
+                && r.elevation_rad.is_finite())
+        }) {
+            return Err(PhaseNoEstimate::InvalidReflector { index, reflector: *reflector });
+        }
+        self.follow(meta.index, reflectors);
+        if self.tracker.tracks().is_empty() {
+            self.last_frame = Some((meta.index, [0.0; 3]));
+            return Err(PhaseNoEstimate::NoStaticReflector);
+        }
+        let result = self.measure(frame, heading_rad);
+        let (sh, ch) = heading_rad.sin_cos();
+        let velocity = match &result {
+            Ok(speed) => [speed.speed_mps * sh, speed.speed_mps * ch, 0.0],
+            // Without a new speed keep moving the tracks with the last one.
+            Err(_) => self.last_frame.map_or([0.0; 3], |(_, v)| v),
+        };
+        self.last_frame = Some((meta.index, velocity));
+        result
+    }
+
+    /// Moves the followed reflectors to this frame and merges the reported ones.
+    fn follow(&mut self, frame_index: u64, reflectors: &[StaticReflector]) {
+        match self.last_frame {
+            Some((last, velocity)) if frame_index > last => {
+                let dt = (frame_index - last) as f64 * self.frame_period_s;
+                self.tracker.advance([velocity[0] * dt, velocity[1] * dt, velocity[2] * dt]);
+            }
+            Some(_) => self.tracker.clear(),
+            None => {}
+        }
+        let max_range = (self.layout.samples - 1 - self.options.peak_search_bins) as f64
+            * self.range_resolution_m;
+        self.tracker.merge(
+            reflectors,
+            self.options.track_gate_bins * self.range_resolution_m,
+            self.options.track_gate_azimuth_rad,
+            self.options.min_range_m,
+            max_range,
+        );
+    }
+
+    fn measure(
+        &mut self,
+        frame: &AdcFrame,
+        heading_rad: f64,
+    ) -> Result<PhaseSpeed, PhaseNoEstimate> {
+        let (sh, ch) = heading_rad.sin_cos();
+        let heading = [sh, ch, 0.0];
+        self.select_bins(frame, heading);
+        if self.bins.is_empty() {
+            return Err(PhaseNoEstimate::NoUsableReflector {
+                reflectors: self.tracker.tracks().len(),
+            });
+        }
+        self.spectrum.extract(frame, &self.bins, &mut self.series);
+        let near_limit = self.series_speeds(heading);
+        if near_limit > self.samples.len() {
+            return Err(PhaseNoEstimate::BeyondUnambiguous { limit_mps: self.max_radial_mps });
+        }
+        let agg = aggregate(
+            &mut self.samples,
+            self.options.mode_width_abs_mps,
+            self.options.mode_width_rel,
+            &mut self.scratch,
+            &mut self.seen,
+            &mut self.antennas_seen,
+        )
+        .ok_or(PhaseNoEstimate::NoUsableReflector { reflectors: self.bins.len() })?;
+        let stationary = agg.speed_mps.abs() <= self.options.stationary_sigmas * agg.sigma_mps;
+        Ok(PhaseSpeed {
+            speed_mps: if stationary { 0.0 } else { agg.speed_mps },
+            sigma_mps: agg.sigma_mps,
+            reflectors_used: agg.reflectors,
+            antennas_used: agg.antennas,
+            series_used: agg.samples,
+            stationary,
+            method: self.options.method,
+        })
+    }
+
+    /// Picks the bins of this frame's followed reflectors from the range profile (Algorithm 1).
+    fn select_bins(&mut self, frame: &AdcFrame, heading: [f64; 3]) {
+        let n = self.layout.samples;
+        let profile = self.spectrum.profile(frame, &self.profile_loops);
+        let min_bin = (self.options.min_range_m / self.range_resolution_m).ceil() as usize;
+        let usable = &profile[min_bin.min(n)..];
+        let sorted = &mut self.sorted_profile[..usable.len()];
+        sorted.copy_from_slice(usable);
+        let threshold = if sorted.is_empty() {
+            f64::INFINITY
+        } else {
+            let q = ((sorted.len() - 1) as f64 * self.options.peak_percentile.clamp(0.0, 1.0))
+                .round() as usize;
+            *sorted.select_nth_unstable_by(q, f64::total_cmp).1
+        };
+        let min_cos = self.options.max_off_heading_rad.cos();
+        let search = self.options.peak_search_bins;
+        self.candidates.clear();
+        for track in self.tracker.tracks() {
+            let p = track.position_m;
+            let r = norm(p);
+            let cos_off = (p[0] * heading[0] + p[1] * heading[1] + p[2] * heading[2]) / r;
+            if cos_off.abs() < min_cos {
+                continue;
+            }
+            let centre = r / self.range_resolution_m;
+            let lo = (centre.round() as usize).saturating_sub(search).max(min_bin.max(1));
+            let hi = ((centre.round() as usize) + search).min(n - 2);
+            let peak = (lo..=hi)
+                .filter(|&k| {
+                    profile[k] >= profile[k - 1]
+                        && profile[k] >= profile[k + 1]
+                        && profile[k] > threshold
+                })
+                .max_by(|&a, &b| profile[a].total_cmp(&profile[b]));
+            if let Some(bin) = peak {
+                self.candidates.push(Candidate {
+                    position_m: p,
+                    bin,
+                    power: profile[bin],
+                    offset_bins: (bin as f64 - centre).abs(),
+                });
+            }
+        }
+        // One reflector per bin (the one whose range is closest to it), then the strongest bins.
+        self.candidates.sort_unstable_by(|a, b| {
+            a.bin.cmp(&b.bin).then(a.offset_bins.total_cmp(&b.offset_bins))
+        });
+        self.candidates.dedup_by_key(|c| c.bin);
+        self.candidates.sort_unstable_by(|a, b| b.power.total_cmp(&a.power));
+        self.candidates.truncate(self.options.max_bins.max(1));
+        self.bins.clear();
+        self.bins.extend(self.candidates.iter().map(|c| c.bin));
+    }
+
+    /// Fills `samples` with one speed per usable (bin, antenna) series; returns how many series advance
+    /// by about π per loop (at the unambiguous limit).
+    fn series_speeds(&mut self, heading: [f64; 3]) -> usize {
+        let loops = self.layout.loops;
+        let antennas = self.layout.slots * self.layout.rx;
+        let mut near_limit = 0;
+        self.samples.clear();
+        for (bin_idx, candidate) in self.candidates.iter().enumerate() {
+            for antenna_idx in 0..antennas {
+                let start = (bin_idx * antennas + antenna_idx) * loops;
+                let series = &self.series[start..start + loops];
+                unwrap(series, &mut self.phase, &mut self.diffs);
+                let diffs = &mut self.diffs[..loops - 1];
+                // Most one-loop advances beyond ¾π: the radial speed is within 25 % of the limit λ/(4T),
+                // on either side of it; beyond that, aliasing cannot be told from the phase alone.
+                if diffs.iter().filter(|d| d.abs() > 0.75 * PI).count() * 2 > diffs.len() {
+                    near_limit += 1;
+                    continue;
+                }
+                let Some((slope_rad, se)) = slope(&self.phase) else { continue };
+                let sum_x2 = (loops as f64).powi(3) / 12.0;
+                if se * sum_x2.sqrt() > self.options.max_phase_rms_rad {
+                    continue;
+                }
+                let c = self.antenna_centres_m[antenna_idx];
+                let p = candidate.position_m;
+                let rel = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+                let geometry = SeriesGeometry {
+                    k_m: rel[0] * heading[0] + rel[1] * heading[1] + rel[2] * heading[2],
+                    r0_m: norm(rel),
+                    slot_offset_s: self.slot_offsets_s[antenna_idx],
+                    ..self.geometry_base
+                };
+                let speed = match self.options.method {
+                    PhaseMethod::Slope => geometry.speed_from_slope(slope_rad, loops),
+                    PhaseMethod::Quartic => {
+                        geometry.speed_from_pairs(diffs, self.options.quartic_trim, &mut self.roots)
+                    }
+                };
+                if let Some(speed_mps) = speed {
+                    self.samples.push(Sample { speed_mps, reflector_idx: bin_idx, antenna_idx });
+                }
+            }
+        }
+        near_limit
+    }
+
+    /// Buffer addresses and capacities, for the no-allocation test.
+    #[cfg(test)]
+    fn buffer_fingerprint(&self) -> Vec<(usize, usize)> {
+        let mut v = vec![
+            (self.candidates.as_ptr() as usize, self.candidates.capacity()),
+            (self.bins.as_ptr() as usize, self.bins.capacity()),
+            (self.series.as_ptr() as usize, self.series.capacity()),
+            (self.phase.as_ptr() as usize, self.phase.capacity()),
+            (self.diffs.as_ptr() as usize, self.diffs.capacity()),
+            (self.roots.as_ptr() as usize, self.roots.capacity()),
+            (self.samples.as_ptr() as usize, self.samples.capacity()),
+            (self.scratch.as_ptr() as usize, self.scratch.capacity()),
+            self.tracker.buffer_fingerprint(),
+        ];
+        v.extend(self.spectrum.buffer_fingerprint());
+        v
+    }
+}
+
+/// Phase centre of each virtual antenna (slot-major, then RX), m, relative to the radar origin: half
+/// the sum of its TX and RX positions (the two-way path `|p − tx| + |p − rx| ≈ 2·|p − (tx + rx)/2|`).
+///
+/// TODO(phase): take the positions from `radar_hal::antenna` once it lands on main; until then every
+/// centre is the origin, which biases the speed by about `x·tan(θ − α)/r` (≈ 0.1 % on the IWR1843).
+fn antenna_phase_centres_m(config: &RadarConfig) -> Vec<[f64; 3]> {
+    vec![[0.0; 3]; config.tx_of_slot.len() * config.rx_channels.len()]
+}
+
+#[cfg(test)]
+mod tests;

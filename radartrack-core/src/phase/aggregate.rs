@@ -1,0 +1,153 @@
+//! Robust aggregation of per-(reflector, antenna) speeds into one frame speed (the paper's
+//! Algorithm 2, with an explicit bin width).
+
+use super::series::median;
+
+/// One speed estimate from one (reflector, virtual antenna) series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Sample {
+    /// Signed speed along the heading, m/s.
+    pub(crate) speed_mps: f64,
+    /// Index of the reflector (candidate bin) it came from.
+    pub(crate) reflector_idx: usize,
+    /// Index of the virtual antenna it came from.
+    pub(crate) antenna_idx: usize,
+}
+
+/// The aggregate of the samples of one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Aggregate {
+    /// Median of the samples in and next to the modal bin, m/s.
+    pub(crate) speed_mps: f64,
+    /// `1.4826·MAD / √(reflectors)` of those samples, m/s.
+    pub(crate) sigma_mps: f64,
+    /// Distinct reflectors among those samples.
+    pub(crate) reflectors: usize,
+    /// Distinct virtual antennas among those samples.
+    pub(crate) antennas: usize,
+    /// Samples used.
+    pub(crate) samples: usize,
+}
+
+/// Binned mode, then the median of the samples within one bin width of the modal bin.
+///
+/// The bin width is `max(width_abs_mps, width_rel·|median of all samples|)`. The modal bin is the
+/// interval of that width holding the most samples, its edges sliding to the data (a histogram whose
+/// bin edges float, so a cluster split by a fixed edge is not undercounted). The frame speed is the
+/// median of the samples in that interval widened by one bin on each side. The uncertainty counts
+/// reflectors, not samples, because the antennas of one reflector share its geometry errors.
+///
+/// `samples` is reordered; `scratch` holds at least `samples.len()` values, `seen` at least one flag per
+/// reflector index and `antennas_seen` one per antenna index.
+pub(crate) fn aggregate(
+    samples: &mut [Sample],
+    width_abs_mps: f64,
+    width_rel: f64,
+    scratch: &mut [f64],
+    seen: &mut [bool],
+    antennas_seen: &mut [bool],
+) -> Option<Aggregate> {
+    let n = samples.len();
+    if n == 0 {
+        return None;
+    }
+    samples.sort_unstable_by(|a, b| a.speed_mps.total_cmp(&b.speed_mps));
+    for (s, x) in scratch.iter_mut().zip(samples.iter()) {
+        *s = x.speed_mps;
+    }
+    let overall = median(&mut scratch[..n])?;
+    let width = width_abs_mps.max(width_rel * overall.abs());
+    // Densest interval [v_lo, v_lo + width] by two pointers over the sorted speeds.
+    let (mut best_lo, mut best_count, mut hi) = (0, 0, 0);
+    for lo in 0..n {
+        while hi < n && samples[hi].speed_mps - samples[lo].speed_mps <= width {
+            hi += 1;
+        }
+        if hi - lo > best_count {
+            (best_lo, best_count) = (lo, hi - lo);
+        }
+    }
+    let lo_edge = samples[best_lo].speed_mps - width;
+    let hi_edge = samples[best_lo + best_count - 1].speed_mps + width;
+    seen.fill(false);
+    antennas_seen.fill(false);
+    let mut m = 0;
+    let (mut reflectors, mut antennas) = (0, 0);
+    for s in samples.iter().filter(|s| s.speed_mps >= lo_edge && s.speed_mps <= hi_edge) {
+        scratch[m] = s.speed_mps;
+        m += 1;
+        if let Some(flag) = seen.get_mut(s.reflector_idx)
+            && !*flag
+        {
+            *flag = true;
+            reflectors += 1;
+        }
+        if let Some(flag) = antennas_seen.get_mut(s.antenna_idx)
+            && !*flag
+        {
+            *flag = true;
+            antennas += 1;
+        }
+    }
+    let speed = median(&mut scratch[..m])?;
+    for v in &mut scratch[..m] {
+        *v = (*v - speed).abs();
+    }
+    let mad = median(&mut scratch[..m])?;
+    let sigma = 1.4826 * mad / (reflectors.max(1) as f64).sqrt();
+    Some(Aggregate { speed_mps: speed, sigma_mps: sigma, reflectors, antennas, samples: m })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn samples(values: &[(f64, usize)]) -> Vec<Sample> {
+        values
+            .iter()
+            .enumerate()
+            .map(|(i, &(speed_mps, reflector_idx))| Sample {
+                speed_mps,
+                reflector_idx,
+                antenna_idx: i % 3,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn mode_ignores_a_minority_cluster_and_outliers() {
+        // 9 samples near 0.500 from 3 reflectors, 6 near 0.45 from a mixed bin, two wild outliers.
+        let mut s = samples(&[
+            (0.5001, 0),
+            (0.4999, 0),
+            (0.5002, 0),
+            (0.5000, 1),
+            (0.4998, 1),
+            (0.5003, 1),
+            (0.5001, 2),
+            (0.5000, 2),
+            (0.4999, 2),
+            (0.45, 3),
+            (0.451, 3),
+            (0.449, 3),
+            (0.452, 4),
+            (0.448, 4),
+            (0.45, 4),
+            (3.0, 5),
+            (-2.0, 5),
+        ]);
+        let mut scratch = vec![0.0; s.len()];
+        let mut seen = vec![false; 6];
+        let a = aggregate(&mut s, 0.002, 0.01, &mut scratch, &mut seen, &mut [false; 3]).unwrap();
+        assert!((a.speed_mps - 0.5).abs() < 2e-4, "{a:?}");
+        assert_eq!(a.reflectors, 3);
+        assert_eq!(a.samples, 9);
+        assert_eq!(a.antennas, 3);
+        assert!(a.sigma_mps > 0.0 && a.sigma_mps < 1e-3, "{a:?}");
+    }
+
+    #[test]
+    fn empty_input_has_no_aggregate() {
+        assert_eq!(aggregate(&mut [], 0.002, 0.01, &mut [], &mut [], &mut []), None);
+    }
+}

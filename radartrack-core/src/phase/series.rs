@@ -1,0 +1,189 @@
+//! Kernels over one (range bin, virtual antenna) series: the complex spectrum at one bin on the
+//! consecutive loops of one TX.
+
+use num_complex::Complex;
+
+use super::kinematics::consistent_speed;
+
+/// Fills `diffs[l]` with the wrapped phase advance `arg(z[l+1]·conj(z[l]))` in (−π, π] and `phase[l]`
+/// with the unwrapped phase (`phase[0] = arg z[0]`).
+///
+/// Summing wrapped differences is the symmetric unwrap with a π threshold (`numpy.unwrap`): a jump is
+/// taken as a wrap whichever way it goes, unlike the authors' one-sided 1.5π rule.
+///
+/// # Panics
+///
+/// If `phase` is shorter than `series` or `diffs` shorter than `series.len() − 1`.
+pub(crate) fn unwrap(series: &[Complex<f32>], phase: &mut [f64], diffs: &mut [f64]) {
+    let Some(first) = series.first() else { return };
+    let mut acc = f64::from(first.im.atan2(first.re));
+    phase[0] = acc;
+    for (l, pair) in series.windows(2).enumerate() {
+        let (a, b) = (Complex::new(f64::from(pair[0].re), f64::from(pair[0].im)), pair[1]);
+        let b = Complex::new(f64::from(b.re), f64::from(b.im));
+        let z = b * a.conj();
+        let d = z.im.atan2(z.re);
+        diffs[l] = d;
+        acc += d;
+        phase[l + 1] = acc;
+    }
+}
+
+/// Least-squares slope of `phase` against the loop index, rad per loop, and its standard error from the
+/// fit residuals. `None` for fewer than three points.
+pub(crate) fn slope(phase: &[f64]) -> Option<(f64, f64)> {
+    let n = phase.len();
+    if n < 3 {
+        return None;
+    }
+    let centre = (n as f64 - 1.0) / 2.0;
+    let mean = phase.iter().sum::<f64>() / n as f64;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (l, &p) in phase.iter().enumerate() {
+        let x = l as f64 - centre;
+        sxy += x * (p - mean);
+        sxx += x * x;
+    }
+    let b = sxy / sxx;
+    let rss: f64 = phase
+        .iter()
+        .enumerate()
+        .map(|(l, &p)| {
+            let r = p - mean - b * (l as f64 - centre);
+            r * r
+        })
+        .sum();
+    Some((b, (rss / (n as f64 - 2.0) / sxx).sqrt()))
+}
+
+/// The geometry of one (reflector, virtual antenna) pair and the timing of its TX.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SeriesGeometry {
+    /// `p₀·u`: the reflector's frame-start position relative to the antenna's phase centre, projected
+    /// on the heading, m.
+    pub(crate) k_m: f64,
+    /// Frame-start range from the antenna's phase centre, m.
+    pub(crate) r0_m: f64,
+    /// Start of this TX's chirp in each loop, relative to the frame start, s.
+    pub(crate) slot_offset_s: f64,
+    /// Loop period, s.
+    pub(crate) loop_period_s: f64,
+    /// Range rate per unit phase rate, m/s per rad/s: `PHASE_SIGN·λ/(4π)`.
+    pub(crate) mps_per_rad_per_s: f64,
+}
+
+impl SeriesGeometry {
+    /// Speed from the least-squares phase slope (rad per loop): the mean range rate over the frame is
+    /// the range rate at the middle of this TX's chirp train (exactly for a quadratic range history),
+    /// fed to the kinematic relation at that time.
+    pub(crate) fn speed_from_slope(&self, slope_rad_per_loop: f64, loops: usize) -> Option<f64> {
+        let radial = self.mps_per_rad_per_s * slope_rad_per_loop / self.loop_period_s;
+        let t_mid = self.slot_offset_s + 0.5 * (loops as f64 - 1.0) * self.loop_period_s;
+        consistent_speed(self.k_m, self.r0_m, t_mid, radial)
+    }
+
+    /// Speed from every chirp pair's quartic (the paper's route), aggregated as the authors do: the
+    /// median of the per-pair roots, then the mean of the roots within ±`trim` of it. Each pair's range
+    /// rate is the secant over one loop, so it is evaluated at the pair's midpoint
+    /// `t = slot offset + (i + ½)·T_loop` (the note's `(i + 1)·T_loop` is half a loop late).
+    ///
+    /// `roots` is scratch of at least `diffs.len()` values.
+    pub(crate) fn speed_from_pairs(
+        &self,
+        diffs: &[f64],
+        trim: f64,
+        roots: &mut [f64],
+    ) -> Option<f64> {
+        let mut count = 0;
+        for (i, &d) in diffs.iter().enumerate() {
+            let radial = self.mps_per_rad_per_s * d / self.loop_period_s;
+            let t = self.slot_offset_s + (i as f64 + 0.5) * self.loop_period_s;
+            if let Some(v) = consistent_speed(self.k_m, self.r0_m, t, radial) {
+                roots[count] = v;
+                count += 1;
+            }
+        }
+        trimmed_mean_about_median(&mut roots[..count], trim)
+    }
+}
+
+/// The median of `values`, then the mean of the values within `±fraction·|median|` of it (the median
+/// itself always counts). Reorders `values`.
+pub(crate) fn trimmed_mean_about_median(values: &mut [f64], fraction: f64) -> Option<f64> {
+    let median = median(values)?;
+    let half_width = fraction * median.abs();
+    let (sum, n) = values
+        .iter()
+        .filter(|v| (**v - median).abs() <= half_width)
+        .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    Some(if n == 0 { median } else { sum / n as f64 })
+}
+
+/// The median of `values` (mean of the middle two for an even count), reordering them; `None` when
+/// empty.
+pub(crate) fn median(values: &mut [f64]) -> Option<f64> {
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let (_, &mut upper, _) = values.select_nth_unstable_by(n / 2, f64::total_cmp);
+    if n % 2 == 1 {
+        return Some(upper);
+    }
+    let lower = values[..n / 2].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some(0.5 * (lower + upper))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::TAU;
+
+    use super::*;
+
+    #[test]
+    fn unwrap_follows_phase_through_many_turns_both_ways() {
+        for rate in [2.9f64, -2.9, 0.01, 0.0] {
+            let series: Vec<Complex<f32>> = (0..100)
+                .map(|l| {
+                    Complex::from_polar(3.0f32, (0.4 + rate * l as f64).rem_euclid(TAU) as f32)
+                })
+                .collect();
+            let mut phase = vec![0.0; 100];
+            let mut diffs = vec![0.0; 99];
+            unwrap(&series, &mut phase, &mut diffs);
+            let (b, se) = slope(&phase).unwrap();
+            assert!((b - rate).abs() < 1e-5, "rate {rate}: slope {b}");
+            assert!(se < 1e-5);
+            assert!(diffs.iter().all(|d| (d - rate).abs() < 1e-5));
+        }
+    }
+
+    #[test]
+    fn slope_standard_error_matches_noise() {
+        // Deterministic pseudo-noise of standard deviation 0.1 rad around a slope of 0.05 rad/loop.
+        let mut x = 12345u64;
+        let mut noise = || {
+            let mut s = 0.0;
+            for _ in 0..12 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s += (x >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            0.1 * (s - 6.0)
+        };
+        let phase: Vec<f64> = (0..400).map(|l| 0.05 * l as f64 + noise()).collect();
+        let (b, se) = slope(&phase).unwrap();
+        let expected_se = 0.1 / (400f64.powi(3) / 12.0).sqrt();
+        assert!((se / expected_se - 1.0).abs() < 0.2, "{se} vs {expected_se}");
+        assert!((b - 0.05).abs() < 4.0 * expected_se, "{b}");
+    }
+
+    #[test]
+    fn median_and_trim() {
+        let mut v = [5.0, 1.0, 3.0, 2.0, 4.0, 100.0];
+        assert_eq!(median(&mut v), Some(3.5));
+        let mut w = [1.0, 1.05, 0.95, 2.0, -1.0];
+        let m = trimmed_mean_about_median(&mut w, 0.1).unwrap();
+        assert!((m - 1.0).abs() < 1e-12, "{m}");
+        assert_eq!(median(&mut []), None);
+    }
+}

@@ -1,0 +1,170 @@
+//! The complex range spectrum at the few bins the phase estimator needs.
+//!
+//! Why a full FFT rather than a direct DFT at the wanted bins: a direct windowed DFT costs 256 complex
+//! multiply–adds per bin and chirp, so it only wins below about five bins, while the estimator follows
+//! ten to twenty reflectors; a 256-point rustfft (SIMD) per chirp costs about as much as five such bins.
+//!
+//! # Normalisation, window, bin order, units
+//!
+//! Each chirp's 256 `i16` samples are multiplied by a **symmetric** Hann window
+//! `w[n] = ½ − ½·cos(2πn/(N−1))` and transformed by an unnormalised forward FFT
+//! `X[k] = Σ w[n]·x[n]·e^{−j2πkn/N}` (ADC counts; coherent window gain `Σw = (N−1)/2`). With complex
+//! baseband sampling, bin `k` (0 … N−1) is range `k·Δr` (`Δr = RadarConfig::range_resolution_m`).
+//! Because the window is symmetric about `(N−1)/2`, the phase of a reflector at any bin inside its main
+//! lobe is `φ₀ + 4π·r/λ` with λ the wavelength at the centre of the sampled band
+//! (`RadarConfig::wavelength_m`): range migration inside a frame moves the peak but keeps that slope.
+
+use std::sync::Arc;
+
+use num_complex::Complex;
+use radar_hal::{AdcFrame, FrameLayout};
+use rustfft::{Fft, FftPlanner};
+
+/// A planned per-loop range transform with its buffers, allocated once.
+pub(crate) struct RangeSpectrum {
+    layout: FrameLayout,
+    fft: Arc<dyn Fft<f32>>,
+    window: Vec<f32>,
+    /// One loop: every chirp slot × RX, `samples` bins each (virtual antenna `slot·rx + rx_idx`).
+    loop_buf: Vec<Complex<f32>>,
+    scratch: Vec<Complex<f32>>,
+    /// Mean power per bin over the profile loops and all virtual antennas.
+    profile: Vec<f64>,
+}
+
+impl std::fmt::Debug for RangeSpectrum {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RangeSpectrum").field("layout", &self.layout).finish_non_exhaustive()
+    }
+}
+
+impl RangeSpectrum {
+    pub(crate) fn new(layout: FrameLayout) -> Self {
+        let n = layout.samples;
+        let fft = FftPlanner::<f32>::new().plan_fft_forward(n);
+        let denom = (n.max(2) - 1) as f64;
+        let window = (0..n)
+            .map(|i| (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / denom).cos()) as f32)
+            .collect();
+        let scratch = vec![Complex::new(0.0, 0.0); fft.get_inplace_scratch_len()];
+        Self {
+            layout,
+            fft,
+            window,
+            loop_buf: vec![Complex::new(0.0, 0.0); layout.slots * layout.rx * n],
+            scratch,
+            profile: vec![0.0; n],
+        }
+    }
+
+    /// Windows and transforms every chirp of loop `loop_idx` into `loop_buf`.
+    fn transform_loop(&mut self, frame: &AdcFrame, loop_idx: usize) {
+        let n = self.layout.samples;
+        let start = self.layout.offset(loop_idx, 0, 0);
+        let raw = &frame.samples()[start..start + self.loop_buf.len()];
+        for (chirp_out, chirp_in) in self.loop_buf.chunks_exact_mut(n).zip(raw.chunks_exact(n)) {
+            for ((out, &x), &w) in chirp_out.iter_mut().zip(chirp_in).zip(&self.window) {
+                *out = Complex::new(f32::from(x.re) * w, f32::from(x.im) * w);
+            }
+        }
+        self.fft.process_with_scratch(&mut self.loop_buf, &mut self.scratch);
+    }
+
+    /// The mean power per bin over `loops` (all virtual antennas), arbitrary units (counts²).
+    pub(crate) fn profile(&mut self, frame: &AdcFrame, loops: &[usize]) -> &[f64] {
+        let n = self.layout.samples;
+        self.profile.fill(0.0);
+        for &loop_idx in loops {
+            self.transform_loop(frame, loop_idx);
+            for chirp in self.loop_buf.chunks_exact(n) {
+                for (p, z) in self.profile.iter_mut().zip(chirp) {
+                    *p += f64::from(z.norm_sqr());
+                }
+            }
+        }
+        let count = (loops.len() * self.layout.slots * self.layout.rx).max(1) as f64;
+        self.profile.iter_mut().for_each(|p| *p /= count);
+        &self.profile
+    }
+
+    /// The spectrum at `bins` on every loop and virtual antenna, written to `series` in the order
+    /// bin → virtual antenna → loop.
+    ///
+    /// # Panics
+    ///
+    /// If `series` is shorter than `bins.len() × antennas × loops` or a bin is outside the spectrum.
+    pub(crate) fn extract(
+        &mut self,
+        frame: &AdcFrame,
+        bins: &[usize],
+        series: &mut [Complex<f32>],
+    ) {
+        let n = self.layout.samples;
+        let loops = self.layout.loops;
+        let antennas = self.layout.slots * self.layout.rx;
+        assert!(series.len() >= bins.len() * antennas * loops, "series buffer too short");
+        for loop_idx in 0..loops {
+            self.transform_loop(frame, loop_idx);
+            for (bin_idx, &bin) in bins.iter().enumerate() {
+                for antenna_idx in 0..antennas {
+                    series[(bin_idx * antennas + antenna_idx) * loops + loop_idx] =
+                        self.loop_buf[antenna_idx * n + bin];
+                }
+            }
+        }
+    }
+
+    /// Buffer addresses and capacities, for the no-allocation test.
+    #[cfg(test)]
+    pub(crate) fn buffer_fingerprint(&self) -> [(usize, usize); 3] {
+        [
+            (self.loop_buf.as_ptr() as usize, self.loop_buf.capacity()),
+            (self.scratch.as_ptr() as usize, self.scratch.capacity()),
+            (self.profile.as_ptr() as usize, self.profile.capacity()),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The spectrum at a bin equals a naive windowed DFT of the same chirp.
+    #[test]
+    fn extract_matches_naive_dft() {
+        let layout = FrameLayout { loops: 3, slots: 2, rx: 2, samples: 64 };
+        let mut frame = AdcFrame::new(layout);
+        for (i, s) in frame.samples_mut().iter_mut().enumerate() {
+            let phase = 0.37 * i as f64 + 0.001 * (i * i) as f64;
+            *s = Complex::new((1000.0 * phase.cos()) as i16, (1000.0 * phase.sin()) as i16);
+        }
+        let mut spectrum = RangeSpectrum::new(layout);
+        let bins = [3usize, 17];
+        let mut series = vec![Complex::new(0.0f32, 0.0); bins.len() * 4 * 3];
+        spectrum.extract(&frame, &bins, &mut series);
+        for (bin_idx, &bin) in bins.iter().enumerate() {
+            for antenna_idx in 0..4 {
+                for loop_idx in 0..3 {
+                    let chirp = frame.chirp(loop_idx, antenna_idx / 2, antenna_idx % 2);
+                    let naive: Complex<f64> = chirp
+                        .iter()
+                        .enumerate()
+                        .map(|(n, x)| {
+                            let w = 0.5 - 0.5 * (std::f64::consts::TAU * n as f64 / 63.0).cos();
+                            let arg = -std::f64::consts::TAU * (bin * n) as f64 / 64.0;
+                            Complex::new(f64::from(x.re), f64::from(x.im))
+                                * w
+                                * Complex::from_polar(1.0, arg)
+                        })
+                        .sum();
+                    let got = series[(bin_idx * 4 + antenna_idx) * 3 + loop_idx];
+                    let got = Complex::new(f64::from(got.re), f64::from(got.im));
+                    assert!(
+                        (got - naive).norm() < 1e-3 * naive.norm().max(1.0),
+                        "{got} vs {naive}"
+                    );
+                }
+            }
+        }
+    }
+}

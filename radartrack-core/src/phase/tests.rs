@@ -1,0 +1,277 @@
+//! Tests of the phase estimator against beat signals generated here, independently of the simulator:
+//! point reflectors, a platform at constant velocity, the textbook dechirped FMCW sample
+//! `exp(j·4π·r(t)·f(t_n)/c)`, Gaussian noise and int16 quantisation.
+
+use radar_hal::SPEED_OF_LIGHT_MPS;
+
+use super::*;
+
+/// The seed of every pseudo-random draw in this file.
+const SEED: u64 = 0x9_4a5e;
+
+/// Deterministic Gaussian noise (xorshift + Box–Muller).
+struct Noise(u64);
+
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// A scene for the synthetic generator: static reflectors (position at t = 0, amplitude in counts).
+struct Synthetic {
+    config: RadarConfig,
+    reflectors: Vec<([f64; 3], f64)>,
+    speed_mps: f64,
+    heading_rad: f64,
+    noise_counts: f64,
+    noise: Noise,
+}
+
+impl Synthetic {
+    fn new(speed_mps: f64, heading_rad: f64) -> Self {
+        let deg = f64::to_radians;
+        // Well separated in range (≥ 5 bins), spread in azimuth, some above or below the plane.
+        let polar = [
+            (1.3, deg(-25.0), 0.1, 300.0),
+            (1.9, deg(10.0), 0.0, 250.0),
+            (2.4, deg(35.0), -0.2, 200.0),
+            (3.1, deg(-5.0), 0.0, 300.0),
+            (3.7, deg(-40.0), 0.1, 150.0),
+            (4.4, deg(20.0), 0.0, 200.0),
+            (5.2, deg(0.0), 0.3, 250.0),
+            (6.0, deg(-15.0), 0.0, 150.0),
+        ];
+        let reflectors = polar
+            .iter()
+            .map(|&(r, az, z, a)| {
+                let h = f64::sqrt(r * r - z * z);
+                ([h * f64::sin(az), h * f64::cos(az), z], a)
+            })
+            .collect();
+        Self {
+            config: RadarConfig::radartrack(),
+            reflectors,
+            speed_mps,
+            heading_rad,
+            noise_counts: 6.0,
+            noise: Noise(SEED),
+        }
+    }
+
+    fn velocity(&self) -> [f64; 3] {
+        [self.speed_mps * self.heading_rad.sin(), self.speed_mps * self.heading_rad.cos(), 0.0]
+    }
+
+    /// Reflectors relative to the radar at the start of frame `index`.
+    fn truth_reflectors(&self, index: u64) -> Vec<StaticReflector> {
+        let t = index as f64 * self.config.frame_period_s;
+        let v = self.velocity();
+        self.reflectors
+            .iter()
+            .map(|(p, _)| {
+                StaticReflector::from_position([p[0] - v[0] * t, p[1] - v[1] * t, p[2] - v[2] * t])
+            })
+            .collect()
+    }
+
+    fn frame(&mut self, index: u64) -> (AdcFrame, FrameMeta) {
+        let c = self.config.clone();
+        let layout = c.layout();
+        let mut frame = AdcFrame::new(layout);
+        let v = self.velocity();
+        let frame_start = index as f64 * c.frame_period_s;
+        let mut acc = vec![Complex::new(0.0f64, 0.0); layout.samples];
+        for loop_idx in 0..layout.loops {
+            for slot in 0..layout.slots {
+                let t = frame_start + c.chirp_start_s(loop_idx, slot);
+                for rx in 0..layout.rx {
+                    acc.fill(Complex::new(0.0, 0.0));
+                    for &(p, amplitude) in &self.reflectors {
+                        let rel = [p[0] - v[0] * t, p[1] - v[1] * t, p[2] - v[2] * t];
+                        let r = norm(rel);
+                        // exp(j·4π·r·(f0 + S·(t_adc + n/fs))/c), by recurrence over n.
+                        let k = 4.0 * PI * r / SPEED_OF_LIGHT_MPS;
+                        let phase0 = k * (c.start_freq_hz + c.slope_hz_per_s * c.adc_start_time_s);
+                        let step =
+                            Complex::from_polar(1.0, k * c.slope_hz_per_s / c.sample_rate_hz);
+                        let mut z = Complex::from_polar(amplitude, phase0);
+                        for a in &mut acc {
+                            *a += z;
+                            z *= step;
+                        }
+                    }
+                    for (dst, a) in frame.chirp_mut(loop_idx, slot, rx).iter_mut().zip(&acc) {
+                        let re = a.re + self.noise_counts * self.noise.normal();
+                        let im = a.im + self.noise_counts * self.noise.normal();
+                        *dst = Complex::new(re.round() as i16, im.round() as i16);
+                    }
+                }
+            }
+        }
+        (frame, FrameMeta { index, timestamp_s: frame_start, zero_filled: Vec::new() })
+    }
+}
+
+fn run(speed_mps: f64, heading_rad: f64, method: PhaseMethod) -> PhaseSpeed {
+    let mut synth = Synthetic::new(speed_mps, heading_rad);
+    let options = PhaseOptions { method, ..PhaseOptions::default() };
+    let mut estimator = PhaseEstimator::with_options(&synth.config, options);
+    let (frame, meta) = synth.frame(0);
+    estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), heading_rad).unwrap()
+}
+
+#[test]
+fn slope_recovers_walking_speed_on_synthetic_beats() {
+    let got = run(0.5, 0.0, PhaseMethod::Slope);
+    assert!((got.speed_mps - 0.5).abs() < 0.002, "{got:?}");
+    assert!(!got.stationary);
+    assert!(got.reflectors_used >= 6, "{got:?}");
+    assert_eq!(got.antennas_used, 12);
+}
+
+#[test]
+fn slope_recovers_fast_oblique_motion() {
+    let got = run(1.5, 20f64.to_radians(), PhaseMethod::Slope);
+    assert!((got.speed_mps - 1.5).abs() < 0.003, "{got:?}");
+}
+
+#[test]
+fn quartic_recovers_walking_speed_on_synthetic_beats() {
+    let got = run(0.5, 0.0, PhaseMethod::Quartic);
+    assert_eq!(got.method, PhaseMethod::Quartic);
+    assert!((got.speed_mps - 0.5).abs() < 0.002, "{got:?}");
+}
+
+#[test]
+fn resolves_sub_doppler_creep() {
+    // 5 mm/s is a tenth of a Doppler bin (0.048 m/s).
+    let got = run(0.005, 0.0, PhaseMethod::Slope);
+    assert!((got.speed_mps - 0.005).abs() < 0.00025, "{got:?}");
+    assert!(!got.stationary);
+}
+
+#[test]
+fn slope_beats_quartic_at_sub_doppler_speed() {
+    let slope = run(0.005, 0.0, PhaseMethod::Slope);
+    let quartic = run(0.005, 0.0, PhaseMethod::Quartic);
+    let (es, eq) = ((slope.speed_mps - 0.005).abs(), (quartic.speed_mps - 0.005).abs());
+    assert!(slope.sigma_mps < quartic.sigma_mps, "slope {slope:?} quartic {quartic:?}");
+    assert!(es <= eq.max(1e-4), "slope error {es}, quartic error {eq}");
+}
+
+#[test]
+fn stationary_platform_reads_exactly_zero() {
+    for method in [PhaseMethod::Slope, PhaseMethod::Quartic] {
+        let got = run(0.0, 0.0, method);
+        assert!(got.stationary, "{got:?}");
+        assert_eq!(got.speed_mps.to_bits(), 0f64.to_bits(), "{got:?}");
+    }
+}
+
+#[test]
+fn follows_reflectors_through_frames_without_new_reports() {
+    let mut synth = Synthetic::new(1.0, 0.0);
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let (frame, meta) = synth.frame(0);
+    estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), 0.0).unwrap();
+    // Two frames later the reflectors have moved 0.2 m (4.7 bins) closer; none is reported.
+    for index in 1..=2 {
+        let (frame, meta) = synth.frame(index);
+        let got = estimator.estimate(&frame, &meta, &[], 0.0).unwrap();
+        assert!((got.speed_mps - 1.0).abs() < 0.003, "frame {index}: {got:?}");
+        assert!(got.reflectors_used >= 6, "frame {index}: {got:?}");
+    }
+}
+
+#[test]
+fn speed_at_the_unambiguous_limit_is_refused() {
+    let mut synth = Synthetic::new(0.0, 0.0);
+    let limit = synth.config.max_radial_velocity_mps();
+    synth.speed_mps = 0.9 * limit;
+    // Reflectors straight ahead so the radial speed is the platform speed.
+    synth.reflectors = vec![([0.0, 2.0, 0.0], 300.0), ([0.05, 3.5, 0.0], 300.0)];
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let (frame, meta) = synth.frame(0);
+    let err = estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), 0.0).unwrap_err();
+    assert_eq!(err, PhaseNoEstimate::BeyondUnambiguous { limit_mps: limit });
+}
+
+#[test]
+fn no_reflector_is_reported_as_such() {
+    let mut synth = Synthetic::new(0.3, 0.0);
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let (frame, meta) = synth.frame(0);
+    assert_eq!(
+        estimator.estimate(&frame, &meta, &[], 0.0),
+        Err(PhaseNoEstimate::NoStaticReflector)
+    );
+}
+
+#[test]
+fn reflector_without_a_peak_is_not_usable() {
+    let mut synth = Synthetic::new(0.3, 0.0);
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let (frame, meta) = synth.frame(0);
+    // Nothing reflects at 8 m in this scene.
+    let err =
+        estimator.estimate(&frame, &meta, &[StaticReflector::new(8.0, 0.0)], 0.0).unwrap_err();
+    assert_eq!(err, PhaseNoEstimate::NoUsableReflector { reflectors: 1 });
+}
+
+#[test]
+fn incomplete_frame_is_refused() {
+    let mut synth = Synthetic::new(0.3, 0.0);
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let (frame, mut meta) = synth.frame(0);
+    meta.zero_filled = vec![1456..2000, 2000..2912];
+    let err = estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), 0.0).unwrap_err();
+    assert_eq!(err, PhaseNoEstimate::FrameIncomplete { zero_filled_bytes: 1456 });
+    assert!(err.to_string().contains("1456 bytes"), "{err}");
+}
+
+#[test]
+fn wrong_layout_and_bad_inputs_are_refused() {
+    let config = RadarConfig::radartrack();
+    let mut estimator = PhaseEstimator::new(&config);
+    let small = FrameLayout { loops: 4, ..config.layout() };
+    let frame = AdcFrame::new(small);
+    let meta = FrameMeta::default();
+    let err = estimator.estimate(&frame, &meta, &[], 0.0).unwrap_err();
+    assert!(matches!(err, PhaseNoEstimate::LayoutMismatch { .. }), "{err}");
+    let frame = AdcFrame::new(config.layout());
+    let err = estimator.estimate(&frame, &meta, &[], f64::NAN).unwrap_err();
+    assert!(matches!(err, PhaseNoEstimate::InvalidHeading { .. }), "{err}");
+    let err =
+        estimator.estimate(&frame, &meta, &[StaticReflector::new(-1.0, 0.0)], 0.0).unwrap_err();
+    assert!(matches!(err, PhaseNoEstimate::InvalidReflector { index: 0, .. }), "{err}");
+}
+
+#[test]
+fn buffers_are_not_reallocated_across_frames() {
+    let mut synth = Synthetic::new(0.8, 0.1);
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let before = estimator.buffer_fingerprint();
+    for index in 0..3 {
+        let (frame, meta) = synth.frame(index);
+        estimator.estimate(&frame, &meta, &synth.truth_reflectors(index), 0.1).unwrap();
+        assert_eq!(estimator.buffer_fingerprint(), before, "frame {index}");
+    }
+}
+
+#[test]
+fn reflector_round_trips_through_position() {
+    let r = StaticReflector { range_m: 3.0, azimuth_rad: -0.4, elevation_rad: 0.1 };
+    let back = StaticReflector::from_position(r.position_m());
+    assert!((back.range_m - 3.0).abs() < 1e-12);
+    assert!((back.azimuth_rad + 0.4).abs() < 1e-12);
+    assert!((back.elevation_rad - 0.1).abs() < 1e-12);
+}
