@@ -49,8 +49,10 @@
 //! phase rate under white phase noise; the quartic route takes the median of 181 noisy one-loop phase
 //! advances and then a ±10 % trim around it, which at low speed (a few mm/s, where one-loop advances are
 //! dominated by noise) keeps few values and is much noisier, and costs 181 root solves per series
-//! instead of one. The measured comparison is in the crate's `BENCHMARKS.md` section on the phase
-//! estimator and in the `slope_beats_quartic_at_sub_doppler_speed` test.
+//! instead of one. Measured on the simulator's built-in scenes with ground-truth reflectors (40 frames,
+//! two seeds), the slope's median error is at most the quartic's on every scene and far lower on the
+//! sub-Doppler `crawl` (under 5 µm/s against about 40 µm/s; test `slope_is_more_accurate_than_quartic_on_crawl`),
+//! and its 95th percentile is lower everywhere (e.g. `crowd` 0.17 against 0.40 mm/s).
 
 mod aggregate;
 mod kinematics;
@@ -61,7 +63,7 @@ mod tracking;
 use std::f64::consts::PI;
 
 use num_complex::Complex;
-use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig};
+use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
     aggregate::{Sample, aggregate},
@@ -592,11 +594,26 @@ impl PhaseEstimator {
 /// Phase centre of each virtual antenna (slot-major, then RX), m, relative to the radar origin: half
 /// the sum of its TX and RX positions (the two-way path `|p − tx| + |p − rx| ≈ 2·|p − (tx + rx)/2|`).
 ///
-/// TODO(phase): take the positions from `radar_hal::antenna` once it lands on main; until then every
-/// centre is the origin, which biases the speed by about `x·tan(θ − α)/r` (≈ 0.1 % on the IWR1843).
+/// Ignoring it biases the speed by about `x·tan(θ − α)/r`: ≈ 0.1 % for the IWR1843's 7 mm half
+/// aperture at 2 m and 30° off the heading. Antennas the IWR1843BOOST does not have (TX > 2, RX > 3)
+/// are placed at the origin.
 fn antenna_phase_centres_m(config: &RadarConfig) -> Vec<[f64; 3]> {
-    vec![[0.0; 3]; config.tx_of_slot.len() * config.rx_channels.len()]
+    let d = antenna::ELEMENT_SPACING_M;
+    let mut centres = Vec::with_capacity(config.tx_of_slot.len() * config.rx_channels.len());
+    for &tx in &config.tx_of_slot {
+        for &rx in &config.rx_channels {
+            centres.push(if tx <= 2 && rx <= 3 {
+                let (x, z) = antenna::virtual_position_d(tx, rx);
+                [0.5 * x * d, 0.0, 0.5 * z * d]
+            } else {
+                [0.0; 3]
+            });
+        }
+    }
+    centres
 }
 
+#[cfg(test)]
+mod sim_tests;
 #[cfg(test)]
 mod tests;
