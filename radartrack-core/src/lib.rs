@@ -4,6 +4,7 @@ mod cloud;
 mod doppler;
 mod dsp;
 mod estimate;
+pub mod phase;
 
 pub use crate::{
     cloud::Point,
@@ -16,4 +17,5 @@ pub use crate::{
         ELEMENT_SPACING_M, HANN_COHERENT_GAIN, RangeCube,
     },
     estimate::{SpeedEstimate, radar_to_rep103, radar_to_rep103_covariance},
+    phase::{PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector},
 };
