@@ -5,6 +5,7 @@ mod doppler;
 mod dsp;
 mod estimate;
 pub mod phase;
+mod pipeline;
 
 pub use crate::{
     cloud::Point,
@@ -17,5 +18,6 @@ pub use crate::{
         ELEMENT_SPACING_M, HANN_COHERENT_GAIN, RangeCube,
     },
     estimate::{SpeedEstimate, radar_to_rep103, radar_to_rep103_covariance},
+    pipeline::{Estimators, Pipeline, PipelineOptions},
     phase::{PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector},
 };
