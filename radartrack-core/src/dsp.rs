@@ -20,13 +20,13 @@ use num_complex::Complex;
 use radar_hal::{AdcFrame, FrameLayout, RadarConfig};
 use rustfft::{Fft, FftPlanner};
 
-use self::{angle::BeamScan, cfar::Detection};
 pub use self::{
-    angle::{AzimuthElement, ELEMENT_SPACING_M},
-    cfar::CfarParams,
+    angle::AzimuthElement,
+    cfar::{CfarMode, CfarParams},
     cube::{DopplerCube, RangeCube},
     window::HANN_COHERENT_GAIN,
 };
+use self::{angle::BeamScan, cfar::Detection};
 use crate::cloud::Point;
 
 /// Why a [`DspPlan`] cannot be made.

@@ -3,24 +3,12 @@
 use std::f64::consts::{PI, TAU};
 
 use num_complex::Complex;
-use radar_hal::{RadarConfig, SPEED_OF_LIGHT_MPS};
+use radar_hal::{
+    RadarConfig,
+    antenna::{ELEMENT_SPACING_M, virtual_position_d},
+};
 
 use super::DspError;
-
-/// IWR1843BOOST element spacing, m: half a wavelength at 77 GHz.
-// TODO(dsp): use `radar_hal::antenna::ELEMENT_SPACING_M` once the antenna module is on main.
-pub const ELEMENT_SPACING_M: f64 = SPEED_OF_LIGHT_MPS / 77e9 / 2.0;
-
-/// Position (x, z) of a TX antenna in element spacings: TX0 at x = 0, TX1 at x = 2d raised by d, TX2
-/// at x = 4d (IWR1843BOOST).
-fn tx_position(tx: u8) -> Option<(f64, f64)> {
-    match tx {
-        0 => Some((0.0, 0.0)),
-        1 => Some((2.0, 1.0)),
-        2 => Some((4.0, 0.0)),
-        _ => None,
-    }
-}
 
 /// One element of the azimuth virtual array.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,19 +30,17 @@ pub struct AzimuthElement {
 pub(super) fn azimuth_elements(config: &RadarConfig) -> Result<Vec<AzimuthElement>, DspError> {
     let mut elements = Vec::new();
     for (slot, &tx) in config.tx_of_slot.iter().enumerate() {
-        let (tx_x, tx_z) =
-            tx_position(tx).ok_or(DspError::UnknownAntenna { what: "TX", index: tx, max: 2 })?;
+        if tx > 2 {
+            return Err(DspError::UnknownAntenna { what: "TX", index: tx, max: 2 });
+        }
         for (rx_idx, &rx) in config.rx_channels.iter().enumerate() {
             if rx > 3 {
                 return Err(DspError::UnknownAntenna { what: "RX", index: rx, max: 3 });
             }
             // The elevated TX only adds elevation information; azimuth uses the z = 0 row.
-            if tx_z == 0.0 {
-                elements.push(AzimuthElement {
-                    slot,
-                    rx_idx,
-                    x_m: (tx_x + f64::from(rx)) * ELEMENT_SPACING_M,
-                });
+            let (x_d, z_d) = virtual_position_d(tx, rx);
+            if z_d.abs() < 0.5 {
+                elements.push(AzimuthElement { slot, rx_idx, x_m: x_d * ELEMENT_SPACING_M });
             }
         }
     }

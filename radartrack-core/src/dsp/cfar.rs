@@ -15,6 +15,19 @@ pub struct CfarParams {
     pub training_cells: usize,
     /// Detection threshold over the noise estimate, dB.
     pub threshold_db: f64,
+    /// How the two sides' training cells make the noise estimate.
+    pub mode: CfarMode,
+}
+
+/// How a CFAR combines the training cells before and after the cell under test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CfarMode {
+    /// CA-CFAR: the mean of all training cells.
+    CellAveraging,
+    /// SOCA-CFAR: the smaller of the two sides' means. A room seen from a moving radar fills the
+    /// range–Doppler map with a ridge of reflectors along the cosine profile, so one side of a cell's
+    /// training window often holds a neighbouring reflector; the smaller side is then still noise.
+    SmallestOf,
 }
 
 impl Default for CfarParams {
@@ -22,7 +35,7 @@ impl Default for CfarParams {
     /// are a χ² with 24 degrees of freedom, so 13 dB gives a false-alarm rate far below one cell per
     /// frame on noise alone.
     fn default() -> Self {
-        Self { guard_cells: 2, training_cells: 8, threshold_db: 13.0 }
+        Self { guard_cells: 2, training_cells: 8, threshold_db: 13.0, mode: CfarMode::SmallestOf }
     }
 }
 
@@ -111,34 +124,61 @@ fn range_noise(
     params: &CfarParams,
 ) -> f32 {
     let (g, t) = (params.guard_cells, params.training_cells);
-    let mut sum = 0.0f64;
-    let mut n = 0usize;
+    let (mut lead, mut lag) = (Side::default(), Side::default());
     for k in g + 1..=g + t {
         if let Some(rr) = r.checked_sub(k) {
-            sum += f64::from(map[rr * doppler_bins + d]);
-            n += 1;
+            lead.add(map[rr * doppler_bins + d]);
         }
         if r + k < range_bins {
-            sum += f64::from(map[(r + k) * doppler_bins + d]);
-            n += 1;
+            lag.add(map[(r + k) * doppler_bins + d]);
         }
     }
-    if n == 0 { f32::INFINITY } else { (sum / n as f64) as f32 }
+    combine(lead, lag, params.mode)
 }
 
 fn doppler_noise(row: &[f32], d: usize, params: &CfarParams) -> f32 {
     let len = row.len();
     let (g, t) = (params.guard_cells, params.training_cells);
-    let mut sum = 0.0f64;
-    let mut n = 0usize;
+    let (mut lead, mut lag) = (Side::default(), Side::default());
     for k in g + 1..=g + t {
         if 2 * k >= len {
             break;
         }
-        sum += f64::from(row[(d + len - k) % len]) + f64::from(row[(d + k) % len]);
-        n += 2;
+        lead.add(row[(d + len - k) % len]);
+        lag.add(row[(d + k) % len]);
     }
-    if n == 0 { f32::INFINITY } else { (sum / n as f64) as f32 }
+    combine(lead, lag, params.mode)
+}
+
+/// The training cells on one side of the cell under test.
+#[derive(Debug, Clone, Copy, Default)]
+struct Side {
+    sum: f64,
+    n: usize,
+}
+
+impl Side {
+    fn add(&mut self, p: f32) {
+        self.sum += f64::from(p);
+        self.n += 1;
+    }
+
+    fn mean(self) -> Option<f64> {
+        (self.n > 0).then(|| self.sum / self.n as f64)
+    }
+}
+
+/// The noise estimate from both sides; infinite (no detection) when there are no training cells.
+fn combine(lead: Side, lag: Side, mode: CfarMode) -> f32 {
+    let estimate = match (lead.mean(), lag.mean(), mode) {
+        (Some(a), Some(b), CfarMode::SmallestOf) => a.min(b),
+        (Some(_), Some(_), CfarMode::CellAveraging) => {
+            (lead.sum + lag.sum) / (lead.n + lag.n) as f64
+        }
+        (Some(a), None, _) | (None, Some(a), _) => a,
+        (None, None, _) => f64::INFINITY,
+    };
+    estimate as f32
 }
 
 #[cfg(test)]
@@ -177,7 +217,12 @@ mod tests {
         let nd = 32;
         let mut row = vec![1.0f32; nd];
         row[nd - 4] = 9.0; // a training cell of d = 0 across the wrap (k = 4)
-        let p = CfarParams { guard_cells: 2, training_cells: 2, threshold_db: 0.0 };
+        let p = CfarParams {
+            guard_cells: 2,
+            training_cells: 2,
+            threshold_db: 0.0,
+            mode: CfarMode::CellAveraging,
+        };
         // Training cells of d = 0: k = 3, 4 on both sides → (1 + 9 + 1 + 1) / 4.
         assert!((doppler_noise(&row, 0, &p) - 3.0).abs() < 1e-6);
     }

@@ -287,3 +287,62 @@ fn reports_physical_bin_sizes_from_the_configuration() {
     assert!((plan.velocity_bin_mps() - config.velocity_resolution_mps()).abs() < 1e-12);
     assert_eq!((plan.range_bins(), plan.doppler_bins()), (256, 182));
 }
+
+/// Reflectors of `radar_hal::sim` (stationary platform) are found within one range bin, 3° and one
+/// Doppler bin, which also pins the sign conventions (receding positive, azimuth positive right) to
+/// the simulator's physics.
+#[test]
+fn detects_sim_reflectors_within_a_bin_and_a_few_degrees() {
+    use radar_hal::sim::{Scene, SimRadar, SimTarget};
+    let config = RadarConfig::radartrack();
+    let targets = [(1.9, -40.0, -0.7), (3.1, 15.0, 1.1), (5.2, 0.0, 0.0), (7.4, 30.0, -1.6)];
+    let mut scene = Scene::single(SimTarget::at(1.0, 0.0, 0.0));
+    scene.targets = targets
+        .iter()
+        .map(|&(r, deg, v)| SimTarget::radial(r, f64::to_radians(deg), v, 10.0))
+        .collect();
+    let mut sim = SimRadar::new(config.clone(), scene, SEED).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    sim.synthesize(0, &mut frame);
+    let (plan, out) = run(&config, &frame);
+    for &(range_m, deg, v) in &targets {
+        let refl = Reflector {
+            range_m,
+            azimuth_rad: f64::to_radians(deg),
+            radial_velocity_mps: v,
+            amplitude: 0.0,
+        };
+        assert_detected(&config, &plan, out.points(), &refl);
+    }
+}
+
+/// A moving platform in a static sim scene: every strong point lies on the cosine profile
+/// v_r = −(v_x sin θ + v_y cos θ) of the true velocity.
+#[test]
+fn sim_static_scene_points_follow_the_cosine_profile() {
+    use radar_hal::sim::{Scene, SimRadar, Trajectory};
+    let config = RadarConfig::radartrack();
+    let mut scene = Scene::builtin("oblique").unwrap();
+    scene.trajectory = Trajectory::constant(0.8, f64::to_radians(15.0));
+    let mut sim = SimRadar::new(config.clone(), scene, SEED).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    sim.synthesize(3, &mut frame);
+    let (plan, out) = run(&config, &frame);
+    let v = sim.truth(3).velocity_mps;
+    // Leakage (0.04 m), its circular range sidelobe (last bin) and the array's edge of view are not
+    // static-profile points; everything else should be.
+    let strong: Vec<&Point> = out
+        .points()
+        .iter()
+        .filter(|p| p.range_m > 0.5 && p.range_m < 10.0 && p.azimuth_rad.abs() < 1.1)
+        .collect();
+    assert!(strong.len() >= 15, "{} points", strong.len());
+    let on_profile = strong
+        .iter()
+        .filter(|p| {
+            let model = -(v[0] * p.azimuth_rad.sin() + v[1] * p.azimuth_rad.cos());
+            (p.radial_velocity_mps - model).abs() < plan.velocity_bin_mps()
+        })
+        .count();
+    assert!(on_profile * 10 >= strong.len() * 9, "{on_profile} of {} on the profile", strong.len());
+}

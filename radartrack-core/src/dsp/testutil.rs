@@ -5,7 +5,7 @@ use std::f64::consts::TAU;
 use num_complex::Complex;
 use radar_hal::{AdcFrame, RadarConfig, SPEED_OF_LIGHT_MPS};
 
-use super::angle::ELEMENT_SPACING_M;
+use radar_hal::antenna::ELEMENT_SPACING_M;
 
 /// One point reflector: range at the frame start, azimuth, radial velocity (receding positive) and
 /// amplitude of its beat tone in ADC counts.
