@@ -23,6 +23,19 @@ fn scene_frame(config: &RadarConfig) -> AdcFrame {
     frame
 }
 
+/// On-CPU time of this thread, ns, from `/proc/thread-self/schedstat` (Linux); `None` elsewhere.
+///
+/// The build machine is shared, so wall-clock figures include time spent waiting for a core; the
+/// thread's CPU time is what one frame really costs on one core.
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
 fn bench_chain(c: &mut Criterion) {
     let config = RadarConfig::radartrack();
     let frame = scene_frame(&config);
@@ -35,6 +48,28 @@ fn bench_chain(c: &mut Criterion) {
         ego.estimate_into(out.points(), &mut velocity).is_ok(),
         "the bench scene must yield a fit"
     );
+
+    const CPU_FRAMES: u32 = 100;
+    if let Some(start_ns) = thread_cpu_ns() {
+        let wall = std::time::Instant::now();
+        for _ in 0..CPU_FRAMES {
+            dsp.process(black_box(&frame), &mut out);
+            black_box(ego.estimate_into(out.points(), &mut velocity).is_ok());
+        }
+        let cpu_ms = thread_cpu_ns().map_or(f64::NAN, |end| (end - start_ns) as f64 / 1e6);
+        #[expect(
+            clippy::print_stderr,
+            reason = "the bench reports CPU time beside criterion's wall time"
+        )]
+        {
+            eprintln!(
+                "{FRAME_256X182X12}/whole_chain: {:.3} ms CPU per frame, {:.3} ms wall ({} points)",
+                cpu_ms / f64::from(CPU_FRAMES),
+                wall.elapsed().as_secs_f64() * 1e3 / f64::from(CPU_FRAMES),
+                out.points().len()
+            );
+        }
+    }
 
     let mut group = c.benchmark_group(FRAME_256X182X12);
     group.bench_function("dsp_process", |b| b.iter(|| dsp.process(black_box(&frame), &mut out)));

@@ -23,7 +23,7 @@ use rustfft::{Fft, FftPlanner};
 pub use self::{
     angle::AzimuthElement,
     cfar::{CfarMode, CfarParams},
-    cube::{DopplerCube, RangeCube},
+    cube::RangeCube,
     window::HANN_COHERENT_GAIN,
 };
 use self::{angle::BeamScan, cfar::Detection};
@@ -158,6 +158,8 @@ pub struct DspPlan {
     columns: Vec<Complex<f32>>,
     elements: Vec<AzimuthElement>,
     element_values: Vec<Complex<f32>>,
+    /// Windowed DFT kernel at one detection's refined Doppler frequency.
+    doppler_twiddles: Vec<Complex<f32>>,
     /// Start of each slot after slot 0, in loop periods.
     slot_delay_loops: Vec<f64>,
     beam: BeamScan,
@@ -229,6 +231,7 @@ impl DspPlan {
             fft_scratch: vec![Complex::default(); scratch_len],
             columns: vec![Complex::default(); DOPPLER_BLOCK * layout.loops],
             element_values: vec![Complex::default(); elements.len()],
+            doppler_twiddles: vec![Complex::default(); layout.loops],
             beam: BeamScan::new(
                 &elements,
                 wavelength_m,
@@ -300,8 +303,12 @@ impl DspPlan {
             &self.params.cfar,
             &mut self.detections,
         );
-        self.detections.sort_unstable_by(|a, b| b.power.total_cmp(&a.power));
-        self.detections.truncate(self.params.max_points);
+        let strongest_first = |a: &Detection, b: &Detection| b.power.total_cmp(&a.power);
+        if self.detections.len() > self.params.max_points {
+            self.detections.select_nth_unstable_by(self.params.max_points - 1, strongest_first);
+            self.detections.truncate(self.params.max_points);
+        }
+        self.detections.sort_unstable_by(strongest_first);
         out.points.clear();
         for i in 0..self.detections.len() {
             let point = self.point_of(self.detections[i], out);
@@ -309,7 +316,7 @@ impl DspPlan {
         }
     }
 
-    /// Range FFT of every chirp and RX into the range cube; mean power per bin into the profile.
+    /// Range FFT of every chirp and RX into the range cube.
     fn range_fft_into(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
         let n = self.layout.samples;
         for (chirp_in, chirp_out) in
@@ -320,49 +327,50 @@ impl DspPlan {
             }
         }
         self.range_fft.process_with_scratch(&mut out.range_cube, &mut self.fft_scratch);
-        out.range_profile.fill(0.0);
-        for chirp in out.range_cube.chunks_exact(n) {
-            for (p, x) in out.range_profile.iter_mut().zip(chirp) {
-                *p += x.norm_sqr();
-            }
-        }
-        let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
-        out.range_profile.iter_mut().for_each(|p| *p /= chirps);
     }
 
-    /// Doppler FFT per range bin and virtual antenna into the Doppler cube (fft-shifted), and the
-    /// non-coherent sum into the power map.
+    /// Doppler FFT per range bin and virtual antenna, summed non-coherently into the (fft-shifted)
+    /// power map; the range profile is accumulated from the same reads of the range cube.
     fn range_doppler_into(&mut self, out: &mut DspOutput) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
         let m = self.doppler_bins;
         let virt = slots * rx;
         let half = m / 2;
         out.power_map.fill(0.0);
+        out.range_profile.fill(0.0);
         for v in 0..virt {
             for rb in (0..n).step_by(DOPPLER_BLOCK) {
                 let width = DOPPLER_BLOCK.min(n - rb);
                 let columns = &mut self.columns[..width * m];
+                let profile = &mut out.range_profile[rb..rb + width];
                 for l in 0..loops {
                     let base = (l * virt + v) * n + rb;
                     let w = self.doppler_window[l];
-                    for (b, x) in out.range_cube[base..base + width].iter().enumerate() {
+                    for (b, (x, p)) in out.range_cube[base..base + width]
+                        .iter()
+                        .zip(profile.iter_mut())
+                        .enumerate()
+                    {
+                        *p += x.norm_sqr();
                         columns[b * m + l] = x * w;
                     }
                 }
                 self.doppler_fft.process_with_scratch(columns, &mut self.fft_scratch);
                 for (b, spectrum) in columns.chunks_exact(m).enumerate() {
-                    let r = rb + b;
-                    let dst = &mut out.doppler_cube[(r * virt + v) * m..(r * virt + v + 1) * m];
+                    let row = &mut out.power_map[(rb + b) * m..(rb + b + 1) * m];
                     // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
                     // negative bins m − half … m − 1 to 0 … half − 1.
-                    dst[half..].copy_from_slice(&spectrum[..m - half]);
-                    dst[..half].copy_from_slice(&spectrum[m - half..]);
-                    for (p, x) in out.power_map[r * m..(r + 1) * m].iter_mut().zip(dst.iter()) {
+                    for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
+                        *p += x.norm_sqr();
+                    }
+                    for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
                         *p += x.norm_sqr();
                     }
                 }
             }
         }
+        let chirps = (loops * virt) as f32;
+        out.range_profile.iter_mut().for_each(|p| *p /= chirps);
     }
 
     /// Refines one detection and estimates its azimuth.
@@ -377,12 +385,27 @@ impl DspPlan {
         let dd = window::hann_peak_offset(map(r, (d + m - 1) % m), peak, map(r, (d + 1) % m));
         let signed_bin = (d as f64 - (m / 2) as f64) + dd;
         let cycles_per_loop = signed_bin / m as f64;
-        let virt = self.layout.slots * self.layout.rx;
+        // The Doppler spectrum of each azimuth element evaluated at the refined frequency (a direct
+        // windowed DFT over the loops, cheaper than keeping a Doppler cube), then the TDM slot delay
+        // removed at that frequency.
+        let step = Complex::from_polar(1.0, -TAU * cycles_per_loop);
+        let mut twiddle = Complex::new(1.0f64, 0.0);
+        for (t, &w) in self.doppler_twiddles.iter_mut().zip(&self.doppler_window) {
+            *t = Complex::new(
+                (twiddle.re * f64::from(w)) as f32,
+                (twiddle.im * f64::from(w)) as f32,
+            );
+            twiddle *= step;
+        }
+        let (virt, rx) = (self.layout.slots * self.layout.rx, self.layout.rx);
         for (value, e) in self.element_values.iter_mut().zip(&self.elements) {
-            let v = e.slot * self.layout.rx + e.rx_idx;
-            let x = out.doppler_cube[(r * virt + v) * m + d];
+            let v = e.slot * rx + e.rx_idx;
+            let mut sum = Complex::new(0.0f32, 0.0);
+            for (l, t) in self.doppler_twiddles.iter().enumerate() {
+                sum += out.range_cube[(l * virt + v) * n + r] * t;
+            }
             let phase = -TAU * cycles_per_loop * self.slot_delay_loops[e.slot];
-            *value = x * Complex::from_polar(1.0, phase as f32);
+            *value = sum * Complex::from_polar(1.0, phase as f32);
         }
         let azimuth_rad = self.beam.estimate(&self.element_values);
         Point {
@@ -406,14 +429,13 @@ pub struct DspOutput {
     range_bin_m: f64,
     velocity_bin_mps: f64,
     range_cube: Vec<Complex<f32>>,
-    doppler_cube: Vec<Complex<f32>>,
     power_map: Vec<f32>,
     range_profile: Vec<f32>,
     points: Vec<Point>,
 }
 
 impl DspOutput {
-    /// Buffers sized for `plan` (about 10 MB for the RadarTrack profile).
+    /// Buffers sized for `plan` (about 5 MB for the RadarTrack profile).
     pub fn new(plan: &DspPlan) -> Self {
         let l = plan.layout;
         let m = plan.doppler_bins;
@@ -423,7 +445,6 @@ impl DspOutput {
             range_bin_m: plan.range_bin_m,
             velocity_bin_mps: plan.velocity_bin_mps,
             range_cube: vec![Complex::default(); l.sample_count()],
-            doppler_cube: vec![Complex::default(); l.samples * l.slots * l.rx * m],
             power_map: vec![0.0; l.samples * m],
             range_profile: vec![0.0; l.samples],
             points: Vec::with_capacity(plan.params.max_points),
@@ -433,11 +454,6 @@ impl DspOutput {
     /// The complex range spectra, loop × slot × RX × range bin (see [`RangeCube`]).
     pub fn range_cube(&self) -> RangeCube<'_> {
         RangeCube::new(&self.range_cube, self.layout)
-    }
-
-    /// The complex Doppler spectra, range bin × slot × RX × Doppler bin (see [`DopplerCube`]).
-    pub fn doppler_cube(&self) -> DopplerCube<'_> {
-        DopplerCube::new(&self.doppler_cube, self.layout, self.doppler_bins)
     }
 
     /// The integrated range–Doppler power map, `range_bins × doppler_bins` row-major by range,

@@ -11,7 +11,7 @@ pub use crate::{
         rep103_from_radar, split_kde, split_mad,
     },
     dsp::{
-        AzimuthElement, CfarMode, CfarParams, DopplerCube, DspError, DspOutput, DspParams, DspPlan,
+        AzimuthElement, CfarMode, CfarParams, DspError, DspOutput, DspParams, DspPlan,
         HANN_COHERENT_GAIN, RangeCube,
     },
 };

@@ -53,7 +53,6 @@ fn processing_frames_keeps_every_buffer_in_place() {
     let addresses = |out: &DspOutput, v: &EgoVelocity| {
         [
             out.range_cube().as_slice().as_ptr() as usize,
-            out.doppler_cube().as_slice().as_ptr() as usize,
             out.power_map().as_ptr() as usize,
             out.range_profile().as_ptr() as usize,
             out.points().as_ptr() as usize,

@@ -69,10 +69,16 @@ pub(super) fn detect(
     assert_eq!(map.len(), range_bins * doppler_bins, "map size does not match its shape");
     out.clear();
     let scale = 10f64.powf(params.threshold_db / 10.0) as f32;
-    let at = |r: usize, d: usize| map[r * doppler_bins + d];
     for r in first_range_bin..range_bins {
+        let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         for d in 0..doppler_bins {
-            let p = at(r, d);
+            let p = row[d];
+            // Most cells fail against their Doppler neighbours; test those before the full 3 × 3.
+            let prev = row[if d == 0 { doppler_bins - 1 } else { d - 1 }];
+            let next = row[if d + 1 == doppler_bins { 0 } else { d + 1 }];
+            if prev >= p || next > p {
+                continue;
+            }
             if !is_local_max(map, range_bins, doppler_bins, r, d) {
                 continue;
             }

@@ -80,43 +80,45 @@ fn range_fft_matches_direct_dft_of_windowed_chirp() {
 }
 
 #[test]
-fn doppler_fft_matches_direct_dft_over_loops_fftshifted() {
-    let config = RadarConfig::radartrack();
-    let frame = random_frame(&config);
-    let (plan, out) = run(&config, &frame);
-    let m = plan.doppler_bins();
-    let w = hann(m);
-    let norm: f64 = w.iter().sum();
-    let cube = out.range_cube();
-    for (rb, s, r) in [(0, 0, 0), (13, 1, 3), (255, 2, 1)] {
-        let x: Vec<Complex<f64>> = (0..m)
-            .map(|l| {
-                let v = cube.bin(l, s, r, rb);
-                Complex::new(f64::from(v.re), f64::from(v.im)) * (w[l] / norm)
-            })
-            .collect();
-        let dft = naive_dft(&x);
-        // Shifted index j holds the signed bin j − m/2.
-        let shifted: Vec<Complex<f64>> = (0..m).map(|j| dft[(j + m - m / 2) % m]).collect();
-        let (diff, scale) = max_abs_diff(out.doppler_cube().spectrum(rb, s, r), &shifted);
-        assert!(diff <= FFT_REL_TOL * scale, "bin ({rb},{s},{r}): {diff} vs {scale}");
-    }
-}
-
-#[test]
-fn power_map_and_range_profile_are_the_documented_sums() {
+fn power_map_is_the_antenna_sum_of_direct_doppler_dfts_fftshifted() {
     let config = RadarConfig::radartrack();
     let frame = random_frame(&config);
     let (plan, out) = run(&config, &frame);
     let (m, l) = (plan.doppler_bins(), config.layout());
-    for (rb, j) in [(3, 0), (100, 91), (255, 181)] {
-        let expect: f64 = (0..l.slots)
-            .flat_map(|s| (0..l.rx).map(move |r| (s, r)))
-            .map(|(s, r)| f64::from(out.doppler_cube().spectrum(rb, s, r)[j].norm_sqr()))
-            .sum();
-        let got = f64::from(out.power_map()[rb * m + j]);
-        assert!((got - expect).abs() <= 1e-4 * expect, "({rb},{j}): {got} vs {expect}");
+    let w = hann(m);
+    let norm: f64 = w.iter().sum();
+    let cube = out.range_cube();
+    for rb in [0, 13, 255] {
+        let mut expect = vec![0.0f64; m];
+        for s in 0..l.slots {
+            for r in 0..l.rx {
+                let x: Vec<Complex<f64>> = (0..m)
+                    .map(|lp| {
+                        let v = cube.bin(lp, s, r, rb);
+                        Complex::new(f64::from(v.re), f64::from(v.im)) * (w[lp] / norm)
+                    })
+                    .collect();
+                let dft = naive_dft(&x);
+                // Shifted index j holds the signed bin j − m/2.
+                for (j, e) in expect.iter_mut().enumerate() {
+                    *e += dft[(j + m - m / 2) % m].norm_sqr();
+                }
+            }
+        }
+        let scale = expect.iter().copied().fold(0.0, f64::max);
+        for (j, e) in expect.iter().enumerate() {
+            let got = f64::from(out.power_map()[rb * m + j]);
+            assert!((got - e).abs() <= 1e-4 * scale, "({rb},{j}): {got} vs {e}");
+        }
     }
+}
+
+#[test]
+fn range_profile_is_the_mean_power_over_chirps() {
+    let config = RadarConfig::radartrack();
+    let frame = random_frame(&config);
+    let (_, out) = run(&config, &frame);
+    let l = config.layout();
     let rb = 42;
     let mut mean = 0.0;
     for lp in 0..l.loops {
@@ -133,8 +135,8 @@ fn power_map_and_range_profile_are_the_documented_sums() {
 
 #[test]
 fn tone_on_a_bin_reads_its_amplitude() {
-    // A static reflector exactly on range bin 40 and at zero Doppler: |X| = A in the range cube, the
-    // Doppler cube, A² in the range profile and 12·A² in the power map.
+    // A static reflector exactly on range bin 40 and at zero Doppler: |X| = A in the range cube, A² in
+    // the range profile and 12·A² in the power map.
     let config = RadarConfig::radartrack();
     let range_m = 40.0 * config.range_resolution_m();
     let refl = Reflector { range_m, azimuth_rad: 0.0, radial_velocity_mps: 0.0, amplitude: 1000.0 };
@@ -143,8 +145,6 @@ fn tone_on_a_bin_reads_its_amplitude() {
     let a = f64::from(out.range_cube().bin(5, 0, 0, 40).norm());
     assert!((a - 1000.0).abs() < 2.0, "{a}");
     let m = plan.doppler_bins();
-    let d = f64::from(out.doppler_cube().spectrum(40, 1, 2)[m / 2].norm());
-    assert!((d - 1000.0).abs() < 2.0, "{d}");
     assert!((f64::from(out.range_profile()[40]) / 1e6 - 1.0).abs() < 0.005);
     assert!((f64::from(out.power_map()[40 * m + m / 2]) / 12e6 - 1.0).abs() < 0.005);
 }
