@@ -14,8 +14,8 @@ pub use crate::{
         rep103_from_radar, split_kde, split_mad,
     },
     dsp::{
-        AzimuthElement, CfarParams, DopplerCube, DspError, DspOutput, DspParams, DspPlan,
-        ELEMENT_SPACING_M, HANN_COHERENT_GAIN, RangeCube,
+        AzimuthElement, CfarMode, CfarParams, DspError, DspOutput, DspParams, DspPlan,
+        HANN_COHERENT_GAIN, RangeCube,
     },
     estimate::{SpeedEstimate, radar_to_rep103, radar_to_rep103_covariance},
     pipeline::{Estimators, Pipeline, PipelineOptions},
