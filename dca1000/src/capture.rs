@@ -1,0 +1,411 @@
+//! The live receive path: a thread that only receives, the [`FrameAssembler`], and a bounded queue to
+//! the consumer.
+//!
+//! The receive thread reads up to 64 datagrams per system call (`recvmmsg`), assembles frames by byte
+//! count and hands finished frames to a queue of [`CaptureConfig::queue_frames`] frames. When the
+//! consumer falls behind, the oldest queued frame is dropped and counted
+//! ([`CaptureStats::frames_dropped_overflow`]); the consumer sees the gap in
+//! [`FrameMeta::index`](radar_hal::FrameMeta::index) and in the statistics, rather than being
+//! silently starved while the kernel drops packets.
+
+use std::{
+    collections::VecDeque,
+    io::IoSliceMut,
+    net::{SocketAddr, UdpSocket},
+    os::fd::AsRawFd as _,
+    sync::{
+        Arc, Condvar, Mutex, MutexGuard, PoisonError,
+        atomic::{AtomicBool, Ordering},
+    },
+    thread::JoinHandle,
+    time::{Duration, Instant, SystemTime, UNIX_EPOCH},
+};
+
+use nix::sys::socket::{
+    ControlMessageOwned, MsgFlags, MultiHeaders, SockaddrStorage, recvmmsg, setsockopt, sockopt,
+};
+use radar_hal::{FrameLayout, FrameMeta, IqOrder, RadarConfig};
+use serde::{Deserialize, Serialize};
+use socket2::{Domain, Protocol, Socket, Type};
+
+use crate::{
+    AssembledFrame, AssemblerConfig, AssemblerStats, Error, FrameAssembler,
+    format::{RawFrameSource, frame_source_via_raw},
+    wire::DataPacket,
+};
+
+/// Datagrams per `recvmmsg` call.
+const BATCH: usize = 64;
+/// Receive buffer per datagram: more than the 1466 bytes of a full data packet.
+const DATAGRAM_BYTES: usize = 1536;
+/// How often the receive thread looks at its stop flag when no data comes.
+const POLL_INTERVAL: Duration = Duration::from_millis(50);
+
+/// How a capture listens.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CaptureConfig {
+    /// The host data address to bind (TI: 192.168.33.30:4098; tests: 127.0.0.1:0).
+    pub bind_addr: SocketAddr,
+    /// Frame shape.
+    pub layout: FrameLayout,
+    /// I/Q order for decoding.
+    pub iq_order: IqOrder,
+    /// Socket receive buffer to ask for, bytes (the kernel caps it at `net.core.rmem_max`).
+    pub recv_buffer_bytes: usize,
+    /// Frames the queue to the consumer holds before dropping the oldest.
+    pub queue_frames: usize,
+    /// How long [`read_frame`](radar_hal::FrameSource::read_frame) waits for a frame.
+    pub read_timeout: Duration,
+    /// Whether the frame in progress when the capture stops is delivered (zero-filled) or dropped.
+    pub emit_partial_last_frame: bool,
+    /// Assembler settings.
+    pub assembler: AssemblerConfig,
+}
+
+impl CaptureConfig {
+    /// Frames of `config` on `bind_addr`: a 64 MiB buffer request, 8 queued frames, 2 s read timeout.
+    pub fn new(bind_addr: SocketAddr, config: &RadarConfig) -> Self {
+        Self::for_layout(bind_addr, config.layout(), config.iq_order)
+    }
+
+    /// Frames of `layout` on `bind_addr`.
+    pub fn for_layout(bind_addr: SocketAddr, layout: FrameLayout, iq_order: IqOrder) -> Self {
+        Self {
+            bind_addr,
+            layout,
+            iq_order,
+            recv_buffer_bytes: 64 << 20,
+            queue_frames: 8,
+            read_timeout: Duration::from_secs(2),
+            emit_partial_last_frame: false,
+            assembler: AssemblerConfig::new(layout.frame_bytes()),
+        }
+    }
+
+    /// The same with the assembler's stream origin set to `origin`.
+    pub fn with_origin(mut self, origin: crate::StreamOrigin) -> Self {
+        self.assembler.origin = origin;
+        self
+    }
+}
+
+/// Counters of a capture.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CaptureStats {
+    /// The assembler's counters.
+    pub assembler: AssemblerStats,
+    /// Datagrams received.
+    pub datagrams: u64,
+    /// Datagrams that were not data packets (too short or too long).
+    pub malformed_datagrams: u64,
+    /// `recvmmsg` calls that returned data.
+    pub receive_calls: u64,
+    /// Frames handed to the consumer.
+    pub frames_delivered: u64,
+    /// Frames dropped because the consumer was slower than the radar.
+    pub frames_dropped_overflow: u64,
+    /// Datagrams the kernel dropped on this socket (`SO_RXQ_OVFL`), as last reported.
+    pub kernel_drops: u64,
+    /// The receive buffer the kernel granted, bytes.
+    pub recv_buffer_bytes: u64,
+}
+
+struct Queued {
+    frame: AssembledFrame,
+    timestamp_s: f64,
+    assembled_at: Instant,
+}
+
+#[derive(Default)]
+struct Queue {
+    frames: VecDeque<Queued>,
+    free: Vec<Vec<u8>>,
+    stats: CaptureStats,
+    finished: bool,
+    error: Option<String>,
+}
+
+struct Shared {
+    queue: Mutex<Queue>,
+    ready: Condvar,
+    stop: AtomicBool,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, Queue> {
+        self.queue.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+/// A live DCA1000 capture: implements [`radar_hal::FrameSource`].
+///
+/// Open it (binding the data port) before RECORD_START. [`stop`](Self::stop) ends it; the frames
+/// still queued can then be read until [`Error::EndOfStream`].
+pub struct DcaCapture {
+    addr: SocketAddr,
+    layout: FrameLayout,
+    iq_order: IqOrder,
+    read_timeout: Duration,
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+    scratch: Vec<u8>,
+}
+
+impl std::fmt::Debug for DcaCapture {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DcaCapture")
+            .field("addr", &self.addr)
+            .field("layout", &self.layout)
+            .finish_non_exhaustive()
+    }
+}
+
+impl DcaCapture {
+    /// Binds the data port, sizes its buffer and starts the receive thread.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Bind`] when the address cannot be bound.
+    pub fn open(config: CaptureConfig) -> Result<Self, Error> {
+        let addr = config.bind_addr;
+        let bind_err = |source| Error::Bind { addr, source };
+        let socket = Socket::new(Domain::for_address(addr), Type::DGRAM, Some(Protocol::UDP))
+            .map_err(bind_err)?;
+        if let Err(e) = socket.set_recv_buffer_size(config.recv_buffer_bytes) {
+            tracing::warn!("cannot set SO_RCVBUF to {} bytes: {e}", config.recv_buffer_bytes);
+        }
+        socket.bind(&addr.into()).map_err(bind_err)?;
+        socket.set_read_timeout(Some(POLL_INTERVAL)).map_err(bind_err)?;
+        let granted = socket.recv_buffer_size().unwrap_or(0);
+        let frame_bytes = config.layout.frame_bytes();
+        if granted < 2 * frame_bytes {
+            tracing::warn!(
+                granted,
+                wanted = config.recv_buffer_bytes,
+                frame_bytes,
+                "the kernel granted a {granted}-byte receive buffer, less than two {frame_bytes}-byte frames; \
+                 packets will be lost under load. Raise the limit: sudo sysctl -w net.core.rmem_max={}",
+                config.recv_buffer_bytes
+            );
+        }
+        let socket: UdpSocket = socket.into();
+        if let Err(e) = setsockopt(&socket, sockopt::RxqOvfl, &1) {
+            tracing::debug!("SO_RXQ_OVFL unavailable, kernel drops will not be counted: {e}");
+        }
+        let local = socket.local_addr().map_err(bind_err)?;
+        let shared = Arc::new(Shared {
+            queue: Mutex::new(Queue::default()),
+            ready: Condvar::new(),
+            stop: AtomicBool::new(false),
+        });
+        shared.lock().stats.recv_buffer_bytes = granted as u64;
+        let thread_shared = Arc::clone(&shared);
+        let rx_config = config.clone();
+        let thread = std::thread::Builder::new()
+            .name("dca1000-rx".into())
+            .spawn(move || receive_loop(&socket, &thread_shared, &rx_config))
+            .map_err(bind_err)?;
+        Ok(Self {
+            addr: local,
+            layout: config.layout,
+            iq_order: config.iq_order,
+            read_timeout: config.read_timeout,
+            shared,
+            thread: Some(thread),
+            scratch: Vec::new(),
+        })
+    }
+
+    /// The bound data address (its real port when 0 was asked for).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> CaptureStats {
+        self.shared.lock().stats.clone()
+    }
+
+    /// Stops receiving: the receive thread closes its open frames and exits. Frames already queued
+    /// stay readable.
+    pub fn stop(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+
+    /// As [`read_raw_frame`](RawFrameSource::read_raw_frame), also returning when the frame was
+    /// assembled (its last packet processed), to measure the latency to the consumer.
+    ///
+    /// # Errors
+    ///
+    /// As [`read_raw_frame`](RawFrameSource::read_raw_frame).
+    pub fn read_raw_frame_at(
+        &mut self,
+        bytes: &mut Vec<u8>,
+    ) -> Result<(FrameMeta, Instant), Error> {
+        let deadline = Instant::now() + self.read_timeout;
+        let mut queue = self.shared.lock();
+        loop {
+            if let Some(q) = queue.frames.pop_front() {
+                queue.stats.frames_delivered += 1;
+                let old = std::mem::replace(bytes, q.frame.bytes);
+                if old.capacity() >= self.layout.frame_bytes() {
+                    queue.free.push(old);
+                }
+                let meta = FrameMeta {
+                    index: q.frame.index,
+                    timestamp_s: q.timestamp_s,
+                    zero_filled: q.frame.zero_filled,
+                };
+                return Ok((meta, q.assembled_at));
+            }
+            if let Some(message) = &queue.error {
+                return Err(Error::Receiver { addr: self.addr, message: message.clone() });
+            }
+            if queue.finished {
+                return Err(Error::EndOfStream);
+            }
+            let Some(left) = deadline.checked_duration_since(Instant::now()) else {
+                return Err(Error::FrameTimeout { addr: self.addr, timeout: self.read_timeout });
+            };
+            queue = self
+                .shared
+                .ready
+                .wait_timeout(queue, left)
+                .unwrap_or_else(PoisonError::into_inner)
+                .0;
+        }
+    }
+}
+
+impl Drop for DcaCapture {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+impl RawFrameSource for DcaCapture {
+    fn read_raw_frame(&mut self, bytes: &mut Vec<u8>) -> Result<FrameMeta, Error> {
+        self.read_raw_frame_at(bytes).map(|(meta, _)| meta)
+    }
+}
+
+frame_source_via_raw!(DcaCapture);
+
+fn unix_now_s() -> f64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
+fn receive_loop(socket: &UdpSocket, shared: &Shared, config: &CaptureConfig) {
+    let mut assembler = FrameAssembler::new(config.assembler.clone());
+    let mut bufs: Box<[[u8; DATAGRAM_BYTES]; BATCH]> = Box::new([[0u8; DATAGRAM_BYTES]; BATCH]);
+    let mut headers =
+        MultiHeaders::<SockaddrStorage>::preallocate(BATCH, Some(nix::cmsg_space!(u32)));
+    let fd = socket.as_raw_fd();
+    let mut local = CaptureStats::default();
+    let mut last_overflow_warning: Option<Instant> = None;
+    while !shared.stop.load(Ordering::SeqCst) {
+        let mut iovs = bufs.each_mut().map(|b| [IoSliceMut::new(b)]);
+        match recvmmsg(fd, &mut headers, iovs.iter_mut(), MsgFlags::MSG_WAITFORONE, None) {
+            Ok(messages) => {
+                local.receive_calls += 1;
+                for message in messages {
+                    if let Ok(cmsgs) = message.cmsgs() {
+                        for cmsg in cmsgs {
+                            if let ControlMessageOwned::RxqOvfl(drops) = cmsg {
+                                local.kernel_drops = u64::from(drops);
+                            }
+                        }
+                    }
+                    let data = message.iovs().next().unwrap_or(&[]);
+                    let data = &data[..message.bytes.min(data.len())];
+                    local.datagrams += 1;
+                    match DataPacket::new_checked(data) {
+                        Ok(packet) => {
+                            assembler.push(packet.seq(), packet.byte_count(), packet.payload())
+                        }
+                        Err(_) => local.malformed_datagrams += 1,
+                    }
+                }
+            }
+            Err(nix::errno::Errno::EAGAIN | nix::errno::Errno::EINTR) => {}
+            Err(e) => {
+                let mut queue = shared.lock();
+                queue.error = Some(format!("recvmmsg: {e}"));
+                queue.finished = true;
+                shared.ready.notify_all();
+                return;
+            }
+        }
+        // Statistics are published with every frame, and every 64 calls when frames are rare.
+        if assembler.ready_frames() > 0 || local.receive_calls % 64 == 0 {
+            publish(
+                shared,
+                &mut assembler,
+                &local,
+                config.queue_frames,
+                &mut last_overflow_warning,
+            );
+        }
+    }
+    assembler.finish(config.emit_partial_last_frame);
+    publish(shared, &mut assembler, &local, config.queue_frames, &mut last_overflow_warning);
+    let mut queue = shared.lock();
+    queue.finished = true;
+    shared.ready.notify_all();
+}
+
+/// Moves finished frames to the consumer's queue (dropping the oldest when full) and buffers back.
+fn publish(
+    shared: &Shared,
+    assembler: &mut FrameAssembler,
+    local: &CaptureStats,
+    capacity: usize,
+    last_warning: &mut Option<Instant>,
+) {
+    let mut recycled = Vec::new();
+    {
+        let mut queue = shared.lock();
+        while let Some(frame) = assembler.pop_frame() {
+            if frame.zero_filled.iter().map(|r| r.len()).sum::<usize>() > 0 {
+                tracing::trace!(index = frame.index, gaps = ?frame.zero_filled, "frame incomplete");
+            }
+            let now = Instant::now();
+            queue.frames.push_back(Queued { frame, timestamp_s: unix_now_s(), assembled_at: now });
+            while queue.frames.len() > capacity.max(1) {
+                if let Some(old) = queue.frames.pop_front() {
+                    queue.stats.frames_dropped_overflow += 1;
+                    recycled.push(old.frame.bytes);
+                    if last_warning.is_none_or(|t| now.duration_since(t) > Duration::from_secs(10))
+                    {
+                        *last_warning = Some(now);
+                        tracing::warn!(
+                            dropped = queue.stats.frames_dropped_overflow,
+                            "the consumer is slower than the radar: frame {} dropped from the queue",
+                            old.frame.index
+                        );
+                    }
+                }
+            }
+        }
+        recycled.append(&mut queue.free);
+        let (delivered, dropped, granted) = (
+            queue.stats.frames_delivered,
+            queue.stats.frames_dropped_overflow,
+            queue.stats.recv_buffer_bytes,
+        );
+        queue.stats = CaptureStats {
+            assembler: assembler.stats().clone(),
+            frames_delivered: delivered,
+            frames_dropped_overflow: dropped,
+            recv_buffer_bytes: granted,
+            ..local.clone()
+        };
+        shared.ready.notify_all();
+    }
+    for buf in recycled {
+        assembler.recycle(buf);
+    }
+}
