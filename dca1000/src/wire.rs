@@ -9,7 +9,8 @@
 //!
 //! The views follow smoltcp's `wire` module: `new_unchecked` wraps any buffer, `new_checked` also
 //! validates lengths (and header/footer for control packets), getters read fields in place and setters
-//! exist only for mutable buffers. The typed commands of [`commands`] implement [`Command`].
+//! exist only for mutable buffers. Each typed command ([`RecordStart`], [`ConfigureFpga`], …) implements
+//! [`Command`].
 
 mod commands;
 mod control;
