@@ -363,7 +363,7 @@ impl FrameAssembler {
             return;
         }
         let window = self.config.open_frames as u64;
-        if frame_idx - first_unopened > self.config.max_missing_frames + window {
+        if frame_idx - first_unopened > self.config.max_missing_frames.saturating_add(window) {
             while !self.open.is_empty() {
                 self.close_front();
             }

@@ -63,6 +63,20 @@ impl Default for Dca1000Config {
 }
 
 impl Dca1000Config {
+    /// A card (or [`Dca1000Emulator`](crate::Dca1000Emulator)) at `card` on this host: host address
+    /// 127.0.0.1, free host ports, and no wait after resets (an emulator needs none).
+    pub fn loopback(card: SocketAddr) -> Self {
+        Self {
+            host_ip: IpAddr::V4(Ipv4Addr::LOCALHOST),
+            card_ip: card.ip(),
+            host_config_port: 0,
+            card_config_port: card.port(),
+            host_data_port: 0,
+            reset_settle: Duration::ZERO,
+            ..Self::default()
+        }
+    }
+
     /// The card's config address.
     pub fn card_addr(&self) -> SocketAddr {
         SocketAddr::new(self.card_ip, self.card_config_port)
@@ -369,5 +383,27 @@ impl Dca1000 {
     /// The unsolicited status packets received while waiting for replies, oldest first.
     pub fn take_async_statuses(&mut self) -> Vec<AsyncStatus> {
         self.async_statuses.drain(..).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_tis_addresses_and_ports() {
+        let c = Dca1000Config::default();
+        assert_eq!(c.card_addr().to_string(), "192.168.33.180:4096");
+        assert_eq!(c.host_config_addr().to_string(), "192.168.33.30:4096");
+        assert_eq!(c.host_data_addr().to_string(), "192.168.33.30:4098");
+    }
+
+    #[test]
+    fn binding_an_address_not_on_this_host_names_it() {
+        let err = Dca1000::open(Dca1000Config::default()).unwrap_err();
+        assert!(
+            matches!(err, Error::Bind { .. }) && err.to_string().contains("192.168.33.30:4096"),
+            "{err}"
+        );
     }
 }

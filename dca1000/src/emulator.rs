@@ -427,20 +427,29 @@ struct Streamer<'a> {
     stalled: bool,
     delay: Option<Duration>,
     next_send: Instant,
+    unpublished_packets: u64,
 }
 
 impl Streamer<'_> {
+    fn publish(&mut self) {
+        self.shared.report().packets_sent += std::mem::take(&mut self.unpublished_packets);
+    }
+
     fn send_raw(&mut self, bytes: &[u8]) {
         if let Some(delay) = self.delay {
             while Instant::now() < self.next_send {
                 std::hint::spin_loop();
             }
-            self.next_send = self.next_send.max(Instant::now() - delay) + delay;
+            let now = Instant::now();
+            // Behind schedule by more than one gap (a stall, a busy host): resume from now.
+            let floor = now.checked_sub(delay).unwrap_or(now);
+            self.next_send = self.next_send.max(floor) + delay;
         }
         // Loopback sends fail only when the receiver's buffer is full (ENOBUFS/EAGAIN); the card
         // would lose such a packet too, and the receiver sees a gap.
         let _ = self.socket.send_to(bytes, self.dest);
-        self.shared.report().packets_sent += 1;
+        // Counted locally and published once per frame: a lock per packet would cost more than the send.
+        self.unpublished_packets += 1;
     }
 
     fn packet(&mut self, payload: &[u8]) {
@@ -531,6 +540,7 @@ fn stream_frames(shared: &Shared, socket: &UdpSocket, source: &mut dyn FrameSour
         stalled: false,
         delay,
         next_send: Instant::now(),
+        unpublished_packets: 0,
     };
     {
         let mut report = shared.report();
@@ -580,6 +590,7 @@ fn stream_frames(shared: &Shared, socket: &UdpSocket, source: &mut dyn FrameSour
             }
             s.packet(chunk);
         }
+        s.publish();
         stream.drain(..full);
     }
     if !stream.is_empty() && !shared.record_stop.load(Ordering::SeqCst) {
@@ -587,5 +598,6 @@ fn stream_frames(shared: &Shared, socket: &UdpSocket, source: &mut dyn FrameSour
         s.packet(&tail);
     }
     s.flush_held();
+    s.publish();
     *shared.counters.lock().unwrap_or_else(PoisonError::into_inner) = (s.byte_count, s.seq);
 }

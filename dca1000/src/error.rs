@@ -185,3 +185,31 @@ impl From<Error> for radar_hal::Error {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_map_to_hal_kinds_and_keep_their_message() {
+        let card: SocketAddr = ([192, 168, 33, 180], 4096).into();
+        let timeout = Error::Timeout {
+            card,
+            command: CommandCode::RecordStart,
+            timeout: Duration::from_secs(1),
+            attempts: 3,
+        };
+        let hal = radar_hal::Error::from(timeout);
+        assert_eq!(hal.kind(), ErrorKind::Timeout);
+        assert!(
+            hal.to_string().contains("192.168.33.180:4096")
+                && hal.to_string().contains("RECORD_START"),
+            "{hal}"
+        );
+        assert_eq!(radar_hal::Error::from(Error::EndOfStream).kind(), ErrorKind::EndOfStream);
+        let failed = Error::CommandFailed { card, command: CommandCode::ConfigFpga, status: 1 };
+        assert!(failed.to_string().contains("CONFIG_FPGA_GEN"));
+        let receiver = Error::Receiver { addr: card, message: "gone".into() };
+        assert_eq!(radar_hal::Error::from(receiver).kind(), ErrorKind::Disconnected);
+    }
+}

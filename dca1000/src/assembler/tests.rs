@@ -307,3 +307,23 @@ proptest! {
         prop_assert_eq!(filled, merged);
     }
 }
+
+proptest! {
+    /// Arbitrary packets (any byte count, any length, any order): no panic, and the accounts balance.
+    #[test]
+    fn arbitrary_packets_never_panic_and_accounts_balance(
+        frame_bytes in 1usize..5000,
+        packets in proptest::collection::vec((any::<u32>(), any::<u64>(), 0usize..1600), 0..60),
+        near in proptest::collection::vec((0u64..20_000, 0usize..1600), 0..60),
+        emit_partial: bool,
+    ) {
+        let mut input: Vec<(u32, u64, Vec<u8>)> =
+            packets.into_iter().map(|(seq, bc, len)| (seq, bc, vec![0xA5; len])).collect();
+        input.extend(near.into_iter().map(|(bc, len)| (0, bc, vec![0x5A; len])));
+        let (frames, st) = run(AssemblerConfig::new(frame_bytes), &input, emit_partial);
+        prop_assert_eq!(st.bytes, st.placed_bytes + st.duplicate_bytes + st.late_bytes);
+        let emitted = frames.len() as u64;
+        prop_assert_eq!(emitted * frame_bytes as u64, st.placed_bytes - st.trailing_partial_bytes + st.zero_filled_bytes);
+        prop_assert!(frames.iter().all(|f| f.bytes.len() == frame_bytes));
+    }
+}

@@ -285,3 +285,49 @@ fn garbage_files_give_errors_not_panics() {
     let mut r = StudioRawReader::open(&path, &config).unwrap();
     assert!(matches!(r.read_raw_frame(&mut bytes), Err(Error::EndOfStream)));
 }
+
+#[test]
+fn every_truncation_of_the_fixture_pcap_reads_without_panicking() {
+    let original = std::fs::read(fixture("dca1000/test_one_frame.pcap")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cut.pcap");
+    let config = one_frame_config();
+    let mut bytes = Vec::new();
+    let mut frames_seen = 0;
+    for len in (0..=original.len()).step_by(37).chain([original.len()]) {
+        std::fs::write(&path, &original[..len]).unwrap();
+        let Ok(mut reader) = PcapFrameReader::open(&path, &config, 4098) else { continue };
+        for _ in 0..4 {
+            match reader.read_raw_frame(&mut bytes) {
+                Ok(meta) => {
+                    assert_eq!(bytes.len(), 16_384);
+                    frames_seen += usize::from(meta.is_complete());
+                }
+                Err(_) => break,
+            }
+        }
+    }
+    assert!(frames_seen >= 1, "the whole file still gives its frame");
+}
+
+#[test]
+fn corrupted_fixture_pcap_reads_without_panicking() {
+    let original = std::fs::read(fixture("dca1000/test_one_frame.pcap")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bent.pcap");
+    let config = one_frame_config();
+    let mut bytes = Vec::new();
+    for i in 0..200usize {
+        let mut bent = original.clone();
+        let at = 24 + (i * 7919) % (bent.len() - 24);
+        bent[at] ^= 0xFF;
+        std::fs::write(&path, &bent).unwrap();
+        if let Ok(mut reader) = PcapFrameReader::open(&path, &config, 4098) {
+            for _ in 0..4 {
+                if reader.read_raw_frame(&mut bytes).is_err() {
+                    break;
+                }
+            }
+        }
+    }
+}
