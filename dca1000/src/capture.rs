@@ -306,7 +306,9 @@ fn receive_loop(socket: &UdpSocket, shared: &Shared, config: &CaptureConfig) {
     let fd = socket.as_raw_fd();
     let mut local = CaptureStats::default();
     let mut last_overflow_warning: Option<Instant> = None;
+    let mut published_datagrams = 0;
     while !shared.stop.load(Ordering::SeqCst) {
+        let mut idle = false;
         let mut iovs = bufs.each_mut().map(|b| [IoSliceMut::new(b)]);
         match recvmmsg(fd, &mut headers, iovs.iter_mut(), MsgFlags::MSG_WAITFORONE, None) {
             Ok(messages) => {
@@ -330,7 +332,8 @@ fn receive_loop(socket: &UdpSocket, shared: &Shared, config: &CaptureConfig) {
                     }
                 }
             }
-            Err(nix::errno::Errno::EAGAIN | nix::errno::Errno::EINTR) => {}
+            Err(nix::errno::Errno::EAGAIN) => idle = true,
+            Err(nix::errno::Errno::EINTR) => {}
             Err(e) => {
                 let mut queue = shared.lock();
                 queue.error = Some(format!("recvmmsg: {e}"));
@@ -339,8 +342,11 @@ fn receive_loop(socket: &UdpSocket, shared: &Shared, config: &CaptureConfig) {
                 return;
             }
         }
-        // Statistics are published with every frame, and every 64 calls when frames are rare.
-        if assembler.ready_frames() > 0 || local.receive_calls % 64 == 0 {
+        // Statistics are published with every frame, every 64 calls when frames are rare, and when
+        // the stream goes quiet, so a reader of `stats()` sees every datagram once data stops.
+        let quiet_news = idle && local.datagrams != published_datagrams;
+        if assembler.ready_frames() > 0 || local.receive_calls % 64 == 0 || quiet_news {
+            published_datagrams = local.datagrams;
             publish(
                 shared,
                 &mut assembler,

@@ -25,11 +25,22 @@ fn drain(rig: &mut crate::util::Rig, expect: u64) -> Vec<(radar_hal::FrameMeta, 
     out
 }
 
+/// Waits for the emulator to finish streaming and the capture to have taken every datagram sent.
+fn wait_received(rig: &crate::util::Rig) {
+    assert!(rig.emulator.wait_idle(Duration::from_secs(20)), "the emulator finished streaming");
+    let sent = rig.emulator.report().packets_sent;
+    for _ in 0..200 {
+        if rig.capture.stats().datagrams >= sent {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("the capture received {} of {sent} datagrams", rig.capture.stats().datagrams);
+}
+
 /// Waits for the emulator to finish streaming, stops the capture and reads every frame it produced.
 fn drain_after_stop(rig: &mut crate::util::Rig) -> Vec<(radar_hal::FrameMeta, Vec<u8>)> {
-    assert!(rig.emulator.wait_idle(Duration::from_secs(20)), "the emulator finished streaming");
-    // Let the receive thread take the last datagrams off the socket.
-    std::thread::sleep(Duration::from_millis(200));
+    wait_received(rig);
     rig.capture.stop();
     let mut out = Vec::new();
     let mut bytes = Vec::new();
@@ -195,8 +206,7 @@ fn slow_consumer_is_told_by_index_gaps_and_statistics() {
         |c| c.queue_frames = 2,
     );
     rig.start();
-    assert!(rig.emulator.wait_idle(Duration::from_secs(10)));
-    std::thread::sleep(Duration::from_millis(200));
+    wait_received(&rig);
     rig.capture.stop();
     let mut indices = Vec::new();
     let mut bytes = Vec::new();
