@@ -252,3 +252,38 @@ fn capture_written_to_disk_reads_back_byte_exact() {
         assert_eq!(bytes, rig.source.frame_bytes(i, IqOrder::QFirst));
     }
 }
+
+#[test]
+fn simulated_radar_frames_arrive_sample_exact() {
+    use radar_hal::sim::{Scene, SimRadar};
+
+    let mut radar = RadarConfig::radartrack();
+    radar.loops_per_frame = 8; // 3 × 4 × 256 × 8 samples: 98,304 bytes, 67.5 packets per frame
+    let scene = Scene::builtin("corridor").expect("built-in scene");
+    let sim = SimRadar::new(radar.clone(), scene.clone(), 11).unwrap().with_frame_limit(6);
+    let mut reference = SimRadar::new(radar.clone(), scene, 11).unwrap();
+    let layout = radar.layout();
+    let mut config = dca1000::CaptureConfig::new("127.0.0.1:0".parse().unwrap(), &radar)
+        .with_origin(StreamOrigin::ByteCount(0));
+    config.queue_frames = 64;
+    let mut capture = dca1000::DcaCapture::open(config).unwrap();
+    let mut emulator_config = dca1000::emulator::EmulatorConfig::loopback(capture.local_addr());
+    emulator_config.pacing = Pacing::PacketDelay(Duration::from_micros(10));
+    let emulator =
+        dca1000::emulator::Dca1000Emulator::spawn(emulator_config, Box::new(sim)).unwrap();
+    let mut card =
+        dca1000::Dca1000::open(dca1000::Dca1000Config::loopback(emulator.config_addr())).unwrap();
+    card.bring_up(&dca1000::wire::FpgaConfig::default(), &dca1000::wire::PacketConfig::default())
+        .unwrap();
+    card.record_start().unwrap();
+    let mut frame = AdcFrame::new(layout);
+    let mut expect = AdcFrame::new(layout);
+    for i in 0..6 {
+        let meta = capture.read_frame(&mut frame).unwrap();
+        reference.synthesize(i, &mut expect);
+        assert_eq!(meta.index, i);
+        assert!(meta.is_complete());
+        assert!(frame.samples() == expect.samples(), "frame {i} differs from the simulation");
+    }
+    card.record_stop().unwrap();
+}
