@@ -177,8 +177,11 @@ fn run(
     }
     let elapsed_s = last_arrival.duration_since(start).as_secs_f64();
     let rx_cpu_s = thread_cpu_s("dca1000-rx").unwrap_or(0.0) - cpu_before;
+    // /proc/net/udp is read while the socket is still open.
+    let kernel_drops = capture.stats().kernel_drops;
     capture.stop();
-    let stats = capture.stats();
+    let mut stats = capture.stats();
+    stats.kernel_drops = stats.kernel_drops.max(kernel_drops);
     let sent_packets = emulator.shutdown().packets_sent;
     Ok(Run {
         frames,

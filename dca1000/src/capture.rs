@@ -221,9 +221,20 @@ impl DcaCapture {
         self.addr
     }
 
-    /// The counters so far.
+    /// The counters so far. Kernel drops are the larger of what `SO_RXQ_OVFL` last reported and the
+    /// socket's `drops` column in `/proc/net/udp` (read only while the socket is open).
     pub fn stats(&self) -> CaptureStats {
-        self.shared.lock().stats.clone()
+        let mut stats = self.shared.lock().stats.clone();
+        if self.thread.is_some() {
+            let table = if self.addr.is_ipv4() { "/proc/net/udp" } else { "/proc/net/udp6" };
+            if let Some(drops) = std::fs::read_to_string(table)
+                .ok()
+                .and_then(|t| proc_udp_drops(&t, self.addr.port()))
+            {
+                stats.kernel_drops = stats.kernel_drops.max(drops);
+            }
+        }
+        stats
     }
 
     /// Stops receiving: the receive thread closes its open frames and exits. Frames already queued
@@ -293,6 +304,16 @@ impl RawFrameSource for DcaCapture {
 }
 
 frame_source_via_raw!(DcaCapture);
+
+/// The `drops` column of the `/proc/net/udp` row whose local port is `port`.
+fn proc_udp_drops(table: &str, port: u16) -> Option<u64> {
+    let want = format!(":{port:04X}");
+    table.lines().skip(1).find_map(|line| {
+        let fields: Vec<&str> = line.split_whitespace().collect();
+        let local = fields.get(1)?;
+        if local.ends_with(&want) { fields.last()?.parse().ok() } else { None }
+    })
+}
 
 fn unix_now_s() -> f64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
@@ -413,5 +434,33 @@ fn publish(
     }
     for buf in recycled {
         assembler.recycle(buf);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_the_drops_column_of_its_port() {
+        let table = "  sl  local_address rem_address   st tx_queue rx_queue tr tm->when retrnsmt   uid  timeout inode ref pointer drops\n\
+            12: 0100007F:1002 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 123 2 0000000000000000 17\n\
+            13: 0100007F:1F90 00000000:0000 07 00000000:00000000 00:00000000 00000000     0        0 124 2 0000000000000000 0\n";
+        assert_eq!(proc_udp_drops(table, 4098), Some(17));
+        assert_eq!(proc_udp_drops(table, 8080), Some(0));
+        assert_eq!(proc_udp_drops(table, 9), None);
+    }
+
+    #[test]
+    fn reports_the_granted_receive_buffer() {
+        let layout = FrameLayout { loops: 1, slots: 1, rx: 1, samples: 2 };
+        let capture = DcaCapture::open(CaptureConfig::for_layout(
+            "127.0.0.1:0".parse().unwrap(),
+            layout,
+            IqOrder::QFirst,
+        ))
+        .unwrap();
+        assert!(capture.stats().recv_buffer_bytes > 0);
+        assert_ne!(capture.local_addr().port(), 0);
     }
 }
