@@ -22,6 +22,8 @@ pub(crate) enum Command {
     Simulate(SimulateArgs),
     /// Show the figures a .cfg gives (resolutions, limits, data rate) and every limit it breaks.
     Info(InfoArgs),
+    /// Estimate phase-based and Doppler-based speed for every frame of a recording.
+    Estimate(EstimateArgs),
 }
 
 /// Arguments of `radartrack simulate`.
@@ -92,4 +94,49 @@ pub(crate) struct InfoArgs {
 /// Parses a firmware name (`demo`, `studio-cli`, `raw`).
 pub(crate) fn parse_firmware(s: &str) -> Result<iwr1843_config::Firmware, String> {
     s.parse().map_err(|e: iwr1843_config::UnknownFirmware| e.to_string())
+}
+
+/// The format of a recorded input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum InputFormat {
+    /// Decide from the path: a directory is a capture directory, `.pcap`/`.pcapng` a packet capture,
+    /// `adc_data_Raw_N.bin` mmWave Studio's raw file, `*_Raw_N.bin` the TI DCA1000 CLI's, anything else
+    /// a plain `adc_data.bin`.
+    Auto,
+    /// A radartrack capture directory (`capture.cfg`, `adc_data.bin`, `frames.csv`, `capture.toml`).
+    Dir,
+    /// Frames back to back (mmWave Studio `adc_data.bin`, or the directory's file).
+    AdcData,
+    /// mmWave Studio `adc_data_Raw_N.bin` with per-packet headers.
+    StudioRaw,
+    /// TI DCA1000 CLI `<prefix>_Raw_N.bin` (reordered, as its default `reorderEnable 1` writes).
+    TiCli,
+    /// A pcap or pcapng file of DCA1000 traffic, as tcpdump records it.
+    Pcap,
+}
+
+/// Arguments of `radartrack estimate`.
+#[derive(Debug, Args)]
+pub(crate) struct EstimateArgs {
+    /// Capture directory, adc_data.bin, TI CLI raw file, Studio raw file or pcap.
+    #[arg(value_name = "INPUT")]
+    pub(crate) input: PathBuf,
+    /// Radar configuration (.cfg); default for a capture directory: its capture.cfg. Required otherwise.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) cfg: Option<PathBuf>,
+    /// Output file (.csv, .jsonl, or .mcap for Foxglove); default: standard output.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) out: Option<PathBuf>,
+    /// Output format for text output.
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub(crate) format: Format,
+    /// Which speeds to estimate.
+    #[arg(long, value_enum, default_value_t = Method::Both)]
+    pub(crate) method: Method,
+    /// Format of INPUT.
+    #[arg(long, value_enum, default_value_t = InputFormat::Auto, value_name = "KIND")]
+    pub(crate) input_format: InputFormat,
+    /// UDP port of the DCA1000 data packets in a pcap.
+    #[arg(long, default_value_t = 4098, value_name = "PORT")]
+    pub(crate) data_port: u16,
 }

@@ -1,6 +1,8 @@
 //! One module per subcommand.
 
+pub(crate) mod estimate;
 pub(crate) mod info;
+pub(crate) mod input;
 pub(crate) mod simulate;
 
 use std::path::Path;

@@ -31,7 +31,8 @@ pub fn main() -> ExitCode {
     };
     init_logging(&cli.log);
     match dispatch(cli.command) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(None) => ExitCode::SUCCESS,
+        Ok(Some(code)) => ExitCode::from(code),
         Err(err) if exit::is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
             report(&err);
@@ -40,10 +41,12 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn dispatch(command: Command) -> anyhow::Result<()> {
+/// Runs a command; `Some(code)` for a non-zero exit that is not an error (an interrupted run).
+fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
     match command {
-        Command::Simulate(args) => commands::simulate::run(&args),
-        Command::Info(args) => commands::info::run(&args),
+        Command::Simulate(args) => commands::simulate::run(&args).map(|()| None),
+        Command::Info(args) => commands::info::run(&args).map(|()| None),
+        Command::Estimate(args) => commands::estimate::run(&args),
     }
 }
 

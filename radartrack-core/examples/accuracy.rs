@@ -34,7 +34,8 @@ fn run_scene(name: &str, frames: u64, seeds: u64) -> Errors {
     let mut errors = Errors::default();
     for seed in 1..=seeds {
         let scene = Scene::builtin(name).expect("built-in scene");
-        let mut sim = SimRadar::new(config.clone(), scene, seed).expect("valid").with_frame_limit(frames);
+        let mut sim =
+            SimRadar::new(config.clone(), scene, seed).expect("valid").with_frame_limit(frames);
         let mut pipeline = Pipeline::new(&config).expect("valid");
         let mut frame = AdcFrame::new(config.layout());
         while let Ok(meta) = sim.read_frame(&mut frame) {
@@ -66,7 +67,9 @@ fn main() {
     let seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(3);
     println!("{frames} frames × {seeds} seeds per scene, RadarTrack profile; errors in mm/s");
     println!();
-    println!("| scene | phase median | phase p95 | phase median rel. | Doppler median | Doppler p95 | no phase | no Doppler |");
+    println!(
+        "| scene | phase median | phase p95 | phase median rel. | Doppler median | Doppler p95 | no phase | no Doppler |"
+    );
     println!("|---|---|---|---|---|---|---|---|");
     let names: Vec<&str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
     // Two worker threads, one scene at a time each (the machine has two cores).

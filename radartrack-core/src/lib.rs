@@ -18,6 +18,8 @@ pub use crate::{
         HANN_COHERENT_GAIN, RangeCube,
     },
     estimate::{SpeedEstimate, radar_to_rep103, radar_to_rep103_covariance},
+    phase::{
+        PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector,
+    },
     pipeline::{Estimators, Pipeline, PipelineOptions},
-    phase::{PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector},
 };

@@ -146,7 +146,10 @@ impl Pipeline {
                 }
                 let points = self.out.points();
                 self.reflectors.extend(
-                    self.ego.inliers.iter().map(|&i| StaticReflector::new(points[i].range_m, points[i].azimuth_rad)),
+                    self.ego
+                        .inliers
+                        .iter()
+                        .map(|&i| StaticReflector::new(points[i].range_m, points[i].azimuth_rad)),
                 );
             }
             Err(why) => {

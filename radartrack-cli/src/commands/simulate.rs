@@ -7,6 +7,7 @@ use std::{
 };
 
 use anyhow::Context as _;
+use dca1000::format::{CaptureInfo, CaptureWriter};
 use radar_hal::{
     AdcFrame, FrameSource as _, RadarConfig,
     sim::{BUILTIN_SCENES, Scene, SimRadar},
@@ -34,7 +35,7 @@ pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         .map_err(|e| usage(format!("cannot simulate this configuration: {e}")))?;
     prepare_out_dir(&args.out)?;
     let mut sim = sim.with_frame_limit(args.frames);
-    write_capture(&mut sim, &config, &cfg_text, &args.out)
+    write_capture(&mut sim, args.seed, &config, &cfg_text, &args.out)
 }
 
 /// The built-in scene `name`, or a usage error listing the names.
@@ -65,26 +66,23 @@ pub(crate) fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
 
 fn write_capture(
     sim: &mut SimRadar,
+    seed: u64,
     config: &RadarConfig,
     cfg_text: &str,
     dir: &Path,
 ) -> anyhow::Result<()> {
-    let create = |name: &str| -> anyhow::Result<BufWriter<fs::File>> {
-        let path = dir.join(name);
-        Ok(BufWriter::new(
-            fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?,
-        ))
-    };
-    fs::write(dir.join("capture.cfg"), cfg_text)
-        .with_context(|| format!("cannot write {}", dir.join("capture.cfg").display()))?;
-    let mut adc = create("adc_data.bin")?;
-    let mut frames_csv = create("frames.csv")?;
-    let mut truth_csv = create("truth.csv")?;
-    writeln!(frames_csv, "index,timestamp_s,complete,zero_filled_bytes")?;
+    let mut info =
+        CaptureInfo::for_config(config, concat!("radartrack ", env!("CARGO_PKG_VERSION")));
+    info.card_firmware = Some(format!("simulated radar, scene {}", sim.scene().name));
+    let mut writer = CaptureWriter::create(dir, cfg_text, info)?;
+    let truth_path = dir.join("truth.csv");
+    let mut truth_csv = BufWriter::new(
+        fs::File::create(&truth_path)
+            .with_context(|| format!("cannot create {}", truth_path.display()))?,
+    );
     writeln!(truth_csv, "frame,timestamp_s,speed_mps,heading_deg")?;
     let mut frame = AdcFrame::new(config.layout());
     let mut bytes = vec![0u8; config.frame_bytes()];
-    let mut written = 0u64;
     loop {
         let meta = match sim.read_frame(&mut frame) {
             Ok(meta) => meta,
@@ -92,10 +90,7 @@ fn write_capture(
             Err(e) => return Err(e).context("simulated radar"),
         };
         radar_hal::wire::encode(frame.samples(), config.iq_order, &mut bytes)?;
-        adc.write_all(&bytes).context("cannot write adc_data.bin")?;
-        // A frame is listed only once its bytes are in the file, so a killed run leaves frames.csv true.
-        adc.flush().context("cannot write adc_data.bin")?;
-        writeln!(frames_csv, "{},{:.6},true,0", meta.index, meta.timestamp_s)?;
+        writer.write_frame(&bytes, &meta)?;
         let truth = sim.truth(meta.index);
         writeln!(
             truth_csv,
@@ -105,16 +100,15 @@ fn write_capture(
             truth.speed_mps,
             truth.heading_rad.to_degrees()
         )?;
-        written += 1;
     }
-    frames_csv.flush()?;
-    truth_csv.flush()?;
-    let toml = format!(
-        "# radartrack capture directory\ntool = \"radartrack {}\"\nsource = \"simulated radar\"\nscene = \"{}\"\nframes = {written}\nframe_bytes = {}\n",
-        env!("CARGO_PKG_VERSION"),
-        sim.scene().name,
-        config.frame_bytes()
-    );
-    fs::write(dir.join("capture.toml"), toml).context("cannot write capture.toml")?;
+    truth_csv.flush().with_context(|| format!("cannot write {}", truth_path.display()))?;
+    writer.finish(&SimStats { scene: sim.scene().name.clone(), seed })?;
     Ok(())
+}
+
+/// The statistics section of a simulated capture's `capture.toml`.
+#[derive(serde::Serialize)]
+struct SimStats {
+    scene: String,
+    seed: u64,
 }

@@ -1,0 +1,95 @@
+//! Opening a recorded capture in any supported format as a frame source.
+
+use std::path::{Path, PathBuf};
+
+use dca1000::format::{CaptureDirReader, PcapFrameReader, RawStreamReader, StudioRawReader};
+use radar_hal::{FrameSource, RadarConfig};
+
+use crate::{args::InputFormat, commands::load_cfg, exit::usage};
+
+/// A recorded capture opened for reading.
+pub(crate) struct Input {
+    pub(crate) config: RadarConfig,
+    pub(crate) cfg_text: String,
+    pub(crate) source: Box<dyn FrameSource>,
+    /// Frames the input holds, when the format tells.
+    pub(crate) frames: Option<u64>,
+    /// Bytes after the last whole frame (reported, not fatal).
+    pub(crate) trailing_bytes: u64,
+    pub(crate) kind: InputFormat,
+}
+
+/// What `path` holds, by its kind and name.
+pub(crate) fn detect(path: &Path) -> InputFormat {
+    if path.is_dir() {
+        return InputFormat::Dir;
+    }
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default().to_ascii_lowercase();
+    if name.ends_with(".pcap") || name.ends_with(".pcapng") {
+        InputFormat::Pcap
+    } else if name.starts_with("adc_data_raw_") {
+        InputFormat::StudioRaw
+    } else if name.contains("_raw_") && name.ends_with(".bin") {
+        InputFormat::TiCli
+    } else {
+        InputFormat::AdcData
+    }
+}
+
+/// Opens `path` (format `kind`, or detected) with the configuration from `cfg` or, for a capture
+/// directory, its `capture.cfg`. Every failure is a usage error naming the path.
+pub(crate) fn open(
+    path: &Path,
+    cfg: Option<&Path>,
+    kind: InputFormat,
+    data_port: u16,
+) -> anyhow::Result<Input> {
+    if !path.exists() {
+        return Err(usage(format!("input not found: {}", path.display())));
+    }
+    let kind = if kind == InputFormat::Auto { detect(path) } else { kind };
+    let cfg_path: PathBuf = match (cfg, kind) {
+        (Some(c), _) => c.to_path_buf(),
+        (None, InputFormat::Dir) => path.join("capture.cfg"),
+        (None, _) => {
+            return Err(usage(format!(
+                "{} needs --cfg FILE: raw data does not say how the radar was configured",
+                path.display()
+            )));
+        }
+    };
+    let loaded = load_cfg(&cfg_path)?;
+    let config = loaded.config;
+    let named = |e: dca1000::Error| usage(format!("{}: {e}", path.display()));
+    let (source, frames, trailing_bytes): (Box<dyn FrameSource>, Option<u64>, u64) = match kind {
+        InputFormat::Dir => {
+            let r = CaptureDirReader::open(path, &config).map_err(named)?;
+            let (n, t) = (r.records().len() as u64, r.trailing_bytes());
+            (Box::new(r), Some(n), t)
+        }
+        InputFormat::AdcData | InputFormat::TiCli => {
+            let r = if kind == InputFormat::TiCli {
+                RawStreamReader::ti_cli(path, &config, true).map_err(named)?
+            } else {
+                RawStreamReader::open(vec![path.to_path_buf()], &config, false).map_err(named)?
+            };
+            let (n, t) = (r.frame_count(), r.trailing_bytes());
+            (Box::new(r), Some(n), t)
+        }
+        InputFormat::StudioRaw => {
+            (Box::new(StudioRawReader::open(path, &config).map_err(named)?), None, 0)
+        }
+        InputFormat::Pcap => {
+            (Box::new(PcapFrameReader::open(path, &config, data_port).map_err(named)?), None, 0)
+        }
+        InputFormat::Auto => unreachable!("detected above"),
+    };
+    if trailing_bytes > 0 {
+        tracing::warn!(
+            "{}: {trailing_bytes} bytes after the last whole frame of {} bytes are ignored (a partial frame)",
+            path.display(),
+            config.frame_bytes()
+        );
+    }
+    Ok(Input { config, cfg_text: loaded.cfg.to_string(), source, frames, trailing_bytes, kind })
+}
