@@ -8,6 +8,8 @@ mod commands;
 mod exit;
 mod session;
 
+pub mod dashboard;
+
 use std::process::ExitCode;
 
 use clap::Parser as _;
