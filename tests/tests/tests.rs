@@ -3,6 +3,7 @@
 
 #![allow(clippy::unwrap_used, reason = "test helpers: a failed unwrap is a failed test")]
 
+mod dashboard;
 mod simulate;
 mod tidy;
 mod util;

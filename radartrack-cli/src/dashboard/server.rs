@@ -3,13 +3,14 @@
 //! One dispatcher thread takes requests from tiny_http; every response is written on a worker
 //! thread of its own, so a peer that stops reading never stalls the dispatcher or `publish`.
 
+use std::borrow::Cow;
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
-use tiny_http::{HTTPVersion, Header, Method, Request, Response};
+use tiny_http::{HTTPVersion, Method, Request};
 
 use super::DashboardOptions;
 use super::hub::{Hub, Subscription};
@@ -170,33 +171,91 @@ pub(super) fn dispatch(server: tiny_http::Server, shared: &Arc<Shared>, workers:
     }
 }
 
+/// A complete response, written raw so that it can say `Connection: close`.
+///
+/// tiny_http refuses to set that header itself, and a kept-alive connection would be served by
+/// a tiny_http thread that outlives the dashboard: a browser reusing it after a restart in the
+/// same process would wait forever. The dashboard makes a handful of requests per page, so one
+/// connection per request costs nothing.
+struct Reply {
+    status: u16,
+    content_type: &'static str,
+    body: Cow<'static, [u8]>,
+    extra_headers: &'static str,
+}
+
+impl Reply {
+    fn new(status: u16, content_type: &'static str, body: impl Into<Cow<'static, [u8]>>) -> Self {
+        Self { status, content_type, body: body.into(), extra_headers: "" }
+    }
+
+    fn text(status: u16, body: &'static str) -> Self {
+        Self::new(status, "text/plain; charset=utf-8", body.as_bytes())
+    }
+
+    fn json(body: String) -> Self {
+        Self::new(200, "application/json", body.into_bytes())
+    }
+
+    fn with_headers(self, extra_headers: &'static str) -> Self {
+        Self { extra_headers, ..self }
+    }
+
+    fn write(&self, mut writer: impl Write, with_body: bool) -> std::io::Result<()> {
+        let reason = match self.status {
+            200 => "OK",
+            204 => "No Content",
+            404 => "Not Found",
+            405 => "Method Not Allowed",
+            503 => "Service Unavailable",
+            _ => "",
+        };
+        write!(
+            writer,
+            "HTTP/1.1 {} {reason}\r\nContent-Type: {}\r\nContent-Length: {}\r\n\
+             Cache-Control: no-cache\r\nX-Content-Type-Options: nosniff\r\n\
+             Connection: close\r\n{}\r\n",
+            self.status,
+            self.content_type,
+            self.body.len(),
+            self.extra_headers,
+        )?;
+        if with_body {
+            writer.write_all(&self.body)?;
+        }
+        writer.flush()
+    }
+}
+
 fn route(request: Request, shared: &Arc<Shared>, workers: &Workers) {
     let path = request.url().split(['?', '#']).next().unwrap_or("/").to_owned();
+    let with_body = *request.method() != Method::Head;
     let readable = matches!(request.method(), Method::Get | Method::Head);
     if readable && path == "/events" {
         start_stream(request, shared, workers);
         return;
     }
-    let response = if !readable {
-        text(405, "method not allowed: the dashboard only answers GET")
-            .with_header(header("Allow", "GET, HEAD"))
+    let reply = if !readable {
+        Reply::text(405, "method not allowed: the dashboard only answers GET")
+            .with_headers("Allow: GET, HEAD\r\n")
     } else if let Some(asset) = ASSETS.iter().find(|asset| asset.path == path) {
-        Response::from_data(asset.body).with_header(header("Content-Type", asset.content_type))
+        Reply::new(200, asset.content_type, asset.body)
     } else if path == "/info" {
-        json(shared.info_json.clone())
+        Reply::json(shared.info_json.clone())
     } else if path == "/status" {
-        json(status_json(shared))
+        Reply::json(status_json(shared))
     } else if path == "/favicon.ico" {
-        Response::from_data(Vec::new()).with_status_code(204)
+        Reply::new(204, "image/x-icon", &[][..])
     } else {
-        text(404, "not found: the dashboard serves /, /events, /info and /status")
+        Reply::text(404, "not found: the dashboard serves /, /events, /info and /status")
     };
-    let response = response
-        .with_header(header("Cache-Control", "no-cache"))
-        .with_header(header("X-Content-Type-Options", "nosniff"));
+    send(request, reply, with_body, workers);
+}
+
+/// Writes `reply` on a worker thread; the peer may have gone, and nothing is to be done then.
+fn send(request: Request, reply: Reply, with_body: bool, workers: &Workers) {
     workers.spawn("dashboard-http", move || {
-        // The peer may have gone; nothing to do about it.
-        let _ = request.respond(response);
+        let _ = reply.write(request.into_writer(), with_body);
     });
 }
 
@@ -205,11 +264,9 @@ fn start_stream(request: Request, shared: &Arc<Shared>, workers: &Workers) {
     if live >= shared.options.max_clients {
         shared.streams_live.fetch_sub(1, Ordering::AcqRel);
         tracing::warn!(live, "dashboard: too many event streams; refusing one more");
-        let response = text(503, "too many dashboard clients; retry later")
-            .with_header(header("Retry-After", "5"));
-        workers.spawn("dashboard-http", move || {
-            let _ = request.respond(response);
-        });
+        let reply = Reply::text(503, "too many dashboard clients; retry later")
+            .with_headers("Retry-After: 5\r\n");
+        send(request, reply, true, workers);
         return;
     }
     let last_event_id = request
@@ -288,18 +345,4 @@ fn status_json(shared: &Shared) -> String {
         "backlog_events": backlog,
     })
     .to_string()
-}
-
-fn header(name: &'static str, value: &'static str) -> Header {
-    Header::from_bytes(name, value).expect("static header names and values are ASCII")
-}
-
-fn text(status: u16, body: &str) -> Response<std::io::Cursor<Vec<u8>>> {
-    Response::from_string(body)
-        .with_status_code(status)
-        .with_header(header("Content-Type", "text/plain; charset=utf-8"))
-}
-
-fn json(body: String) -> Response<std::io::Cursor<Vec<u8>>> {
-    Response::from_string(body).with_header(header("Content-Type", "application/json"))
 }

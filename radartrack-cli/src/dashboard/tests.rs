@@ -434,6 +434,43 @@ fn serves_page_plot_library_info_and_errors() {
 
     assert_eq!(get(addr, "/nothing-here").0, 404);
     assert_eq!(request(addr, "POST", "/").0, 405);
+    let (status, head, body) = request(addr, "HEAD", "/");
+    assert_eq!(status, 200);
+    assert!(body.is_empty(), "HEAD has no body");
+    assert!(head.contains(&format!("Content-Length: {}", page.len())), "{head}");
+}
+
+#[test]
+fn responses_tell_the_browser_to_close_the_connection_even_when_it_asks_to_keep_it() {
+    // A kept-alive connection would be served by a tiny_http thread that outlives the dashboard.
+    let dashboard = Dashboard::start(loopback(), info()).unwrap();
+    let stream = TcpStream::connect(dashboard.local_addr()).unwrap();
+    stream.set_read_timeout(Some(IO_TIMEOUT)).unwrap();
+    let mut reader = BufReader::new(stream);
+    reader
+        .get_mut()
+        .write_all(b"GET /info HTTP/1.1\r\nHost: test\r\nConnection: keep-alive\r\n\r\n")
+        .unwrap();
+    let mut head = Vec::new();
+    loop {
+        let mut line = String::new();
+        reader.read_line(&mut line).unwrap();
+        if line == "\r\n" || line.is_empty() {
+            break;
+        }
+        head.push(line.trim_end().to_owned());
+    }
+    assert_eq!(head[0], "HTTP/1.1 200 OK");
+    assert!(head.iter().any(|h| h == "Connection: close"), "{head:?}");
+    let length: usize = head
+        .iter()
+        .find_map(|h| h.strip_prefix("Content-Length: "))
+        .and_then(|v| v.parse().ok())
+        .expect("a Content-Length");
+    let mut body = vec![0; length];
+    reader.read_exact(&mut body).unwrap();
+    let info: serde_json::Value = serde_json::from_slice(&body).unwrap();
+    assert_eq!(info["title"], "unit test");
 }
 
 #[test]

@@ -1,0 +1,223 @@
+// Drives Debian's Chromium (never a downloaded browser) against a running radartrack dashboard,
+// for tests/tests/dashboard.rs. Usage: node dashboard-check.js URL SCREENSHOT.png
+//
+// It talks to the Rust test with one JSON object per line on stdout:
+//   {"step": "..."}          progress, for the test's failure message
+//   {"want": "restart"}      asks the test to restart the server on the same address; the test
+//                            answers with the line "restarted" on stdin
+//   {"ok": true, ...}        at the end (exit code 0); {"ok": false, "error": "..."} and exit 1
+'use strict';
+
+const fs = require('fs');
+const os = require('os');
+const path = require('path');
+const readline = require('readline');
+const { chromium } = require('playwright-core');
+
+const CHROMIUM = process.env.RADARTRACK_CHROMIUM || '/usr/bin/chromium';
+// Chromium as root in a container: no sandbox, no GPU, nothing that talks to the outside.
+const ARGS = [
+  '--no-sandbox',
+  '--disable-gpu',
+  '--disable-quic',
+  '--no-first-run',
+  '--disable-background-networking',
+  '--disable-component-update',
+  '--disable-sync',
+  '--disable-dev-shm-usage',
+];
+const WAIT_MS = 20000;
+const POLL_MS = 100;
+
+const [url, screenshotPath] = process.argv.slice(2);
+if (!url || !screenshotPath) {
+  console.error('usage: node dashboard-check.js URL SCREENSHOT.png');
+  process.exit(2);
+}
+
+function say(obj) {
+  process.stdout.write(JSON.stringify(obj) + '\n');
+}
+
+// Lines from the test on stdin.
+const stdinLines = [];
+let stdinWaiter = null;
+readline.createInterface({ input: process.stdin }).on('line', (line) => {
+  if (stdinWaiter) {
+    const waiter = stdinWaiter;
+    stdinWaiter = null;
+    waiter(line);
+  } else {
+    stdinLines.push(line);
+  }
+});
+function nextLine(timeoutMs) {
+  return new Promise((resolve, reject) => {
+    if (stdinLines.length) return resolve(stdinLines.shift());
+    const timer = setTimeout(() => reject(new Error('the test did not answer in time')), timeoutMs);
+    stdinWaiter = (line) => {
+      clearTimeout(timer);
+      resolve(line);
+    };
+  });
+}
+
+const browsers = [];
+async function launch(name) {
+  // A fresh profile per browser: two independent browsers, not two tabs of one.
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), `radartrack-chromium-${name}-`));
+  const context = await chromium.launchPersistentContext(dir, {
+    executablePath: CHROMIUM,
+    headless: true,
+    args: ARGS,
+    viewport: { width: 1280, height: 1000 },
+  });
+  const page = context.pages()[0] || (await context.newPage());
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(`${name}: ${e}`));
+  page.on('console', (m) => {
+    if (m.type() === 'error') errors.push(`${name}: console: ${m.text()}`);
+  });
+  const browser = { name, dir, context, page, errors };
+  browsers.push(browser);
+  return browser;
+}
+
+// What the page shows and what its plots hold.
+function snapshot(page) {
+  return page.evaluate(() => {
+    const r = window.radartrack;
+    if (!r) return null;
+    const count = (a) => (a || []).filter((v) => v !== null && v !== undefined).length;
+    const text = (id) => document.getElementById(id).textContent;
+    const speed = r.plots.speed.data;
+    const times = speed[0] || [];
+    return {
+      runId: r.state.runId,
+      received: r.state.received,
+      reconnects: r.state.reconnects,
+      connection: r.state.connection,
+      badEvents: r.state.badEvents,
+      speedTimes: times.length,
+      speedPhase: count(speed[1]),
+      speedDoppler: count(speed[2]),
+      speedTruth: count(speed[3]),
+      firstTime: times.length ? times[0] : null,
+      lastTime: times.length ? times[times.length - 1] : null,
+      rangeBins: count(r.plots.range.data[1]),
+      cloudStatic: count(r.plots.cloud.data[1]),
+      cloudDynamic: count(r.plots.cloud.data[2]),
+      lastFrame: r.state.lastEvent ? r.state.lastEvent.frame : null,
+      truthVisible: !document.getElementById('truth-readout').hidden,
+      title: text('title'),
+      shown: {
+        frame: text('frame-value'),
+        phase: text('phase-value'),
+        doppler: text('doppler-value'),
+        truth: text('truth-value'),
+        frames: text('stat-frames'),
+        packetsLost: text('stat-packets-lost'),
+        latency: text('stat-latency'),
+        connection: text('connection'),
+      },
+    };
+  });
+}
+
+async function waitFor(browser, what, done) {
+  const deadline = Date.now() + WAIT_MS;
+  let last = null;
+  for (;;) {
+    last = await snapshot(browser.page);
+    if (last && done(last)) return last;
+    if (Date.now() > deadline) {
+      throw new Error(`${browser.name}: timed out waiting until ${what}; last state ${JSON.stringify(last)}`);
+    }
+    await new Promise((r) => setTimeout(r, POLL_MS));
+  }
+}
+
+function check(condition, message) {
+  if (!condition) throw new Error(message);
+}
+
+const hasData = (s) =>
+  s.connection === 'live' &&
+  s.received >= 5 &&
+  s.speedPhase >= 2 &&
+  s.speedDoppler >= 2 &&
+  s.rangeBins >= 2 &&
+  s.cloudStatic + s.cloudDynamic >= 1;
+
+async function main() {
+  const a = await launch('a');
+  say({ step: 'loading the page in browser a' });
+  await a.page.goto(url, { waitUntil: 'load' });
+  const a1 = await waitFor(a, 'the plots hold points', hasData);
+  check(/^-?\d+\.\d\d$/.test(a1.shown.phase), `phase speed shown as ${JSON.stringify(a1.shown.phase)}`);
+  check(/^-?\d+\.\d\d$/.test(a1.shown.doppler), `Doppler speed shown as ${JSON.stringify(a1.shown.doppler)}`);
+  check(/^\d+$/.test(a1.shown.frame), `frame shown as ${JSON.stringify(a1.shown.frame)}`);
+  check(a1.truthVisible && a1.speedTruth >= 2, 'ground truth is neither shown nor plotted');
+  check(a1.title === 'radartrack browser test', `title shown as ${JSON.stringify(a1.title)}`);
+
+  say({ step: 'waiting for the displayed values to update' });
+  const a2 = await waitFor(a, 'the shown frame changes', (s) => s.shown.frame !== a1.shown.frame && s.received > a1.received);
+  check(a2.speedTimes > a1.speedTimes, 'the speed plot did not grow');
+
+  say({ step: 'opening browser b while a is connected' });
+  const b = await launch('b');
+  const aAtB = await snapshot(a.page);
+  await b.page.goto(url, { waitUntil: 'load' });
+  const b1 = await waitFor(b, 'the plots hold points', hasData);
+  check(b1.firstTime < aAtB.lastTime, `b did not get the backlog: its first point at ${b1.firstTime} s, a was at ${aAtB.lastTime} s`);
+  const aNow = await snapshot(a.page);
+  await waitFor(a, 'a keeps updating beside b', (s) => s.lastFrame > aNow.lastFrame);
+  await waitFor(b, 'b keeps updating beside a', (s) => s.lastFrame > b1.lastFrame);
+
+  say({ step: 'reloading browser b' });
+  const aAtReload = await snapshot(a.page);
+  await b.page.reload({ waitUntil: 'load' });
+  const b2 = await waitFor(b, 'the reloaded page holds points', hasData);
+  check(b2.firstTime < aAtReload.lastTime, 'the reloaded page did not get the backlog');
+
+  say({ step: 'restarting the server' });
+  say({ want: 'restart' });
+  const answer = await nextLine(30000);
+  check(answer.trim() === 'restarted', `unexpected answer from the test: ${answer}`);
+  for (const browser of [a, b]) {
+    const before = browser === a ? a2 : b2;
+    await waitFor(browser, 'the page reconnected by itself to the new run', (s) => s.runId !== before.runId && s.reconnects >= 1 && hasData(s));
+  }
+
+  say({ step: 'taking the screenshot' });
+  await new Promise((r) => setTimeout(r, 1500));
+  const final = await waitFor(a, 'the page is live', hasData);
+  await a.page.screenshot({ path: screenshotPath, fullPage: true });
+  const errors = browsers.flatMap((br) => br.errors);
+  check(errors.length === 0, `page errors: ${errors.join('; ')}`);
+  check(final.badEvents === 0, `${final.badEvents} events could not be parsed`);
+  say({ ok: true, final });
+}
+
+async function closeAll() {
+  for (const browser of browsers) {
+    await browser.context.close().catch(() => {});
+    fs.rmSync(browser.dir, { recursive: true, force: true });
+  }
+}
+
+main()
+  .then(async () => {
+    await closeAll();
+    process.exit(0);
+  })
+  .catch(async (error) => {
+    const first = browsers[0];
+    if (first) {
+      const failurePath = screenshotPath.replace(/\.png$/, '-failure.png');
+      await first.page.screenshot({ path: failurePath, fullPage: true }).catch(() => {});
+    }
+    say({ ok: false, error: String(error && error.stack ? error.stack : error) });
+    await closeAll();
+    process.exit(1);
+  });
