@@ -27,6 +27,7 @@
     info: null,
     received: 0,
     badEvents: 0,
+    frameGaps: 0, // frames missing between consecutive events of one run
     opens: 0,
     reconnects: 0,
     lastEvent: null,
@@ -120,6 +121,9 @@
 
   function ingest(ev) {
     state.received += 1;
+    const frame = num(ev.frame);
+    const previous = state.lastEvent ? num(state.lastEvent.frame) : null;
+    if (frame !== null && previous !== null && frame > previous + 1) state.frameGaps += frame - previous - 1;
     state.lastEvent = ev;
     state.lastEventAt = Date.now();
     const t = num(ev.timestamp_s) ?? num(ev.frame);

@@ -29,7 +29,9 @@ const ARGS = [
 const WAIT_MS = 20000;
 const POLL_MS = 100;
 
-const [url, screenshotPath] = process.argv.slice(2);
+const [url, screenshotPath, soakArg] = process.argv.slice(2);
+// Optional: keep browser a watching this many seconds after the checks (the soak of issue 8).
+const soakS = Number(soakArg || 0);
 if (!url || !screenshotPath) {
   console.error('usage: node dashboard-check.js URL SCREENSHOT.png');
   process.exit(2);
@@ -98,6 +100,8 @@ function snapshot(page) {
       reconnects: r.state.reconnects,
       connection: r.state.connection,
       badEvents: r.state.badEvents,
+      frameGaps: r.state.frameGaps,
+      jsHeapBytes: performance.memory ? performance.memory.usedJSHeapSize : null,
       speedTimes: times.length,
       speedPhase: count(speed[1]),
       speedDoppler: count(speed[2]),
@@ -196,7 +200,38 @@ async function main() {
   const errors = browsers.flatMap((br) => br.errors);
   check(errors.length === 0, `page errors: ${errors.join('; ')}`);
   check(final.badEvents === 0, `${final.badEvents} events could not be parsed`);
-  say({ ok: true, final });
+  check(final.frameGaps === 0, `${final.frameGaps} frames never reached the page`);
+  const soak = soakS > 0 ? await soakWatch(a, soakS) : null;
+  say({ ok: true, final, soak });
+}
+
+// Watches the page for `seconds`: it must stay live and miss no frame.
+async function soakWatch(browser, seconds) {
+  say({ step: 'soak', seconds });
+  const start = await snapshot(browser.page);
+  const endAt = Date.now() + seconds * 1000;
+  let samples = 0;
+  while (Date.now() < endAt) {
+    await new Promise((r) => setTimeout(r, Math.min(5000, Math.max(0, endAt - Date.now()))));
+    const s = await snapshot(browser.page);
+    check(s.connection === 'live', `the page left the live state during the soak: ${JSON.stringify(s.shown)}`);
+    samples += 1;
+  }
+  const end = await waitFor(browser, 'the page is live after the soak', hasData);
+  check(end.frameGaps === 0, `${end.frameGaps} frames never reached the page during the soak`);
+  check(end.lastFrame > start.lastFrame, 'no frame arrived during the soak');
+  check(end.reconnects === start.reconnects, 'the page had to reconnect during the soak');
+  const figures = {
+    seconds,
+    samples,
+    frames_seen: end.received - start.received,
+    first_frame: start.lastFrame,
+    last_frame: end.lastFrame,
+    js_heap_bytes_start: start.jsHeapBytes,
+    js_heap_bytes_end: end.jsHeapBytes,
+  };
+  say({ step: 'soak done', figures });
+  return figures;
 }
 
 async function closeAll() {

@@ -5,6 +5,11 @@
 //! shown values update, opens a second browser beside the first, reloads it, asks this test to
 //! restart the server on the same address and checks that both pages reconnect by themselves,
 //! and leaves a screenshot in `tests/artifacts/dashboard.png`.
+//!
+//! With `RADARTRACK_DASHBOARD_SOAK_S=N` the first browser then watches the live page for N more
+//! seconds (it must stay live and miss no frame), and the figures (frames, this process's
+//! resident memory before and after, the page's JS heap, the server's counters) are written to
+//! `tests/artifacts/dashboard-soak.json`.
 
 use std::io::{BufRead as _, BufReader, Read as _, Write as _};
 use std::net::SocketAddr;
@@ -163,11 +168,18 @@ struct Driver {
 }
 
 impl Driver {
-    fn spawn(browser_dir: &Path, chromium: &Path, url: &str, screenshot: &Path) -> Self {
+    fn spawn(
+        browser_dir: &Path,
+        chromium: &Path,
+        url: &str,
+        screenshot: &Path,
+        soak_s: u64,
+    ) -> Self {
         let mut child = Command::new("node")
             .arg(browser_dir.join("dashboard-check.js"))
             .arg(url)
             .arg(screenshot)
+            .arg(soak_s.to_string())
             .current_dir(browser_dir)
             .env("RADARTRACK_CHROMIUM", chromium)
             .stdin(Stdio::piped())
@@ -206,6 +218,36 @@ impl Driver {
     }
 }
 
+/// This process's resident memory (`VmRSS`), in KiB.
+fn rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// The body of `GET /status` (empty if the server does not answer).
+fn get_status(addr: SocketAddr) -> String {
+    let Ok(mut stream) = std::net::TcpStream::connect(addr) else { return String::new() };
+    let _ = stream.set_read_timeout(Some(Duration::from_secs(5)));
+    let _ = stream.write_all(b"GET /status HTTP/1.1\r\nHost: test\r\nConnection: close\r\n\r\n");
+    let mut response = String::new();
+    // The server says `Connection: close` but tiny_http keeps the socket until we close it,
+    // so read the head and exactly Content-Length bytes.
+    let mut reader = BufReader::new(stream);
+    let mut length = 0;
+    loop {
+        let mut line = String::new();
+        if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
+            break;
+        }
+        if let Some(value) = line.trim_end().strip_prefix("Content-Length: ") {
+            length = value.parse().unwrap_or(0);
+        }
+    }
+    let _ = reader.take(length).read_to_string(&mut response);
+    response
+}
+
 #[test]
 fn dashboard_in_headless_chromium_plots_updates_and_reconnects() {
     let browser_dir = workspace_root().join("tests").join("browser");
@@ -215,10 +257,15 @@ fn dashboard_in_headless_chromium_plots_updates_and_reconnects() {
     let screenshot = artifacts.join("dashboard.png");
     let _ = std::fs::remove_file(&screenshot);
 
+    let soak_s: u64 = match std::env::var("RADARTRACK_DASHBOARD_SOAK_S") {
+        Ok(text) => text.parse().expect("RADARTRACK_DASHBOARD_SOAK_S is a number of seconds"),
+        Err(_) => 0,
+    };
     let mut server = start_dashboard("127.0.0.1:0".parse().unwrap());
     let addr = server.addr;
-    let mut driver = Driver::spawn(&browser_dir, &chromium, &server.url(), &screenshot);
-    let deadline = Instant::now() + SESSION_TIMEOUT;
+    let mut driver = Driver::spawn(&browser_dir, &chromium, &server.url(), &screenshot, soak_s);
+    let deadline = Instant::now() + SESSION_TIMEOUT + Duration::from_secs(soak_s);
+    let mut rss_kib_at_soak_start = None;
     let mut outcome: Option<serde_json::Value> = None;
     loop {
         let left = deadline.saturating_duration_since(Instant::now());
@@ -233,7 +280,18 @@ fn dashboard_in_headless_chromium_plots_updates_and_reconnects() {
             drop(server);
             server = start_dashboard(addr);
             writeln!(driver.stdin, "restarted").expect("the driver reads its stdin");
+        } else if message["step"] == "soak" {
+            rss_kib_at_soak_start = rss_kib();
         } else if message.get("ok").is_some() {
+            if let Some(figures) = message.get("soak").filter(|soak| !soak.is_null()) {
+                let report = serde_json::json!({
+                    "browser": figures,
+                    "test_process_rss_kib_start": rss_kib_at_soak_start,
+                    "test_process_rss_kib_end": rss_kib(),
+                    "server_status": serde_json::from_str::<serde_json::Value>(&get_status(addr)).ok(),
+                });
+                std::fs::write(artifacts.join("dashboard-soak.json"), report.to_string()).unwrap();
+            }
             outcome = Some(message);
         }
     }
