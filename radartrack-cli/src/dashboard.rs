@@ -252,6 +252,12 @@ impl Drop for Dashboard {
     }
 }
 
+// The pipeline publishes from its own thread while the CLI keeps the handle: both must be allowed.
+const _: fn() = || {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<Dashboard>();
+};
+
 /// A run id unique enough to tell a restarted program from the one a browser last saw.
 /// Time, process id and a counter, so two dashboards in one process differ too.
 fn new_run_id() -> String {

@@ -279,13 +279,22 @@ fn start_stream(request: Request, shared: &Arc<Shared>, workers: &Workers) {
         let mut hub = shared.hub();
         (hub.subscribe(last_event_id.as_deref()), hub.run_id().to_owned())
     };
-    let shared = Arc::clone(shared);
+    let live = StreamCount(Arc::clone(shared));
     workers.spawn("dashboard-sse", move || {
         let chunked = *request.http_version() != HTTPVersion(1, 0);
         let writer = request.into_writer();
-        stream_events(writer, chunked, &subscription, &run_id, &shared.options);
-        shared.streams_live.fetch_sub(1, Ordering::AcqRel);
+        stream_events(writer, chunked, &subscription, &run_id, &live.0.options);
+        drop(live);
     });
+}
+
+/// Counts one event stream in `streams_live` until dropped (also when its thread cannot start).
+struct StreamCount(Arc<Shared>);
+
+impl Drop for StreamCount {
+    fn drop(&mut self) {
+        self.0.streams_live.fetch_sub(1, Ordering::AcqRel);
+    }
 }
 
 /// Writes one client's event stream until its queue is disconnected or a write fails.
