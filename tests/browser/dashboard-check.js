@@ -26,7 +26,8 @@ const ARGS = [
   '--disable-sync',
   '--disable-dev-shm-usage',
 ];
-const WAIT_MS = 20000;
+// Generous: CI runs this beside other test processes on two cores.
+const WAIT_MS = 30000;
 const POLL_MS = 100;
 
 const [url, screenshotPath, soakArg] = process.argv.slice(2);
