@@ -5,19 +5,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-need_apt=()
-command -v chromium >/dev/null 2>&1 || need_apt+=(chromium)
-command -v node >/dev/null 2>&1 || need_apt+=(nodejs npm)
-if [ ${#need_apt[@]} -gt 0 ]; then
-  echo "setup: installing ${need_apt[*]} from Debian's archive"
+# Chromium, Node.js and the pinned browser driver for the dashboard test.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
   export DEBIAN_FRONTEND=noninteractive
   apt-get update -qq
-  apt-get install -y -qq --no-install-recommends "${need_apt[@]}" >/dev/null
+  apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
 fi
-
-if [ -f tests/browser/package-lock.json ]; then
-  (cd tests/browser && npm ci --no-audit --no-fund --loglevel=error)
-fi
+bash tests/setup-browser.sh
 
 if [ -f tests/interop/requirements.txt ]; then
   if [ ! -x .venv/bin/python ]; then

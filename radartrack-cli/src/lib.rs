@@ -10,6 +10,8 @@ mod mcap_sink;
 mod session;
 mod sink;
 
+pub mod dashboard;
+
 use std::process::ExitCode;
 
 use clap::Parser as _;
