@@ -27,13 +27,16 @@ pub use self::{
     data::{DataPacket, DataRepr},
 };
 
-/// First 16-bit word of every command and response packet (TI `rf_api.h` `HEADER_START_BYTES`).
+/// First 16-bit word of every command and response packet (TI DCA1000 CLI `rf_api.h`; reference
+/// note §A.2).
 pub const HEADER: u16 = 0xA55A;
 
-/// Last 16-bit word of every command and response packet (TI `rf_api.h` `FOOTER_STOP_BYTES`).
+/// Last 16-bit word of every command and response packet (TI DCA1000 CLI `rf_api.h`; reference
+/// note §A.2).
 pub const FOOTER: u16 = 0xEEAA;
 
-/// Largest command payload the card accepts (TI `rf_api.h` `MAX_DATA_BYTES`).
+/// Largest command payload the card accepts (TI DCA1000 CLI `rf_api.h` `MAX_DATA_BYTES`; reference
+/// note §A.2).
 pub const MAX_COMMAND_PAYLOAD_BYTES: usize = 504;
 
 /// Bytes of a command packet around its payload: header, code, size, footer.

@@ -26,7 +26,7 @@ pub(crate) fn client_config(card: SocketAddr) -> Dca1000Config {
         host_config_port: 0,
         card_config_port: card.port(),
         host_data_port: 0,
-        command_timeout: Duration::from_millis(300),
+        command_timeout: Duration::from_millis(500),
         command_attempts: 3,
         reset_settle: Duration::ZERO,
         alive_polls: 5,

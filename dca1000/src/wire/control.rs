@@ -8,38 +8,39 @@ use super::{
 };
 use crate::WireError;
 
-/// The command codes of the DCA1000 FPGA (TI `rf_api.h` `CMD_CODE_*`, reference note §A.4).
+/// The command codes of the DCA1000 FPGA (TI DCA1000 CLI `rf_api.h`; reference note §A.4), each
+/// documented with TI's name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u16)]
 #[non_exhaustive]
 pub enum CommandCode {
-    /// `RESET_FPGA_CMD_CODE`: re-initialises the FPGA and resets its packet counters.
+    /// RESET_FPGA: re-initialises the FPGA and resets its packet counters.
     ResetFpga = 0x01,
-    /// `RESET_AR_DEV_CMD_CODE`: resets the radar through the 60-pin connector's reset line.
+    /// RESET_AR_DEV: resets (reboots) the radar, presumably through the 60-pin connector's reset line.
     ResetRadar = 0x02,
-    /// `CONFIG_FPGA_GEN_CMD_CODE`: log mode, LVDS lanes, transfer and capture mode, data format.
+    /// CONFIG_FPGA_GEN: log mode, LVDS lanes, transfer and capture mode, data format.
     ConfigFpga = 0x03,
-    /// `CONFIG_EEPROM_CMD_CODE`: writes addresses and ports into the card's EEPROM.
+    /// CONFIG_EEPROM: writes addresses and ports into the card's EEPROM.
     ConfigEeprom = 0x04,
-    /// `RECORD_START_CMD_CODE`: starts LVDS → Ethernet streaming.
+    /// RECORD_START: starts LVDS → Ethernet streaming.
     RecordStart = 0x05,
-    /// `RECORD_STOP_CMD_CODE`: stops streaming.
+    /// RECORD_STOP: stops streaming.
     RecordStop = 0x06,
-    /// `PLAYBACK_START_CMD_CODE` (playback mode only).
+    /// PLAYBACK_START (playback mode only).
     PlaybackStart = 0x07,
-    /// `PLAYBACK_STOP_CMD_CODE` (playback mode only).
+    /// PLAYBACK_STOP (playback mode only).
     PlaybackStop = 0x08,
-    /// `SYSTEM_CONNECT_CMD_CODE`: the aliveness ping.
+    /// SYSTEM_CONNECT: the aliveness ping.
     SystemConnect = 0x09,
-    /// `SYSTEM_ERROR_CMD_CODE`: sent unsolicited by the card with an [`AsyncStatus`](super::AsyncStatus) bitmask.
+    /// SYSTEM_ERROR: sent unsolicited by the card with an [`AsyncStatus`](super::AsyncStatus) bitmask.
     AsyncStatus = 0x0A,
-    /// `CONFIG_PACKET_DATA_CMD_CODE`: packet size and inter-packet delay.
+    /// CONFIG_PACKET_DATA: packet size and inter-packet delay.
     ConfigPackets = 0x0B,
-    /// `CONFIG_DATA_MODE_AR_DEV_CMD_CODE` (unused).
+    /// CONFIG_DATA_MODE_AR_DEV (unused).
     ConfigDataModeRadar = 0x0C,
-    /// `INIT_FPGA_PLAYBACK_CMD_CODE` (unused).
+    /// INIT_FPGA_PLAYBACK (unused).
     InitFpgaPlayback = 0x0D,
-    /// `READ_FPGA_VERSION_CMD_CODE`: the version comes back in the status field.
+    /// READ_FPGA_VERSION: the version comes back in the status field.
     ReadFpgaVersion = 0x0E,
 }
 
