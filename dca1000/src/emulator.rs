@@ -74,6 +74,10 @@ pub struct Faults {
 }
 
 /// How the emulator is set up.
+///
+/// To run it beside a client that keeps TI's ports (host config port 4096 on 127.0.0.1), give it
+/// another loopback address with the same port, e.g. `127.0.0.2:4096`: all of 127/8 is loopback on
+/// Linux, so both can bind port 4096.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EmulatorConfig {
     /// Address of its config socket (port 0 for a free one).
