@@ -137,3 +137,18 @@ fn packet_delay_outside_the_card_range_is_refused_before_sending() {
     let err = PacketConfig::with_delay_us(1000).unwrap_err();
     assert_eq!(radar_hal::Error::from(err).kind(), ErrorKind::InvalidConfig);
 }
+
+#[test]
+fn client_and_emulator_share_one_port_number_on_two_loopback_addresses() {
+    // What `capture` against `emulate-dca` does with TI's ports: 127.0.0.1:P for the host and
+    // 127.0.0.2:P for the card. P is a free port here rather than 4096.
+    let probe = std::net::UdpSocket::bind((LOCALHOST, 0)).unwrap();
+    let port = probe.local_addr().unwrap().port();
+    drop(probe);
+    let emu = emulator(|c| c.config_addr = SocketAddr::from(([127, 0, 0, 2], port)));
+    let mut config = client_config(emu.config_addr());
+    config.host_config_port = port;
+    let mut card = Dca1000::open(config).unwrap();
+    assert_eq!(card.local_addr().unwrap().port(), emu.config_addr().port());
+    assert_eq!(card.read_fpga_version().unwrap().to_string(), "2.8 [Record]");
+}
