@@ -3,6 +3,7 @@
 mod cfg_file;
 mod command;
 mod convert;
+pub mod emulator;
 mod firmware;
 mod model;
 mod num;
