@@ -60,7 +60,7 @@ impl CliEmulatorBuilder {
         self
     }
 
-    /// Closes the port after receiving `lines` lines (answering none of the last).
+    /// Closes the port when non-empty line `lines + 1` arrives (the first `lines` are answered).
     pub fn hang_up_after(mut self, lines: usize) -> Self {
         self.hang_up_after = Some(lines);
         self
@@ -210,7 +210,9 @@ impl Worker {
                 }
                 let text = String::from_utf8_lossy(&line).into_owned();
                 line.clear();
-                lines_seen += 1;
+                if !text.trim().is_empty() {
+                    lines_seen += 1;
+                }
                 if self.config.hang_up_after.is_some_and(|limit| lines_seen > limit) {
                     tracing::debug!("emulator hanging up");
                     return;

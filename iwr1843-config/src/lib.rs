@@ -4,10 +4,12 @@ mod cfg_file;
 mod command;
 mod convert;
 pub mod emulator;
+mod error;
 mod firmware;
 mod model;
 mod num;
 mod profile;
+mod serial;
 #[cfg(test)]
 mod testutil;
 mod transport;
@@ -17,9 +19,11 @@ pub use crate::{
     cfg_file::{CfgFile, Line, LineContent, MAX_LINE_CHARS, ParseError, Spanned},
     command::*,
     convert::{ConvertError, from_radar_config, to_radar_config},
+    error::Error,
     firmware::{Firmware, UnknownFirmware},
     num::{Arg, ArgKind, Num},
     profile::{Profile, ProfileError},
+    serial::{Iwr1843, PortCandidate, detect_firmware, find_cli_port, list_ports},
     transport::{
         Answer, CliTransport, MAX_SEND_BYTES, PROMPT, TransportError, Verdict, error_meaning,
     },

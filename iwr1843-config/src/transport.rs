@@ -129,6 +129,12 @@ impl<T: Read + Write> CliTransport<T> {
         self
     }
 
+    /// Changes the time to wait for each command's prompt, and for `sensorStart`'s.
+    pub fn set_timeouts(&mut self, timeout: Duration, start_timeout: Duration) {
+        self.timeout = timeout;
+        self.start_timeout = start_timeout;
+    }
+
     /// The firmware this transport speaks to.
     pub fn firmware(&self) -> Firmware {
         self.firmware
