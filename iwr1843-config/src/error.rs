@@ -88,6 +88,17 @@ impl From<Error> for radar_hal::Error {
     }
 }
 
+macro_rules! invalid_config {
+    ($($ty:ty => $what:literal),*) => {$(
+        impl From<$ty> for radar_hal::Error {
+            fn from(err: $ty) -> Self {
+                Self::with_source(ErrorKind::InvalidConfig, $what, err)
+            }
+        }
+    )*};
+}
+invalid_config!(ParseError => "radar .cfg", ConvertError => "radar configuration", ProfileError => "radar profile");
+
 #[cfg(test)]
 mod tests {
     use std::time::Duration;
