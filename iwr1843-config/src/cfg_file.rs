@@ -224,6 +224,17 @@ impl CfgFile {
         }
     }
 
+    /// Reads and parses the `.cfg` file at `path` (at most 1 MiB).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Read`](crate::Error::Read) naming the file when it cannot be read,
+    /// [`Error::TooLarge`](crate::Error::TooLarge), or [`Error::Parse`](crate::Error::Parse).
+    pub fn read(path: impl AsRef<std::path::Path>) -> Result<Self, crate::Error> {
+        let bytes = crate::error::read_small_file(".cfg file", path.as_ref())?;
+        Ok(Self::parse_bytes(&bytes)?)
+    }
+
     /// A file of `commands`, one per line, numbered from 1.
     pub fn from_commands(commands: impl IntoIterator<Item = CliCommand>) -> Self {
         let lines = commands

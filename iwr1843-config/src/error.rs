@@ -8,6 +8,29 @@ use crate::{ConvertError, Firmware, ParseError, ProfileError, TransportError, Vi
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// A file cannot be read.
+    #[error("cannot read {what} ({source}): {}", path.display())]
+    Read {
+        /// What the file was meant to be (".cfg file", "profile").
+        what: &'static str,
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file far larger than any configuration.
+    #[error("{what} is {bytes} bytes, expected at most {max_bytes}: {}", path.display())]
+    TooLarge {
+        /// What the file was meant to be.
+        what: &'static str,
+        /// The file.
+        path: std::path::PathBuf,
+        /// Its size.
+        bytes: u64,
+        /// The limit.
+        max_bytes: u64,
+    },
     /// The `.cfg` text is malformed.
     #[error(transparent)]
     Parse(#[from] ParseError),
@@ -82,6 +105,8 @@ impl From<Error> for radar_hal::Error {
                 _ => ErrorKind::Io,
             },
             Error::NoPort { .. } => ErrorKind::Disconnected,
+            Error::Read { .. } => ErrorKind::Io,
+            Error::TooLarge { .. } => ErrorKind::InvalidConfig,
             Error::NoFirmware { .. } => ErrorKind::Timeout,
         };
         Self::with_source(kind, "iwr1843", err)
@@ -98,6 +123,31 @@ macro_rules! invalid_config {
     )*};
 }
 invalid_config!(ParseError => "radar .cfg", ConvertError => "radar configuration", ProfileError => "radar profile");
+
+/// The largest configuration file read: TI's files are a few kB.
+pub(crate) const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// Reads a small text file, refusing one larger than [`MAX_FILE_BYTES`].
+pub(crate) fn read_small_file(
+    what: &'static str,
+    path: &std::path::Path,
+) -> Result<Vec<u8>, Error> {
+    use std::io::Read as _;
+    let read_err = |source| Error::Read { what, path: path.to_owned(), source };
+    let file = std::fs::File::open(path).map_err(read_err)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(read_err)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        let size = std::fs::metadata(path).map_or(bytes.len() as u64, |m| m.len());
+        return Err(Error::TooLarge {
+            what,
+            path: path.to_owned(),
+            bytes: size,
+            max_bytes: MAX_FILE_BYTES,
+        });
+    }
+    Ok(bytes)
+}
 
 #[cfg(test)]
 mod tests {
@@ -127,5 +177,20 @@ mod tests {
         }
         .into();
         assert_eq!(port.kind(), ErrorKind::Disconnected);
+    }
+
+    #[test]
+    fn reading_a_missing_file_names_it_and_a_huge_one_is_refused() {
+        let err =
+            read_small_file(".cfg file", std::path::Path::new("/nonexistent/x.cfg")).unwrap_err();
+        assert!(
+            err.to_string().starts_with("cannot read .cfg file (")
+                && err.to_string().ends_with(": /nonexistent/x.cfg"),
+            "{err}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("big.cfg");
+        std::fs::write(&path, vec![b'%'; (MAX_FILE_BYTES + 10) as usize]).unwrap();
+        assert!(matches!(read_small_file(".cfg file", &path), Err(Error::TooLarge { .. })));
     }
 }

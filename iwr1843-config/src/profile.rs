@@ -137,6 +137,18 @@ impl Profile {
             .map_err(|e| ProfileError::Toml(e.to_string().trim_end().replace('\n', " ")))
     }
 
+    /// Reads a profile from a TOML file (at most 1 MiB).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Read`](crate::Error::Read) naming the file, or [`Error::Profile`](crate::Error::Profile).
+    pub fn read(path: impl AsRef<std::path::Path>) -> Result<Self, crate::Error> {
+        let bytes = crate::error::read_small_file("profile", path.as_ref())?;
+        let text =
+            String::from_utf8(bytes).map_err(|_| ProfileError::Toml("not UTF-8 text".into()))?;
+        Ok(Self::from_toml(&text)?)
+    }
+
     /// The profile as TOML text.
     ///
     /// # Errors

@@ -17,6 +17,12 @@ fn every_fixture_parses_and_prints_back_byte_for_byte() {
 }
 
 #[test]
+fn reads_a_fixture_file_from_disk() {
+    let path = crate::testutil::fixtures_dir().join("cfg").join(FIXTURES[0]);
+    assert_eq!(CfgFile::read(&path).unwrap().to_string(), fixture_text(FIXTURES[0]));
+}
+
+#[test]
 fn keeps_comments_blank_lines_crlf_and_odd_spacing() {
     let text =
         "% header\r\n\r\n  sensorStop\r\nframeCfg  0 2\t182 0 100 1 0  \r\ncfarFovCfg -1 1 -1 1.00";

@@ -5,8 +5,7 @@ use crate::validate;
 
 fn shipped(name: &str) -> Profile {
     let path = format!("{}/profiles/{name}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    Profile::from_toml(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+    Profile::read(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
