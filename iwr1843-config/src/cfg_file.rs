@@ -235,6 +235,37 @@ impl CfgFile {
         Ok(Self::parse_bytes(&bytes)?)
     }
 
+    /// A copy without the commands `firmware` does not implement (comments, blank lines and line
+    /// numbers kept), and the commands dropped: the SDK demo's processing commands for studio_cli,
+    /// studio_cli's own commands for the demo.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use iwr1843_config::{CfgFile, Firmware};
+    /// let cfg = CfgFile::parse("sensorStop\ncfarCfg -1 0 2 8 4 3 0 15 1\nlowPower 0 0\n")?;
+    /// let (kept, dropped) = cfg.for_firmware(Firmware::StudioCli);
+    /// assert_eq!(kept.to_string(), "sensorStop\nlowPower 0 0\n");
+    /// assert_eq!(dropped[0].line_no, 2);
+    /// # Ok::<(), iwr1843_config::ParseError>(())
+    /// ```
+    pub fn for_firmware(&self, firmware: crate::Firmware) -> (Self, Vec<Spanned<CliCommand>>) {
+        let mut dropped = Vec::new();
+        let lines = self
+            .lines
+            .iter()
+            .filter(|l| match l.command() {
+                Some(cmd) if !firmware.accepts(cmd.name()) => {
+                    dropped.push(Spanned { line_no: l.line_no, value: cmd.clone() });
+                    false
+                }
+                _ => true,
+            })
+            .cloned()
+            .collect();
+        (Self { lines, trailing_newline: self.trailing_newline }, dropped)
+    }
+
     /// A file of `commands`, one per line, numbered from 1.
     pub fn from_commands(commands: impl IntoIterator<Item = CliCommand>) -> Self {
         let lines = commands

@@ -164,10 +164,10 @@ pub(super) fn check(cfg: &CfgFile, m: &Model<'_>, r: &mut Report) {
     }
 }
 
-/// Commands the demo refuses to start without (SDK 3.x `mmw_cli.c` checks every processing
-/// configuration at `sensorStart`).
+/// Commands the demo refuses to start without (SDK 3.x `mss_main.c` checks that every processing
+/// configuration was received before `sensorStart`). `lowPower` and `calibData` have defaults and are
+/// left out: refusing a file the radar would run is worse than letting the radar name what is missing.
 const DEMO_MANDATORY: &[&str] = &[
-    "lowPower",
     "guiMonitor",
     "multiObjBeamForming",
     "clutterRemoval",
@@ -179,7 +179,6 @@ const DEMO_MANDATORY: &[&str] = &[
     "CQSigImgMonitor",
     "analogMonitor",
     "aoaFovCfg",
-    "calibData",
 ];
 
 fn check_mandatory(cfg: &CfgFile, r: &mut Report) {

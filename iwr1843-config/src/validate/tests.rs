@@ -86,7 +86,7 @@ fn studio_cli_has_no_l3_limit() {
 #[test]
 fn demo_requires_its_processing_commands() {
     let v = validate(&radartrack_cfg(), Firmware::Demo);
-    for name in ["cfarCfg", "guiMonitor", "calibData", "cfarFovCfg"] {
+    for name in ["cfarCfg", "guiMonitor", "analogMonitor", "cfarFovCfg"] {
         assert!(
             v.iter().any(|v| v.command == name && v.line_no.is_none()),
             "{name}: {}",
@@ -224,4 +224,14 @@ fn thousands_separates_groups_of_three() {
     assert_eq!(thousands(2_236_416), "2,236,416");
     assert_eq!(thousands(999), "999");
     assert_eq!(thousands(1000), "1,000");
+}
+
+#[test]
+fn demo_fixtures_stripped_for_studio_cli_validate_there() {
+    for name in crate::testutil::FIXTURES {
+        let (kept, dropped) = fixture(name).for_firmware(Firmware::StudioCli);
+        assert!(dropped.iter().any(|c| c.value.name() == "cfarCfg"), "{name}");
+        let v = validate(&kept, Firmware::StudioCli);
+        assert!(v.is_empty(), "{name}:\n{}", messages(&v));
+    }
 }
