@@ -190,3 +190,23 @@ fn single_commands_go_through_the_transport() {
     assert_eq!(answer.verdict, Verdict::Done);
     assert!(answer.lines.iter().any(|l| l.contains("xWR18xx")), "{answer:?}");
 }
+
+#[test]
+fn a_firmware_that_does_not_echo_is_understood_too() {
+    let emulator = CliEmulator::builder(Firmware::Demo).echo(false).build().unwrap();
+    let cfg = fixture(FIXTURES[2]);
+    open(&emulator, Firmware::Demo).send_cfg(&cfg, |_, _| {}).unwrap();
+    assert_eq!(emulator.received()[..command_lines(&cfg).len()], command_lines(&cfg)[..]);
+}
+
+#[test]
+fn the_demo_ignores_configuration_while_running_and_the_answer_says_so() {
+    let emulator = CliEmulator::builder(Firmware::Demo).build().unwrap();
+    let mut radar = open(&emulator, Firmware::Demo);
+    radar.send_cfg(&fixture(FIXTURES[0]), |_, _| {}).unwrap();
+    let answer = radar.transport().send_line("frameCfg 0 1 16 0 100 1 0").unwrap();
+    assert_eq!(
+        answer.verdict,
+        Verdict::Ignored("This command is not allowed after sensor has started".into())
+    );
+}

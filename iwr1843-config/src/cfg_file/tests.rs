@@ -114,6 +114,13 @@ fn token(kind: ArgKind) -> BoxedStrategy<String> {
     }
 }
 
+/// `line` with its single spaces widened to runs of spaces and tabs, and padding at both ends.
+fn spaced(line: impl Strategy<Value = String>) -> impl Strategy<Value = String> {
+    (line, "[ \t]{0,2}", "[ \t]{1,3}", "[ \t]{0,2}").prop_map(|(l, lead, gap, tail)| {
+        format!("{lead}{}{tail}", l.split(' ').collect::<Vec<_>>().join(&gap))
+    })
+}
+
 fn cfg_text() -> impl Strategy<Value = String> {
     let line = prop_oneof![
         4 => command_line(),
@@ -125,6 +132,7 @@ fn cfg_text() -> impl Strategy<Value = String> {
             format!("compRangeBiasAndRxChanPhase {}", nums.join(" "))
         }),
     ];
+    let line = prop_oneof![4 => line, 1 => spaced(command_line())];
     (command_line(), proptest::collection::vec(line, 0..20), any::<bool>()).prop_map(
         |(first, rest, newline)| {
             let body = std::iter::once(first).chain(rest).collect::<Vec<_>>().join("\n");
@@ -150,7 +158,9 @@ proptest! {
     }
 
     #[test]
-    fn arbitrary_bytes_never_panic_the_parser(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
-        let _ = CfgFile::parse_bytes(&bytes);
+    fn arbitrary_bytes_are_refused_or_printed_back_unchanged(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
+        if let Ok(cfg) = CfgFile::parse_bytes(&bytes) {
+            prop_assert_eq!(cfg.to_string().into_bytes(), bytes);
+        }
     }
 }
