@@ -5,6 +5,7 @@ mod command;
 mod convert;
 pub mod emulator;
 mod error;
+mod figures;
 mod firmware;
 mod model;
 mod num;
@@ -20,6 +21,7 @@ pub use crate::{
     command::*,
     convert::{ConvertError, from_radar_config, to_radar_config},
     error::Error,
+    figures::Figures,
     firmware::{Firmware, UnknownFirmware},
     num::{Arg, ArgKind, Num},
     profile::{Profile, ProfileError},
