@@ -180,6 +180,8 @@ pub struct CfgFile {
     pub lines: Vec<Line>,
     /// Whether the last line ends with a line break.
     pub trailing_newline: bool,
+    /// Whether the text started with a UTF-8 byte-order mark (Windows editors write one).
+    bom: bool,
 }
 
 impl CfgFile {
@@ -189,6 +191,10 @@ impl CfgFile {
     ///
     /// The first [`ParseError`] met, with its line; [`ParseError::Empty`] when there is no command.
     pub fn parse(text: &str) -> Result<Self, ParseError> {
+        let (text, bom) = match text.strip_prefix('\u{feff}') {
+            Some(rest) => (rest, true),
+            None => (text, false),
+        };
         let mut lines = Vec::new();
         let body = text.strip_suffix('\n');
         let trailing_newline = body.is_some();
@@ -198,7 +204,7 @@ impl CfgFile {
                 lines.push(parse_line(idx + 1, piece)?);
             }
         }
-        let cfg = Self { lines, trailing_newline };
+        let cfg = Self { lines, trailing_newline, bom };
         if cfg.commands().next().is_none() {
             return Err(ParseError::Empty);
         }
@@ -263,7 +269,7 @@ impl CfgFile {
             })
             .cloned()
             .collect();
-        (Self { lines, trailing_newline: self.trailing_newline }, dropped)
+        (Self { lines, trailing_newline: self.trailing_newline, bom: self.bom }, dropped)
     }
 
     /// A file of `commands`, one per line, numbered from 1.
@@ -273,7 +279,7 @@ impl CfgFile {
             .enumerate()
             .map(|(idx, cmd)| Line::new(idx + 1, LineContent::Command(cmd)))
             .collect();
-        Self { lines, trailing_newline: true }
+        Self { lines, trailing_newline: true, bom: false }
     }
 
     /// The commands with their line numbers, in file order.
@@ -317,6 +323,9 @@ fn parse_line(line_no: usize, piece: &str) -> Result<Line, ParseError> {
 
 impl fmt::Display for CfgFile {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.bom {
+            f.write_str("\u{feff}")?;
+        }
         for (idx, line) in self.lines.iter().enumerate() {
             if idx > 0 {
                 f.write_str(if self.lines[idx - 1].crlf { "\r\n" } else { "\n" })?;

@@ -188,6 +188,11 @@ fn num<T: crate::Arg>(value: T) -> Num<T> {
 /// A full `.cfg` for `firmware` that sets up `config`: the SDK demo's whole command set, or the
 /// studio_cli subset (`raw-capture-firmware.md` §1.9), from `sensorStop` to `sensorStart`.
 ///
+/// What [`RadarConfig`] does not say takes TI's usual values: one profile (id 0), TX start 1 µs, no
+/// TX back-off or phase shift, HPF corners 175/350 kHz, RX gain 30 dB, infinite frames on a
+/// software trigger, 2 LVDS lanes of ADC data without header. The demo's processing is set to do as
+/// little as possible (no point cloud on the UART, no heat maps, clutter removal off).
+///
 /// # Errors
 ///
 /// [`ConvertError::NotRepresentable`] for a TX index above 2 or RX above 3, a sample rate that is not

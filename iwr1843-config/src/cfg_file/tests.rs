@@ -36,6 +36,14 @@ fn keeps_comments_blank_lines_crlf_and_odd_spacing() {
 }
 
 #[test]
+fn a_byte_order_mark_is_kept_but_does_not_hide_the_first_command() {
+    let text = "\u{feff}sensorStop\nflushCfg\n";
+    let cfg = CfgFile::parse_bytes(text.as_bytes()).unwrap();
+    assert!(matches!(cfg.commands().next().map(|c| c.value), Some(CliCommand::SensorStop(_))));
+    assert_eq!(cfg.to_string(), text);
+}
+
+#[test]
 fn edited_command_prints_canonically_instead_of_its_stale_raw_text() {
     let mut cfg = CfgFile::parse("frameCfg  0 2 182 0 100 1 0\n").unwrap();
     let LineContent::Command(CliCommand::FrameCfg(f)) = &mut cfg.lines[0].content else { panic!() };
