@@ -284,14 +284,14 @@ fn check_frame(m: &Model<'_>, firmware: Firmware, r: &mut Report) {
         );
         return;
     }
-    for idx in start..=end {
-        if m.chirp_at(idx).is_none() {
-            r.at(
-                line,
-                "frameCfg",
-                format!("chirp {idx} is in the frame but no chirpCfg defines it"),
-            );
-        }
+    let undefined: Vec<u16> = (start..=end).filter(|&idx| m.chirp_at(idx).is_none()).collect();
+    match undefined.as_slice() {
+        [] => {}
+        [idx] => r.at(line, "frameCfg", format!("chirp {idx} is in the frame but no chirpCfg defines it")),
+        [first, .., last] => r.at(line, "frameCfg", format!(
+            "{} chirps ({first}..={last} among them) are in the frame but no chirpCfg defines them",
+            undefined.len()
+        )),
     }
     if firmware == Firmware::StudioCli && end - start + 1 > 32 {
         r.at(

@@ -166,6 +166,14 @@ fn rejects_chirp_outside_chirp_ram_and_frame_chirp_without_chirp_cfg() {
     assert!(m.contains("outside chirp RAM"), "{m}");
     let m = violations_after("frameCfg", "frameCfg 0 3 182 0 100 1 0", Firmware::StudioCli);
     assert!(m.contains("chirp 3 is in the frame but no chirpCfg defines it"), "{m}");
+    let v = validate(
+        &replace_line(&radartrack_cfg(), "frameCfg", "frameCfg 0 511 1 0 100 1 0"),
+        Firmware::StudioCli,
+    );
+    let undefined: Vec<_> =
+        v.iter().filter(|v| v.message.contains("no chirpCfg defines")).collect();
+    assert_eq!(undefined.len(), 1, "one violation, not one per chirp: {}", messages(&v));
+    assert!(undefined[0].message.starts_with("509 chirps (3..=511"), "{}", undefined[0]);
 }
 
 #[test]
