@@ -25,7 +25,9 @@ pub use crate::{
     firmware::{Firmware, UnknownFirmware},
     num::{Arg, ArgKind, Num},
     profile::{Profile, ProfileError},
-    serial::{Iwr1843, PortCandidate, detect_firmware, find_cli_port, list_ports},
+    serial::{
+        Iwr1843, PortCandidate, detect_firmware, detect_firmware_with, find_cli_port, list_ports,
+    },
     transport::{
         Answer, CliTransport, MAX_SEND_BYTES, PROMPT, TransportError, Verdict, error_meaning,
     },

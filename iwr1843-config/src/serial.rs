@@ -110,10 +110,19 @@ fn open_port(path: &str, baud: u32) -> Result<TTYPort, Error> {
 /// [`Error::Port`] when the port cannot be opened, [`Error::NoFirmware`] when neither baud rate
 /// yields a prompt.
 pub fn detect_firmware(path: &str) -> Result<Firmware, Error> {
+    detect_firmware_with(path, Duration::from_millis(500))
+}
+
+/// As [`detect_firmware`], waiting `timeout` for each prompt (two tries per baud rate).
+///
+/// # Errors
+///
+/// As [`detect_firmware`].
+pub fn detect_firmware_with(path: &str, timeout: Duration) -> Result<Firmware, Error> {
     for (baud, assumed) in [(921_600, Firmware::StudioCli), (115_200, Firmware::Demo)] {
         let port = open_port(path, baud)?;
-        let mut cli = CliTransport::new(port, assumed).with_timeout(Duration::from_millis(500));
-        if cli.sync().is_err() {
+        let mut cli = CliTransport::new(port, assumed).with_timeout(timeout);
+        if cli.sync_with_attempts(2).is_err() {
             tracing::debug!(baud, path, "no prompt");
             continue;
         }

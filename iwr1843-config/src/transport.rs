@@ -156,8 +156,17 @@ impl<T: Read + Write> CliTransport<T> {
     ///
     /// [`TransportError::Timeout`] (command `<sync>`) when no prompt comes, or a port error.
     pub fn sync(&mut self) -> Result<(), TransportError> {
+        self.sync_with_attempts(3)
+    }
+
+    /// As [`sync`](Self::sync), with `attempts` tries (at least one).
+    ///
+    /// # Errors
+    ///
+    /// As [`sync`](Self::sync).
+    pub fn sync_with_attempts(&mut self, attempts: usize) -> Result<(), TransportError> {
         let mut last = None;
-        for attempt in 0..3 {
+        for attempt in 0..attempts.max(1) {
             tracing::debug!(attempt, "waiting for the CLI prompt");
             match self.exchange("", self.timeout) {
                 Ok(_) => {

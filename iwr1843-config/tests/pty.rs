@@ -3,12 +3,14 @@
 use std::time::Duration;
 
 use iwr1843_config::{
-    CliCommand, Error, Firmware, Iwr1843, TransportError, Verdict, detect_firmware,
+    CliCommand, Error, Firmware, Iwr1843, TransportError, Verdict, detect_firmware_with,
     emulator::CliEmulator,
 };
 use radar_hal::{ErrorKind, RadarConfig, RadarControl as _};
 
-use crate::util::{FIXTURES, command_lines, fixture, open, radartrack_studio_cfg};
+use crate::util::{
+    ANSWER_TIMEOUT, FIXTURES, command_lines, fixture, open, quick, radartrack_studio_cfg,
+};
 
 #[test]
 fn every_fixture_configures_the_demo_emulator_line_by_line() {
@@ -65,7 +67,9 @@ fn demo_emulator_hangs_silently_on_an_over_budget_cube_and_the_timeout_names_sen
     let emulator = CliEmulator::builder(Firmware::Demo).build().unwrap();
     let cfg =
         iwr1843_config::from_radar_config(&RadarConfig::radartrack(), Firmware::Demo).unwrap();
-    let err = open(&emulator, Firmware::Demo).send_cfg_unchecked(&cfg, |_, _| {}).unwrap_err();
+    let mut radar = open(&emulator, Firmware::Demo);
+    quick(&mut radar);
+    let err = radar.send_cfg_unchecked(&cfg, |_, _| {}).unwrap_err();
     assert!(
         matches!(&err, Error::Transport(TransportError::Timeout { command, received, .. })
         if command == "sensorStart" && received.contains("Init Calibration Status")),
@@ -91,8 +95,9 @@ fn a_refused_command_stops_the_send_names_its_line_and_leaves_the_sensor_stopped
 #[test]
 fn silence_mid_way_times_out_naming_the_command() {
     let emulator = CliEmulator::builder(Firmware::Demo).silent_from("profileCfg").build().unwrap();
-    let err =
-        open(&emulator, Firmware::Demo).send_cfg(&fixture(FIXTURES[0]), |_, _| {}).unwrap_err();
+    let mut radar = open(&emulator, Firmware::Demo);
+    quick(&mut radar);
+    let err = radar.send_cfg(&fixture(FIXTURES[0]), |_, _| {}).unwrap_err();
     assert!(
         matches!(&err, Error::Transport(TransportError::Timeout { command, .. }) if command.starts_with("profileCfg 0 77")),
         "{err}"
@@ -122,9 +127,15 @@ fn start_up_garbage_is_flushed_before_the_first_command() {
 #[test]
 fn firmware_is_detected_by_baud_rate_and_answer() {
     let demo = CliEmulator::builder(Firmware::Demo).build().unwrap();
-    assert_eq!(detect_firmware(&demo.path().to_string_lossy()).unwrap(), Firmware::Demo);
+    assert_eq!(
+        detect_firmware_with(&demo.path().to_string_lossy(), ANSWER_TIMEOUT).unwrap(),
+        Firmware::Demo
+    );
     let studio = CliEmulator::builder(Firmware::StudioCli).build().unwrap();
-    assert_eq!(detect_firmware(&studio.path().to_string_lossy()).unwrap(), Firmware::StudioCli);
+    assert_eq!(
+        detect_firmware_with(&studio.path().to_string_lossy(), ANSWER_TIMEOUT).unwrap(),
+        Firmware::StudioCli
+    );
     assert_eq!(studio.received(), ["queryDemoStatus"]);
 }
 

@@ -36,13 +36,21 @@ pub(crate) fn radartrack_studio_cfg() -> CfgFile {
         .expect("RadarTrack renders")
 }
 
-/// Opens the emulator's port as the firmware's client would, with short timeouts.
+/// Time a test waits for an answer: generous, because the build machines are heavily loaded and a
+/// late answer must not fail a test; tests that expect silence shorten it with [`quick`].
+pub(crate) const ANSWER_TIMEOUT: Duration = Duration::from_millis(1500);
+
+/// Shortens `radar`'s timeouts for a test that expects no answer.
+pub(crate) fn quick(radar: &mut Iwr1843) {
+    radar.transport().set_timeouts(Duration::from_millis(300), Duration::from_millis(300));
+}
+
+/// Opens the emulator's port as the firmware's client would.
 pub(crate) fn open(emulator: &CliEmulator, firmware: Firmware) -> Iwr1843 {
     let path = emulator.path().to_string_lossy().into_owned();
-    let mut radar =
-        Iwr1843::open_with(&path, firmware, firmware.cli_baud(), Duration::from_millis(300))
-            .expect("the emulator's port opens");
-    radar.transport().set_timeouts(Duration::from_millis(300), Duration::from_millis(300));
+    let mut radar = Iwr1843::open_with(&path, firmware, firmware.cli_baud(), ANSWER_TIMEOUT)
+        .expect("the emulator's port opens");
+    radar.transport().set_timeouts(ANSWER_TIMEOUT, ANSWER_TIMEOUT);
     radar
 }
 
