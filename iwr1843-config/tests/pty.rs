@@ -221,3 +221,22 @@ fn the_demo_ignores_configuration_while_running_and_the_answer_says_so() {
         Verdict::Ignored("This command is not allowed after sensor has started".into())
     );
 }
+
+#[test]
+fn radar_control_runs_the_demo_with_a_radartrack_frame_cut_to_what_l3_holds() {
+    let emulator = CliEmulator::builder(Firmware::Demo).build().unwrap();
+    let mut config = RadarConfig::radartrack();
+    config.loops_per_frame = 80;
+    let mut radar = open(&emulator, Firmware::Demo);
+    radar.configure(&config).unwrap();
+    radar.start().unwrap();
+    radar.stop().unwrap();
+    let received = emulator.received();
+    assert!(received.iter().any(|l| l == "frameCfg 0 2 80 0 100 1 0"), "{received:?}");
+    assert!(
+        received.iter().any(|l| l.starts_with("cfarCfg")),
+        "the demo gets its processing commands"
+    );
+    config.loops_per_frame = 81;
+    assert_eq!(radar.configure(&config).unwrap_err().kind(), ErrorKind::InvalidConfig);
+}
