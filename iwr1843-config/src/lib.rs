@@ -33,3 +33,22 @@ pub use crate::{
     },
     validate::{L3_CAPACITY_BYTES, L3Budget, Violation, l3_budget, validate},
 };
+
+/// Parses `.cfg` text; the same as [`CfgFile::parse`]. Use [`CfgFile::spanned_commands`] for the
+/// commands alone with their line numbers.
+///
+/// # Errors
+///
+/// The first [`ParseError`], with its line.
+///
+/// # Examples
+///
+/// ```
+/// let cfg = iwr1843_config::parse("% RadarTrack\nframeCfg 0 2 182 0 100 1 0\n")?;
+/// let commands = cfg.spanned_commands();
+/// assert_eq!((commands[0].line_no, commands[0].value.name()), (2, "frameCfg"));
+/// # Ok::<(), iwr1843_config::ParseError>(())
+/// ```
+pub fn parse(text: &str) -> Result<CfgFile, ParseError> {
+    CfgFile::parse(text)
+}
