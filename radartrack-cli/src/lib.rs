@@ -6,6 +6,9 @@
 mod args;
 mod commands;
 mod exit;
+mod mcap_sink;
+mod session;
+mod sink;
 
 use std::process::ExitCode;
 
@@ -40,6 +43,7 @@ pub fn main() -> ExitCode {
 fn dispatch(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Simulate(args) => commands::simulate::run(&args),
+        Command::Info(args) => commands::info::run(&args),
     }
 }
 

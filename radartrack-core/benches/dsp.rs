@@ -1,0 +1,92 @@
+//! Criterion bench of the whole DSP chain on one RadarTrack-profile frame: range FFT → range–Doppler →
+//! CFAR → angle → Doppler ego-velocity fit (decoding is benchmarked in radar-hal).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_main};
+use radar_hal::{
+    AdcFrame, RadarConfig,
+    sim::{Scene, SimRadar},
+};
+use radartrack_core::{DopplerEgo, DopplerParams, DspOutput, DspPlan, EgoVelocity};
+
+/// 256 samples × 182 loops × 12 virtual antennas (3 TX × 4 RX): the RadarTrack profile.
+const FRAME_256X182X12: &str = "FRAME_256x182x12";
+
+/// Frame 30 of the simulated `walk` scene (1.5 m/s through a room, two people walking): realistic
+/// work for CFAR, angle and fit.
+fn scene_frame(config: &RadarConfig) -> AdcFrame {
+    let scene = Scene::builtin("walk").expect("walk is a built-in scene");
+    let mut sim = SimRadar::new(config.clone(), scene, 7).expect("the RadarTrack profile is valid");
+    let mut frame = AdcFrame::new(config.layout());
+    sim.synthesize(30, &mut frame);
+    frame
+}
+
+/// On-CPU time of this thread, ns, from `/proc/thread-self/schedstat` (Linux); `None` elsewhere.
+///
+/// The build machine is shared, so wall-clock figures include time spent waiting for a core; the
+/// thread's CPU time is what one frame really costs on one core.
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+fn bench_chain(c: &mut Criterion) {
+    let config = RadarConfig::radartrack();
+    let frame = scene_frame(&config);
+    let mut dsp = DspPlan::new(&config).expect("the RadarTrack profile is valid");
+    let mut out = DspOutput::new(&dsp);
+    let mut ego = DopplerEgo::new(DopplerParams::default());
+    let mut velocity = EgoVelocity::default();
+    dsp.process(&frame, &mut out);
+    assert!(
+        ego.estimate_into(out.points(), &mut velocity).is_ok(),
+        "the bench scene must yield a fit"
+    );
+
+    const CPU_FRAMES: u32 = 100;
+    if let Some(start_ns) = thread_cpu_ns() {
+        let wall = std::time::Instant::now();
+        for _ in 0..CPU_FRAMES {
+            dsp.process(black_box(&frame), &mut out);
+            black_box(ego.estimate_into(out.points(), &mut velocity).is_ok());
+        }
+        let cpu_ms = thread_cpu_ns().map_or(f64::NAN, |end| (end - start_ns) as f64 / 1e6);
+        #[expect(
+            clippy::print_stderr,
+            reason = "the bench reports CPU time beside criterion's wall time"
+        )]
+        {
+            eprintln!(
+                "{FRAME_256X182X12}/whole_chain: {:.3} ms CPU per frame, {:.3} ms wall ({} points)",
+                cpu_ms / f64::from(CPU_FRAMES),
+                wall.elapsed().as_secs_f64() * 1e3 / f64::from(CPU_FRAMES),
+                out.points().len()
+            );
+        }
+    }
+
+    let mut group = c.benchmark_group(FRAME_256X182X12);
+    group.bench_function("dsp_process", |b| b.iter(|| dsp.process(black_box(&frame), &mut out)));
+    group.bench_function("doppler_ego_fit", |b| {
+        b.iter(|| ego.estimate_into(black_box(out.points()), &mut velocity).is_ok())
+    });
+    group.bench_function("whole_chain", |b| {
+        b.iter(|| {
+            dsp.process(black_box(&frame), &mut out);
+            ego.estimate_into(out.points(), &mut velocity).is_ok()
+        })
+    });
+    group.finish();
+}
+
+/// The criterion group, in a private module: `criterion_group!` writes an undocumented `pub fn`.
+mod group {
+    criterion::criterion_group!(benches, super::bench_chain);
+}
+criterion_main!(group::benches);
