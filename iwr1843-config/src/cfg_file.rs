@@ -180,6 +180,8 @@ pub struct CfgFile {
     pub lines: Vec<Line>,
     /// Whether the last line ends with a line break.
     pub trailing_newline: bool,
+    /// Whether the text started with a UTF-8 byte-order mark (Windows editors write one).
+    bom: bool,
 }
 
 impl CfgFile {
@@ -189,6 +191,10 @@ impl CfgFile {
     ///
     /// The first [`ParseError`] met, with its line; [`ParseError::Empty`] when there is no command.
     pub fn parse(text: &str) -> Result<Self, ParseError> {
+        let (text, bom) = match text.strip_prefix('\u{feff}') {
+            Some(rest) => (rest, true),
+            None => (text, false),
+        };
         let mut lines = Vec::new();
         let body = text.strip_suffix('\n');
         let trailing_newline = body.is_some();
@@ -198,7 +204,7 @@ impl CfgFile {
                 lines.push(parse_line(idx + 1, piece)?);
             }
         }
-        let cfg = Self { lines, trailing_newline };
+        let cfg = Self { lines, trailing_newline, bom };
         if cfg.commands().next().is_none() {
             return Err(ParseError::Empty);
         }
@@ -224,6 +230,48 @@ impl CfgFile {
         }
     }
 
+    /// Reads and parses the `.cfg` file at `path` (at most 1 MiB).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Read`](crate::Error::Read) naming the file when it cannot be read,
+    /// [`Error::TooLarge`](crate::Error::TooLarge), or [`Error::Parse`](crate::Error::Parse).
+    pub fn read(path: impl AsRef<std::path::Path>) -> Result<Self, crate::Error> {
+        let bytes = crate::error::read_small_file(".cfg file", path.as_ref())?;
+        Ok(Self::parse_bytes(&bytes)?)
+    }
+
+    /// A copy without the commands `firmware` does not implement (comments, blank lines and line
+    /// numbers kept), and the commands dropped: the SDK demo's processing commands for studio_cli,
+    /// studio_cli's own commands for the demo.
+    ///
+    /// # Examples
+    ///
+    /// ```
+    /// use iwr1843_config::{CfgFile, Firmware};
+    /// let cfg = CfgFile::parse("sensorStop\ncfarCfg -1 0 2 8 4 3 0 15 1\nlowPower 0 0\n")?;
+    /// let (kept, dropped) = cfg.for_firmware(Firmware::StudioCli);
+    /// assert_eq!(kept.to_string(), "sensorStop\nlowPower 0 0\n");
+    /// assert_eq!(dropped[0].line_no, 2);
+    /// # Ok::<(), iwr1843_config::ParseError>(())
+    /// ```
+    pub fn for_firmware(&self, firmware: crate::Firmware) -> (Self, Vec<Spanned<CliCommand>>) {
+        let mut dropped = Vec::new();
+        let lines = self
+            .lines
+            .iter()
+            .filter(|l| match l.command() {
+                Some(cmd) if !firmware.accepts(cmd.name()) => {
+                    dropped.push(Spanned { line_no: l.line_no, value: cmd.clone() });
+                    false
+                }
+                _ => true,
+            })
+            .cloned()
+            .collect();
+        (Self { lines, trailing_newline: self.trailing_newline, bom: self.bom }, dropped)
+    }
+
     /// A file of `commands`, one per line, numbered from 1.
     pub fn from_commands(commands: impl IntoIterator<Item = CliCommand>) -> Self {
         let lines = commands
@@ -231,7 +279,7 @@ impl CfgFile {
             .enumerate()
             .map(|(idx, cmd)| Line::new(idx + 1, LineContent::Command(cmd)))
             .collect();
-        Self { lines, trailing_newline: true }
+        Self { lines, trailing_newline: true, bom: false }
     }
 
     /// The commands with their line numbers, in file order.
@@ -275,6 +323,9 @@ fn parse_line(line_no: usize, piece: &str) -> Result<Line, ParseError> {
 
 impl fmt::Display for CfgFile {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.bom {
+            f.write_str("\u{feff}")?;
+        }
         for (idx, line) in self.lines.iter().enumerate() {
             if idx > 0 {
                 f.write_str(if self.lines[idx - 1].crlf { "\r\n" } else { "\n" })?;

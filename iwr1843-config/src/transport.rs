@@ -129,6 +129,12 @@ impl<T: Read + Write> CliTransport<T> {
         self
     }
 
+    /// Changes the time to wait for each command's prompt, and for `sensorStart`'s.
+    pub fn set_timeouts(&mut self, timeout: Duration, start_timeout: Duration) {
+        self.timeout = timeout;
+        self.start_timeout = start_timeout;
+    }
+
     /// The firmware this transport speaks to.
     pub fn firmware(&self) -> Firmware {
         self.firmware
@@ -150,8 +156,17 @@ impl<T: Read + Write> CliTransport<T> {
     ///
     /// [`TransportError::Timeout`] (command `<sync>`) when no prompt comes, or a port error.
     pub fn sync(&mut self) -> Result<(), TransportError> {
+        self.sync_with_attempts(3)
+    }
+
+    /// As [`sync`](Self::sync), with `attempts` tries (at least one).
+    ///
+    /// # Errors
+    ///
+    /// As [`sync`](Self::sync).
+    pub fn sync_with_attempts(&mut self, attempts: usize) -> Result<(), TransportError> {
         let mut last = None;
-        for attempt in 0..3 {
+        for attempt in 0..attempts.max(1) {
             tracing::debug!(attempt, "waiting for the CLI prompt");
             match self.exchange("", self.timeout) {
                 Ok(_) => {

@@ -17,6 +17,12 @@ fn every_fixture_parses_and_prints_back_byte_for_byte() {
 }
 
 #[test]
+fn reads_a_fixture_file_from_disk() {
+    let path = crate::testutil::fixtures_dir().join("cfg").join(FIXTURES[0]);
+    assert_eq!(CfgFile::read(&path).unwrap().to_string(), fixture_text(FIXTURES[0]));
+}
+
+#[test]
 fn keeps_comments_blank_lines_crlf_and_odd_spacing() {
     let text =
         "% header\r\n\r\n  sensorStop\r\nframeCfg  0 2\t182 0 100 1 0  \r\ncfarFovCfg -1 1 -1 1.00";
@@ -27,6 +33,14 @@ fn keeps_comments_blank_lines_crlf_and_odd_spacing() {
     let cmds: Vec<_> = cfg.commands().map(|c| (c.line_no, c.value.to_string())).collect();
     assert_eq!(cmds[1], (4, "frameCfg 0 2 182 0 100 1 0".to_owned()));
     assert_eq!(cmds[2].1, "cfarFovCfg -1 1 -1 1.00");
+}
+
+#[test]
+fn a_byte_order_mark_is_kept_but_does_not_hide_the_first_command() {
+    let text = "\u{feff}sensorStop\nflushCfg\n";
+    let cfg = CfgFile::parse_bytes(text.as_bytes()).unwrap();
+    assert!(matches!(cfg.commands().next().map(|c| c.value), Some(CliCommand::SensorStop(_))));
+    assert_eq!(cfg.to_string(), text);
 }
 
 #[test]
@@ -108,6 +122,13 @@ fn token(kind: ArgKind) -> BoxedStrategy<String> {
     }
 }
 
+/// `line` with its single spaces widened to runs of spaces and tabs, and padding at both ends.
+fn spaced(line: impl Strategy<Value = String>) -> impl Strategy<Value = String> {
+    (line, "[ \t]{0,2}", "[ \t]{1,3}", "[ \t]{0,2}").prop_map(|(l, lead, gap, tail)| {
+        format!("{lead}{}{tail}", l.split(' ').collect::<Vec<_>>().join(&gap))
+    })
+}
+
 fn cfg_text() -> impl Strategy<Value = String> {
     let line = prop_oneof![
         4 => command_line(),
@@ -119,6 +140,7 @@ fn cfg_text() -> impl Strategy<Value = String> {
             format!("compRangeBiasAndRxChanPhase {}", nums.join(" "))
         }),
     ];
+    let line = prop_oneof![4 => line, 1 => spaced(command_line())];
     (command_line(), proptest::collection::vec(line, 0..20), any::<bool>()).prop_map(
         |(first, rest, newline)| {
             let body = std::iter::once(first).chain(rest).collect::<Vec<_>>().join("\n");
@@ -144,7 +166,9 @@ proptest! {
     }
 
     #[test]
-    fn arbitrary_bytes_never_panic_the_parser(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
-        let _ = CfgFile::parse_bytes(&bytes);
+    fn arbitrary_bytes_are_refused_or_printed_back_unchanged(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
+        if let Ok(cfg) = CfgFile::parse_bytes(&bytes) {
+            prop_assert_eq!(cfg.to_string().into_bytes(), bytes);
+        }
     }
 }

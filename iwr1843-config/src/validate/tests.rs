@@ -86,7 +86,7 @@ fn studio_cli_has_no_l3_limit() {
 #[test]
 fn demo_requires_its_processing_commands() {
     let v = validate(&radartrack_cfg(), Firmware::Demo);
-    for name in ["cfarCfg", "guiMonitor", "calibData", "cfarFovCfg"] {
+    for name in ["cfarCfg", "guiMonitor", "analogMonitor", "cfarFovCfg"] {
         assert!(
             v.iter().any(|v| v.command == name && v.line_no.is_none()),
             "{name}: {}",
@@ -166,6 +166,14 @@ fn rejects_chirp_outside_chirp_ram_and_frame_chirp_without_chirp_cfg() {
     assert!(m.contains("outside chirp RAM"), "{m}");
     let m = violations_after("frameCfg", "frameCfg 0 3 182 0 100 1 0", Firmware::StudioCli);
     assert!(m.contains("chirp 3 is in the frame but no chirpCfg defines it"), "{m}");
+    let v = validate(
+        &replace_line(&radartrack_cfg(), "frameCfg", "frameCfg 0 511 1 0 100 1 0"),
+        Firmware::StudioCli,
+    );
+    let undefined: Vec<_> =
+        v.iter().filter(|v| v.message.contains("no chirpCfg defines")).collect();
+    assert_eq!(undefined.len(), 1, "one violation, not one per chirp: {}", messages(&v));
+    assert!(undefined[0].message.starts_with("509 chirps (3..=511"), "{}", undefined[0]);
 }
 
 #[test]
@@ -224,4 +232,14 @@ fn thousands_separates_groups_of_three() {
     assert_eq!(thousands(2_236_416), "2,236,416");
     assert_eq!(thousands(999), "999");
     assert_eq!(thousands(1000), "1,000");
+}
+
+#[test]
+fn demo_fixtures_stripped_for_studio_cli_validate_there() {
+    for name in crate::testutil::FIXTURES {
+        let (kept, dropped) = fixture(name).for_firmware(Firmware::StudioCli);
+        assert!(dropped.iter().any(|c| c.value.name() == "cfarCfg"), "{name}");
+        let v = validate(&kept, Firmware::StudioCli);
+        assert!(v.is_empty(), "{name}:\n{}", messages(&v));
+    }
 }
