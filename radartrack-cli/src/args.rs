@@ -22,6 +22,8 @@ pub(crate) enum Command {
     Simulate(SimulateArgs),
     /// Show the figures a .cfg gives (resolutions, limits, data rate) and every limit it breaks.
     Info(InfoArgs),
+    /// The live pipeline on the simulated radar, through the emulated radar CLI and capture card, with the dashboard.
+    Demo(DemoArgs),
     /// Estimate phase-based and Doppler-based speed for every frame of a recording.
     Estimate(EstimateArgs),
 }
@@ -139,4 +141,23 @@ pub(crate) struct EstimateArgs {
     /// UDP port of the DCA1000 data packets in a pcap.
     #[arg(long, default_value_t = 4098, value_name = "PORT")]
     pub(crate) data_port: u16,
+}
+
+/// Arguments of `radartrack demo`.
+#[derive(Debug, Args)]
+pub(crate) struct DemoArgs {
+    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique.
+    #[arg(long, default_value = "corridor", value_name = "NAME")]
+    pub(crate) scene: String,
+    /// Stop after N frames (10 per second); default: run until Ctrl-C.
+    #[arg(long, value_name = "N")]
+    pub(crate) frames: Option<u64>,
+    /// Seed of the receiver noise.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub(crate) seed: u64,
+    /// Also write the estimates to this CSV file, flushed every frame.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) out: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) dashboard: DashboardArgs,
 }

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub(crate) mod demo;
 pub(crate) mod estimate;
 pub(crate) mod info;
 pub(crate) mod input;

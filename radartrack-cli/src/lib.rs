@@ -6,6 +6,7 @@
 mod args;
 mod commands;
 mod exit;
+mod live;
 mod mcap_sink;
 mod session;
 mod sink;
@@ -49,6 +50,7 @@ fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
         Command::Simulate(args) => commands::simulate::run(&args).map(|()| None),
         Command::Info(args) => commands::info::run(&args).map(|()| None),
         Command::Estimate(args) => commands::estimate::run(&args),
+        Command::Demo(args) => commands::demo::run(&args),
     }
 }
 

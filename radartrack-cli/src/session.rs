@@ -10,7 +10,6 @@ use radar_hal::{FrameLayout, RadarConfig, RadarControl};
 /// # Errors
 ///
 /// The configuration, start, work or stop error.
-#[cfg_attr(not(test), expect(dead_code, reason = "used by run and demo as they land"))]
 pub(crate) fn with_running_radar<C, T>(
     radar: &mut C,
     config: &RadarConfig,

@@ -1,0 +1,181 @@
+//! The live loop shared by `demo` and `run`: frames in, estimates out to a file and the dashboard.
+
+use std::{
+    sync::atomic::{AtomicBool, Ordering},
+    time::{Duration, Instant},
+};
+
+use anyhow::Context as _;
+use dca1000::DcaCapture;
+use radar_hal::{AdcFrame, ErrorKind, FrameMeta, FrameSource, RadarConfig};
+use radartrack_core::{Pipeline, PointClass, SpeedEstimate};
+
+use crate::{
+    dashboard::Dashboard,
+    sink::{EstimateWriter, json_record},
+};
+
+/// Where live frames come from.
+pub(crate) enum LiveSource {
+    /// The DCA1000 capture engine (real card or emulator): frames carry the instant their last packet
+    /// was assembled, so the latency to the estimate is measured from there.
+    Capture(DcaCapture),
+    /// Any other source (the simulated radar read directly), paced to the frame period.
+    Paced { source: Box<dyn FrameSource>, period: Duration },
+}
+
+/// What the live loop saw.
+#[derive(Debug, Default, Clone, serde::Serialize)]
+pub(crate) struct LiveStats {
+    pub(crate) frames: u64,
+    pub(crate) incomplete_frames: u64,
+    pub(crate) phase_estimates: u64,
+    pub(crate) doppler_estimates: u64,
+    /// Median latency from a frame's last byte to its estimate being published, ms.
+    pub(crate) median_latency_ms: f64,
+    pub(crate) max_latency_ms: f64,
+    /// Time from the start of the loop to the first estimate, s.
+    pub(crate) first_estimate_s: f64,
+}
+
+/// Everything the loop writes to.
+pub(crate) struct LiveOutputs {
+    pub(crate) writer: Option<EstimateWriter>,
+    pub(crate) dashboard: Option<Dashboard>,
+    /// The simulated radar whose ground truth is shown (demo only).
+    pub(crate) truth: Option<crate::commands::demo::LoopingTruth>,
+    /// Frames to process; none: until stopped or the source ends.
+    pub(crate) frame_limit: Option<u64>,
+}
+
+/// Runs until the source ends, `frame_limit` frames were processed, or `stop` is set.
+///
+/// # Errors
+///
+/// A source error other than the end of the stream or a timeout (after `max_timeouts` in a row), or an
+/// output error.
+pub(crate) fn run(
+    source: &mut LiveSource,
+    config: &RadarConfig,
+    out: &mut LiveOutputs,
+    stop: &AtomicBool,
+) -> anyhow::Result<LiveStats> {
+    let mut pipeline =
+        Pipeline::new(config).context("cannot plan the DSP for this configuration")?;
+    let mut frame = AdcFrame::new(config.layout());
+    let mut bytes = Vec::new();
+    let mut stats = LiveStats::default();
+    let mut latencies_ms = Vec::new();
+    let started = Instant::now();
+    let mut timeouts = 0u32;
+    while !stop.load(Ordering::Relaxed) && out.frame_limit.is_none_or(|n| stats.frames < n) {
+        let read = match source {
+            LiveSource::Capture(capture) => capture
+                .read_raw_frame_at(&mut bytes)
+                .map_err(radar_hal::Error::from)
+                .and_then(|(meta, at)| {
+                    radar_hal::wire::decode(&bytes, config.iq_order, frame.samples_mut())?;
+                    Ok((meta, at))
+                }),
+            LiveSource::Paced { source, period } => {
+                let due = started + period.mul_f64(stats.frames as f64);
+                if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                    std::thread::sleep(wait);
+                }
+                source.read_frame(&mut frame).map(|meta| (meta, Instant::now()))
+            }
+        };
+        let (meta, arrived) = match read {
+            Ok(x) => {
+                timeouts = 0;
+                x
+            }
+            Err(e) if e.kind() == ErrorKind::EndOfStream => break,
+            Err(e) if e.kind() == ErrorKind::Timeout && timeouts < 10 => {
+                timeouts += 1;
+                tracing::warn!("no frame within the read timeout ({timeouts} in a row): {e}");
+                continue;
+            }
+            Err(e) => return Err(e).context("the frame source failed"),
+        };
+        let estimate = pipeline.process(&frame, &meta);
+        stats.frames += 1;
+        stats.incomplete_frames += u64::from(!estimate.complete);
+        stats.phase_estimates += u64::from(estimate.phase_speed_mps.is_some());
+        stats.doppler_estimates += u64::from(estimate.doppler_speed_mps.is_some());
+        if let Some(w) = out.writer.as_mut() {
+            w.write(&estimate)?;
+        }
+        let latency_ms = arrived.elapsed().as_secs_f64() * 1e3;
+        if let Some(dashboard) = &out.dashboard {
+            let capture_stats = match source {
+                LiveSource::Capture(c) => Some(c.stats()),
+                LiveSource::Paced { .. } => None,
+            };
+            let event = dashboard_event(
+                &estimate,
+                &meta,
+                &pipeline,
+                out.truth.as_ref(),
+                &stats,
+                latency_ms,
+                capture_stats,
+            );
+            dashboard.publish(&event.to_string());
+        }
+        if stats.frames == 1 {
+            stats.first_estimate_s = started.elapsed().as_secs_f64();
+        }
+        latencies_ms.push(latency_ms);
+    }
+    latencies_ms.sort_by(f64::total_cmp);
+    stats.median_latency_ms = latencies_ms.get(latencies_ms.len() / 2).copied().unwrap_or(0.0);
+    stats.max_latency_ms = latencies_ms.last().copied().unwrap_or(0.0);
+    Ok(stats)
+}
+
+/// One dashboard event: the JSON-lines fields plus what the page draws.
+fn dashboard_event(
+    e: &SpeedEstimate,
+    meta: &FrameMeta,
+    pipeline: &Pipeline,
+    truth: Option<&crate::commands::demo::LoopingTruth>,
+    stats: &LiveStats,
+    latency_ms: f64,
+    capture: Option<dca1000::CaptureStats>,
+) -> serde_json::Value {
+    let mut v = json_record(e);
+    let profile_db: Vec<f64> = pipeline
+        .range_profile()
+        .iter()
+        .map(|&p| (10.0 * f64::from(p.max(1e-12)).log10() * 10.0).round() / 10.0)
+        .collect();
+    let points: Vec<serde_json::Value> = pipeline
+        .points()
+        .iter()
+        .zip(pipeline.labels().iter().chain(std::iter::repeat(&PointClass::Gated)))
+        .map(|(p, class)| {
+            serde_json::json!({
+                "x_m": p.x_m(),
+                "y_m": p.y_m(),
+                "v_mps": p.radial_velocity_mps,
+                "static": *class == PointClass::Static,
+            })
+        })
+        .collect();
+    let (packets_lost, frames_dropped) =
+        capture.map_or((0, 0), |c| (c.assembler.gaps, c.frames_dropped_overflow));
+    v["truth_speed_mps"] =
+        truth.map_or(serde_json::Value::Null, |s| s.speed_mps(meta.index).into());
+    v["latency_ms"] = latency_ms.into();
+    v["range_profile_db"] = profile_db.into();
+    v["range_bin_m"] = pipeline.range_bin_m().into();
+    v["points"] = points.into();
+    v["stats"] = serde_json::json!({
+        "frames": stats.frames,
+        "incomplete_frames": stats.incomplete_frames,
+        "packets_lost": packets_lost,
+        "frames_dropped": frames_dropped,
+    });
+    v
+}
