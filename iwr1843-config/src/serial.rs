@@ -222,6 +222,12 @@ impl Iwr1843 {
         &self.path
     }
 
+    /// Closes the port and leaves a started sensor running, as a configuration tool wants; dropping an
+    /// `Iwr1843` otherwise sends `sensorStop`.
+    pub fn leave_running(mut self) {
+        self.started = false;
+    }
+
     /// The CLI transport, for single commands.
     pub fn transport(&mut self) -> &mut CliTransport<TTYPort> {
         &mut self.cli

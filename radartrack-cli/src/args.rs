@@ -24,6 +24,14 @@ pub(crate) enum Command {
     Info(InfoArgs),
     /// The live pipeline on the simulated radar, through the emulated radar CLI and capture card, with the dashboard.
     Demo(DemoArgs),
+    /// Validate a .cfg, then send it to the radar over its UART, printing each command's answer.
+    Configure(ConfigureArgs),
+    /// Bring up the DCA1000 (and the radar with --serial) and record raw frames losslessly.
+    Capture(CaptureArgs),
+    /// Capture, estimate and show live on the dashboard, recording the estimates (and raw frames with --record).
+    Run(RunArgs),
+    /// Convert any supported capture format into a capture directory.
+    Convert(ConvertArgs),
     /// Estimate phase-based and Doppler-based speed for every frame of a recording.
     Estimate(EstimateArgs),
 }
@@ -160,4 +168,104 @@ pub(crate) struct DemoArgs {
     pub(crate) out: Option<PathBuf>,
     #[command(flatten)]
     pub(crate) dashboard: DashboardArgs,
+}
+
+/// The capture card and radar connection, shared by `capture` and `run`.
+#[derive(Debug, Args, Clone)]
+pub(crate) struct HardwareArgs {
+    /// Radar configuration (.cfg) to send and record; default: the RadarTrack profile (studio_cli lines).
+    #[arg(long, value_name = "FILE")]
+    pub(crate) cfg: Option<PathBuf>,
+    /// The radar's CLI serial port (e.g. /dev/ttyACM0); without it, data from a radar started elsewhere is recorded.
+    #[arg(long, value_name = "PORT")]
+    pub(crate) serial: Option<String>,
+    /// Radar firmware: demo or studio-cli (alias raw); default: detected from the port's baud rate and answers.
+    #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
+    pub(crate) firmware: Option<iwr1843_config::Firmware>,
+    /// The DCA1000's IP address.
+    #[arg(long, default_value = "192.168.33.180", value_name = "ADDR")]
+    pub(crate) dca_ip: std::net::IpAddr,
+    /// This host's IP address on the card's network.
+    #[arg(long, default_value = "192.168.33.30", value_name = "ADDR")]
+    pub(crate) host_ip: std::net::IpAddr,
+    /// UDP config port (the same on host and card).
+    #[arg(long, default_value_t = 4096, value_name = "PORT")]
+    pub(crate) config_port: u16,
+    /// UDP data port on this host.
+    #[arg(long, default_value_t = 4098, value_name = "PORT")]
+    pub(crate) data_port: u16,
+    /// Gap between the card's data packets, µs (5 to 500).
+    #[arg(long, default_value_t = 5, value_name = "US")]
+    pub(crate) packet_delay_us: u32,
+    /// Wait after resetting the radar and the FPGA, ms.
+    #[arg(long, default_value_t = 2500, value_name = "MS")]
+    pub(crate) reset_settle_ms: u64,
+}
+
+/// Arguments of `radartrack capture`.
+#[derive(Debug, Args)]
+pub(crate) struct CaptureArgs {
+    /// Capture directory to create (must not exist, or be empty).
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+    /// Stop after N frames.
+    #[arg(long, value_name = "N", conflicts_with = "duration")]
+    pub(crate) frames: Option<u64>,
+    /// Stop after S seconds.
+    #[arg(long, value_name = "S")]
+    pub(crate) duration: Option<f64>,
+    #[command(flatten)]
+    pub(crate) hardware: HardwareArgs,
+}
+
+/// Arguments of `radartrack run`.
+#[derive(Debug, Args)]
+pub(crate) struct RunArgs {
+    /// Write the estimates to this CSV file, flushed every frame.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) out: Option<PathBuf>,
+    /// Also record the raw frames into this capture directory.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) record: Option<PathBuf>,
+    /// Stop after N frames; default: until Ctrl-C.
+    #[arg(long, value_name = "N")]
+    pub(crate) frames: Option<u64>,
+    #[command(flatten)]
+    pub(crate) hardware: HardwareArgs,
+    #[command(flatten)]
+    pub(crate) dashboard: DashboardArgs,
+}
+
+/// Arguments of `radartrack configure`.
+#[derive(Debug, Args)]
+pub(crate) struct ConfigureArgs {
+    /// Radar configuration (.cfg) to send.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) cfg: PathBuf,
+    /// The radar's CLI serial port; default: found by its USB description (XDS110 Application/User UART).
+    #[arg(long, value_name = "PORT")]
+    pub(crate) serial: Option<String>,
+    /// Radar firmware: demo or studio-cli (alias raw); default: detected.
+    #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
+    pub(crate) firmware: Option<iwr1843_config::Firmware>,
+}
+
+/// Arguments of `radartrack convert`.
+#[derive(Debug, Args)]
+pub(crate) struct ConvertArgs {
+    /// Capture directory, adc_data.bin, TI CLI raw file, Studio raw file or pcap.
+    #[arg(value_name = "INPUT")]
+    pub(crate) input: PathBuf,
+    /// Capture directory to create.
+    #[arg(long, value_name = "DIR")]
+    pub(crate) out: PathBuf,
+    /// Radar configuration (.cfg); required unless INPUT is a capture directory.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) cfg: Option<PathBuf>,
+    /// Format of INPUT.
+    #[arg(long, value_enum, default_value_t = InputFormat::Auto, value_name = "KIND")]
+    pub(crate) input_format: InputFormat,
+    /// UDP port of the DCA1000 data packets in a pcap.
+    #[arg(long, default_value_t = 4098, value_name = "PORT")]
+    pub(crate) data_port: u16,
 }

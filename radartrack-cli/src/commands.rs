@@ -1,9 +1,13 @@
 //! One module per subcommand.
 
+pub(crate) mod capture;
+pub(crate) mod configure;
+pub(crate) mod convert;
 pub(crate) mod demo;
 pub(crate) mod estimate;
 pub(crate) mod info;
 pub(crate) mod input;
+pub(crate) mod run;
 pub(crate) mod simulate;
 
 use std::path::Path;

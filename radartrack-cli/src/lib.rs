@@ -6,6 +6,7 @@
 mod args;
 mod commands;
 mod exit;
+mod hardware;
 mod live;
 mod mcap_sink;
 mod session;
@@ -51,6 +52,10 @@ fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
         Command::Info(args) => commands::info::run(&args).map(|()| None),
         Command::Estimate(args) => commands::estimate::run(&args),
         Command::Demo(args) => commands::demo::run(&args),
+        Command::Configure(args) => commands::configure::run(&args).map(|()| None),
+        Command::Capture(args) => commands::capture::run(&args),
+        Command::Run(args) => commands::run::run(&args),
+        Command::Convert(args) => commands::convert::run(&args).map(|()| None),
     }
 }
 

@@ -2,12 +2,12 @@
 
 use std::{
     sync::atomic::{AtomicBool, Ordering},
-    time::{Duration, Instant},
+    time::Instant,
 };
 
 use anyhow::Context as _;
 use dca1000::DcaCapture;
-use radar_hal::{AdcFrame, ErrorKind, FrameMeta, FrameSource, RadarConfig};
+use radar_hal::{AdcFrame, ErrorKind, FrameMeta, RadarConfig};
 use radartrack_core::{Pipeline, PointClass, SpeedEstimate};
 
 use crate::{
@@ -16,12 +16,10 @@ use crate::{
 };
 
 /// Where live frames come from.
-pub(crate) enum LiveSource {
+pub(crate) enum LiveSource<'a> {
     /// The DCA1000 capture engine (real card or emulator): frames carry the instant their last packet
     /// was assembled, so the latency to the estimate is measured from there.
-    Capture(DcaCapture),
-    /// Any other source (the simulated radar read directly), paced to the frame period.
-    Paced { source: Box<dyn FrameSource>, period: Duration },
+    Capture(&'a mut DcaCapture),
 }
 
 /// What the live loop saw.
@@ -46,6 +44,8 @@ pub(crate) struct LiveOutputs {
     pub(crate) truth: Option<crate::commands::demo::LoopingTruth>,
     /// Frames to process; none: until stopped or the source ends.
     pub(crate) frame_limit: Option<u64>,
+    /// Raw frames are also recorded here (capture sources only).
+    pub(crate) recorder: Option<dca1000::format::CaptureWriter>,
 }
 
 /// Runs until the source ends, `frame_limit` frames were processed, or `stop` is set.
@@ -55,7 +55,7 @@ pub(crate) struct LiveOutputs {
 /// A source error other than the end of the stream or a timeout (after `max_timeouts` in a row), or an
 /// output error.
 pub(crate) fn run(
-    source: &mut LiveSource,
+    source: &mut LiveSource<'_>,
     config: &RadarConfig,
     out: &mut LiveOutputs,
     stop: &AtomicBool,
@@ -69,22 +69,16 @@ pub(crate) fn run(
     let started = Instant::now();
     let mut timeouts = 0u32;
     while !stop.load(Ordering::Relaxed) && out.frame_limit.is_none_or(|n| stats.frames < n) {
-        let read = match source {
-            LiveSource::Capture(capture) => capture
-                .read_raw_frame_at(&mut bytes)
-                .map_err(radar_hal::Error::from)
-                .and_then(|(meta, at)| {
-                    radar_hal::wire::decode(&bytes, config.iq_order, frame.samples_mut())?;
-                    Ok((meta, at))
-                }),
-            LiveSource::Paced { source, period } => {
-                let due = started + period.mul_f64(stats.frames as f64);
-                if let Some(wait) = due.checked_duration_since(Instant::now()) {
-                    std::thread::sleep(wait);
+        let LiveSource::Capture(capture) = source;
+        let read = capture.read_raw_frame_at(&mut bytes).map_err(radar_hal::Error::from).and_then(
+            |(meta, at)| {
+                if let Some(recorder) = out.recorder.as_mut() {
+                    recorder.write_frame(&bytes, &meta)?;
                 }
-                source.read_frame(&mut frame).map(|meta| (meta, Instant::now()))
-            }
-        };
+                radar_hal::wire::decode(&bytes, config.iq_order, frame.samples_mut())?;
+                Ok((meta, at))
+            },
+        );
         let (meta, arrived) = match read {
             Ok(x) => {
                 timeouts = 0;
@@ -108,10 +102,8 @@ pub(crate) fn run(
         }
         let latency_ms = arrived.elapsed().as_secs_f64() * 1e3;
         if let Some(dashboard) = &out.dashboard {
-            let capture_stats = match source {
-                LiveSource::Capture(c) => Some(c.stats()),
-                LiveSource::Paced { .. } => None,
-            };
+            let LiveSource::Capture(capture) = source;
+            let capture_stats = Some(capture.stats());
             let event = dashboard_event(
                 &estimate,
                 &meta,

@@ -6,10 +6,10 @@
 //! convention for "not measured". The phase estimator measures speed along the Doppler heading, so its twist
 //! points along that heading with the phase speed's variance on both planar axes.
 
-use std::{borrow::Cow, collections::BTreeMap, fs, io::BufWriter, path::Path};
+use std::{collections::BTreeMap, fs, io::BufWriter, path::Path};
 
 use anyhow::Context as _;
-use radartrack_core::{SpeedEstimate, radar_to_rep103, radar_to_rep103_covariance};
+use radartrack_core::{SpeedEstimate, rep103_from_radar};
 
 /// The ROS 2 message definition (ros2msg schema encoding, dependencies appended as ROS 2 tools expect).
 pub(crate) const TWIST_SCHEMA: &str = "\
@@ -94,19 +94,13 @@ impl McapWriter {
         if let Some(speed) = e.phase_speed_mps {
             let v = [speed * heading.sin(), speed * heading.cos()];
             let var = e.phase_sigma_mps.map_or(UNKNOWN_VARIANCE, |s| s * s);
-            let twist = Twist {
-                stamp_ns,
-                linear_mps: radar_to_rep103(v),
-                planar_covariance: [var, 0.0, 0.0, var],
-            };
+            let (linear_mps, planar_covariance) = rep103_from_radar(v, [var, 0.0, 0.0, var]);
+            let twist = Twist { stamp_ns, linear_mps, planar_covariance };
             self.emit(self.phase_channel, stamp_ns, &twist)?;
         }
         if let (Some(v), Some(c)) = (e.velocity_mps, e.velocity_covariance) {
-            let twist = Twist {
-                stamp_ns,
-                linear_mps: radar_to_rep103(v),
-                planar_covariance: radar_to_rep103_covariance(c),
-            };
+            let (linear_mps, planar_covariance) = rep103_from_radar(v, c);
+            let twist = Twist { stamp_ns, linear_mps, planar_covariance };
             self.emit(self.doppler_channel, stamp_ns, &twist)?;
         }
         Ok(())
@@ -169,14 +163,15 @@ impl Twist {
         let c = self.planar_covariance;
         (cov[0], cov[1], cov[6], cov[7]) = (c[0], c[1], c[2], c[3]);
         for value in f64s {
-            while (out.len() - 4) % 8 != 0 {
+            while !(out.len() - 4).is_multiple_of(8) {
                 out.push(0);
             }
             out.extend_from_slice(&value.to_le_bytes());
         }
     }
 
-    /// Decodes what [`encode_cdr`](Self::encode_cdr) wrote (for tests and readers of our own files).
+    /// Decodes what [`encode_cdr`](Self::encode_cdr) wrote.
+    #[cfg(test)]
     pub(crate) fn decode_cdr(buf: &[u8]) -> Option<(Self, [f64; 36])> {
         let body = buf.strip_prefix(&[0x00, 0x01, 0x00, 0x00])?;
         let u32_at =
@@ -204,14 +199,15 @@ impl Twist {
     }
 }
 
-/// Reads every twist of `topic` back from an MCAP file (used by the tests, and a check a user can run).
+/// Reads every twist of `topic` back from an MCAP file.
+#[cfg(test)]
 pub(crate) fn read_twists(path: &Path, topic: &str) -> anyhow::Result<Vec<Twist>> {
     let bytes = fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut out = Vec::new();
     for message in mcap::MessageStream::new(&bytes)? {
         let message = message?;
         if message.channel.topic == topic {
-            let data: Cow<'_, [u8]> = message.data;
+            let data: std::borrow::Cow<'_, [u8]> = message.data;
             let (twist, _) =
                 Twist::decode_cdr(&data).context("malformed TwistWithCovarianceStamped")?;
             out.push(twist);
@@ -241,8 +237,8 @@ mod tests {
         assert_eq!(&buf[16..22], b"radar\0");
         let (back, cov) = Twist::decode_cdr(&buf).unwrap();
         assert_eq!(back, t);
-        assert_eq!(cov[14], UNKNOWN_VARIANCE, "z variance");
-        assert_eq!(cov[35], UNKNOWN_VARIANCE, "yaw-rate variance");
+        assert_eq!(cov[14].to_bits(), UNKNOWN_VARIANCE.to_bits(), "z variance");
+        assert_eq!(cov[35].to_bits(), UNKNOWN_VARIANCE.to_bits(), "yaw-rate variance");
     }
 
     #[test]

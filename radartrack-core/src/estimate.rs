@@ -49,27 +49,3 @@ impl SpeedEstimate {
         self.heading_rad.map(f64::to_degrees)
     }
 }
-
-/// Converts a velocity in the radar frame (TI: x right, y forward) to ROS REP-103 body axes (x forward,
-/// y left), as `geometry_msgs/Twist` expects.
-pub fn radar_to_rep103(velocity_mps: [f64; 2]) -> [f64; 2] {
-    [velocity_mps[1], -velocity_mps[0]]
-}
-
-/// Converts a row-major 2×2 covariance from the radar frame to REP-103 axes.
-pub fn radar_to_rep103_covariance(c: [f64; 4]) -> [f64; 4] {
-    // R = [[0, 1], [-1, 0]]; R·C·Rᵀ.
-    [c[3], -c[2], -c[1], c[0]]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn rep103_forward_is_radar_y_and_left_is_minus_x() {
-        assert_eq!(radar_to_rep103([0.2, 1.0]), [1.0, -0.2]);
-        // Variance along radar y becomes variance along REP-103 x.
-        assert_eq!(radar_to_rep103_covariance([4.0, 0.5, 0.5, 1.0]), [1.0, -0.5, -0.5, 4.0]);
-    }
-}

@@ -17,7 +17,7 @@ pub use crate::{
         AzimuthElement, CfarMode, CfarParams, DspError, DspOutput, DspParams, DspPlan,
         HANN_COHERENT_GAIN, RangeCube,
     },
-    estimate::{SpeedEstimate, radar_to_rep103, radar_to_rep103_covariance},
+    estimate::SpeedEstimate,
     phase::{
         PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector,
     },

@@ -95,10 +95,10 @@ impl Pipeline {
     ///
     /// When the DSP cannot be planned for `config`.
     pub fn with_options(config: &RadarConfig, options: PipelineOptions) -> Result<Self, DspError> {
-        let dsp = DspPlan::with_params(config, options.dsp.clone())?;
+        let dsp = DspPlan::with_params(config, options.dsp)?;
         let out = DspOutput::new(&dsp);
         Ok(Self {
-            doppler: DopplerEgo::new(options.doppler.clone()),
+            doppler: DopplerEgo::new(options.doppler),
             phase: PhaseEstimator::with_options(config, options.phase.clone()),
             options,
             dsp,

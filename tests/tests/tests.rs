@@ -3,7 +3,10 @@
 
 #![allow(clippy::unwrap_used, reason = "test helpers: a failed unwrap is a failed test")]
 
+mod capture;
+mod configure;
 mod dashboard;
+mod estimate;
 mod info;
 mod simulate;
 mod tidy;

@@ -110,7 +110,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
         .context("cannot open the emulated radar CLI")?;
 
     // The DCA1000 emulator streams the simulated frames over loopback UDP into the real capture engine.
-    let capture = DcaCapture::open(
+    let mut capture = DcaCapture::open(
         CaptureConfig::new(SocketAddr::from(([127, 0, 0, 1], 0)), &config)
             .with_origin(StreamOrigin::ByteCount(0)),
     )?;
@@ -122,9 +122,14 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     tracing::info!("capture card emulator answers as FPGA {version}");
     card.record_start()?;
 
-    let mut outputs =
-        LiveOutputs { writer, dashboard, truth: Some(truth), frame_limit: args.frames };
-    let mut source = LiveSource::Capture(capture);
+    let mut outputs = LiveOutputs {
+        writer,
+        dashboard,
+        truth: Some(truth),
+        frame_limit: args.frames,
+        recorder: None,
+    };
+    let mut source = LiveSource::Capture(&mut capture);
     let result = with_running_radar(&mut radar, &config, |_| {
         live::run(&mut source, &config, &mut outputs, &stop)
     });

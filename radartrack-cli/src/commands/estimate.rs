@@ -35,7 +35,7 @@ pub(crate) fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
 /// Where estimates go.
 enum Output {
     Text(EstimateWriter),
-    Mcap(McapWriter),
+    Mcap(Box<McapWriter>),
 }
 
 pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
@@ -51,7 +51,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         .map_err(|e| crate::exit::usage(format!("cannot process this configuration: {e}")))?;
     let mut output = match &args.out {
         Some(path) if path.extension().is_some_and(|e| e == "mcap") => {
-            Output::Mcap(McapWriter::create(path)?)
+            Output::Mcap(Box::new(McapWriter::create(path)?))
         }
         Some(path) => Output::Text(EstimateWriter::file(args.format, path)?),
         None => Output::Text(EstimateWriter::stdout(args.format)?),
@@ -85,7 +85,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     }
     match output {
         Output::Text(w) => w.finish()?,
-        Output::Mcap(w) => w.finish()?,
+        Output::Mcap(w) => (*w).finish()?,
     }
     summary(frames, incomplete, input.trailing_bytes, input.config.frame_bytes());
     Ok(None)

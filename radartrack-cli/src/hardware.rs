@@ -1,0 +1,141 @@
+//! The real capture path: the DCA1000 over UDP and, optionally, the IWR1843 over its UART.
+
+use std::{
+    net::{IpAddr, SocketAddr},
+    path::Path,
+};
+
+use anyhow::Context as _;
+use dca1000::{
+    CaptureConfig, Dca1000, Dca1000Config, DcaCapture, StreamOrigin,
+    wire::{FpgaConfig, FpgaVersion, PacketConfig},
+};
+use iwr1843_config::{CfgFile, Firmware, Iwr1843};
+use radar_hal::RadarConfig;
+
+use crate::{args::HardwareArgs, commands::load_cfg, exit::usage};
+
+/// A brought-up capture path.
+pub(crate) struct Hardware {
+    pub(crate) card: Dca1000,
+    pub(crate) capture: DcaCapture,
+    pub(crate) radar: Option<Iwr1843>,
+    pub(crate) cfg: CfgFile,
+    pub(crate) config: RadarConfig,
+    pub(crate) version: FpgaVersion,
+    pub(crate) card_addr: SocketAddr,
+}
+
+/// The RadarTrack profile as studio_cli lines, used when no `--cfg` is given.
+fn default_cfg() -> anyhow::Result<(CfgFile, RadarConfig)> {
+    let config = RadarConfig::radartrack();
+    let cfg = iwr1843_config::from_radar_config(&config, Firmware::StudioCli)?;
+    Ok((cfg, config))
+}
+
+/// Brings the card up in TI's order (which resets the radar and the FPGA, so a configured radar is never
+/// reused), opens the receive path and, with `--serial`, the radar's CLI, validating the configuration
+/// for its firmware before anything is sent. Nothing is written anywhere.
+pub(crate) fn bring_up(args: &HardwareArgs) -> anyhow::Result<Hardware> {
+    let (cfg, config) = match &args.cfg {
+        Some(path) => {
+            let loaded = load_cfg(path)?;
+            (loaded.cfg, loaded.config)
+        }
+        None => default_cfg()?,
+    };
+    let radar = match &args.serial {
+        Some(port) => Some(open_radar(port, args.firmware, &cfg)?),
+        None => None,
+    };
+    let host_ip: IpAddr = args.host_ip;
+    let card_config = Dca1000Config {
+        host_ip,
+        card_ip: args.dca_ip,
+        host_config_port: args.config_port,
+        card_config_port: args.config_port,
+        host_data_port: args.data_port,
+        reset_settle: std::time::Duration::from_millis(args.reset_settle_ms),
+        ..Dca1000Config::default()
+    };
+    let card_addr = card_config.card_addr();
+    let packets = PacketConfig::with_delay_us(args.packet_delay_us)
+        .map_err(|e| usage(format!("--packet-delay-us {}: {e}", args.packet_delay_us)))?;
+    let capture = DcaCapture::open(
+        CaptureConfig::new(SocketAddr::new(host_ip, args.data_port), &config)
+            .with_origin(StreamOrigin::ByteCount(0)),
+    )
+    .with_context(|| format!("cannot receive data on {host_ip}:{}", args.data_port))?;
+    let mut card = Dca1000::open(card_config).with_context(|| {
+        format!("cannot open the capture card control socket on {host_ip}:{}", args.config_port)
+    })?;
+    let version = card
+        .bring_up(&FpgaConfig::default(), &packets)
+        .with_context(|| format!("capture card at {card_addr}"))?;
+    tracing::info!("capture card at {card_addr}: FPGA {version}");
+    Ok(Hardware { card, capture, radar, cfg, config, version, card_addr })
+}
+
+/// Opens the radar CLI at `port`, detecting the firmware when none is given, and checks `cfg` against it.
+pub(crate) fn open_radar(
+    port: &str,
+    firmware: Option<Firmware>,
+    cfg: &CfgFile,
+) -> anyhow::Result<Iwr1843> {
+    let radar = match firmware {
+        Some(fw) => Iwr1843::open(port, fw),
+        None => Iwr1843::open_detected(port),
+    }
+    .with_context(|| format!("radar CLI on {port}"))?;
+    tracing::info!("radar CLI on {port}: {} firmware", radar.firmware().name());
+    let violations = iwr1843_config::validate(cfg, radar.firmware());
+    if let Some(first) = violations.first() {
+        return Err(usage(format!(
+            "the configuration breaks {} limit(s) of the {} firmware on {port}, nothing was sent; the first: {}",
+            violations.len(),
+            radar.firmware().name(),
+            crate::commands::info::describe(first)
+        )));
+    }
+    Ok(radar)
+}
+
+impl Hardware {
+    /// Starts recording on the card, then configures and starts the radar (the card first, so the byte
+    /// stream begins on a frame boundary).
+    pub(crate) fn start(&mut self) -> anyhow::Result<()> {
+        self.card.record_start().with_context(|| format!("capture card at {}", self.card_addr))?;
+        if let Some(radar) = &mut self.radar {
+            let path = radar.path().to_owned();
+            radar
+                .send_cfg(&self.cfg, |cmd, answer| {
+                    tracing::info!("{}: {} -> {answer}", cmd.line_no, cmd.value)
+                })
+                .with_context(|| format!("radar CLI on {path}"))?;
+        } else {
+            tracing::warn!("no --serial: waiting for data from a radar started elsewhere");
+        }
+        Ok(())
+    }
+
+    /// Stops the radar and the card; both are attempted even if the first fails.
+    pub(crate) fn stop(&mut self) -> anyhow::Result<()> {
+        let radar = match &mut self.radar {
+            Some(radar) => {
+                radar.transport().stop_sensor().map(|_| ()).context("cannot stop the radar")
+            }
+            None => Ok(()),
+        };
+        let card = self
+            .card
+            .record_stop()
+            .with_context(|| format!("cannot stop the capture card at {}", self.card_addr));
+        self.capture.stop();
+        radar.and(card)
+    }
+}
+
+/// Whether `dir` is a usable new capture directory (created here if missing).
+pub(crate) fn check_out_dir(dir: &Path) -> anyhow::Result<()> {
+    crate::commands::simulate::prepare_out_dir(dir)
+}

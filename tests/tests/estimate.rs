@@ -1,0 +1,138 @@
+//! `radartrack estimate` on simulated captures and on bad input.
+
+use std::fs;
+
+use crate::util::{assert_one_line_error, run, stderr};
+
+fn simulated(scene: &str, frames: &str) -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cap");
+    let res =
+        run(&["simulate", "--scene", scene, "--out", out.to_str().unwrap(), "--frames", frames]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    (dir, out)
+}
+
+#[test]
+fn estimate_prints_both_speeds_per_frame_in_the_design_columns() {
+    let (_d, cap) = simulated("oblique", "6");
+    let res = run(&["estimate", cap.to_str().unwrap()]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let text = String::from_utf8_lossy(&res.stdout);
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some(
+            "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete"
+        )
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6);
+    for r in &rows {
+        let phase: f64 = r[2].parse().expect("a phase speed on oblique");
+        let doppler: f64 = r[3].parse().expect("a Doppler speed on oblique");
+        assert!((phase - 0.5).abs() < 0.02 && (doppler - 0.5).abs() < 0.05, "{r:?}");
+        assert_eq!(r[9], "true");
+    }
+}
+
+#[test]
+fn estimate_writes_jsonl_with_covariance_to_a_file() {
+    let (d, cap) = simulated("oblique", "3");
+    let out = d.path().join("est.jsonl");
+    let res = run(&[
+        "estimate",
+        cap.to_str().unwrap(),
+        "--format",
+        "jsonl",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let text = fs::read_to_string(&out).unwrap();
+    let first: serde_json::Value = serde_json::from_str(text.lines().next().unwrap()).unwrap();
+    assert_eq!(first["frame"], 0);
+    assert_eq!(first["velocity_covariance"].as_array().map(Vec::len), Some(4));
+    assert!(!d.path().join("est.jsonl.partial").exists());
+}
+
+#[test]
+fn estimate_of_a_missing_input_names_it() {
+    let res = run(&["estimate", "/nonexistent/capture"]);
+    assert_one_line_error(&res, 2, "/nonexistent/capture");
+}
+
+#[test]
+fn estimate_of_raw_data_without_cfg_says_what_is_needed() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("adc_data.bin");
+    fs::write(&path, vec![0u8; 1024]).unwrap();
+    let res = run(&["estimate", path.to_str().unwrap()]);
+    assert_one_line_error(&res, 2, "--cfg");
+}
+
+#[test]
+fn estimate_of_a_file_smaller_than_a_frame_gives_both_sizes() {
+    let (d, cap) = simulated("crawl", "1");
+    let path = d.path().join("short.bin");
+    fs::write(&path, vec![0u8; 1000]).unwrap();
+    let res = run(&[
+        "estimate",
+        path.to_str().unwrap(),
+        "--cfg",
+        cap.join("capture.cfg").to_str().unwrap(),
+    ]);
+    assert_one_line_error(&res, 2, "1000");
+    assert!(
+        stderr(&res).contains("2236416") || stderr(&res).contains("2,236,416"),
+        "{}",
+        stderr(&res)
+    );
+}
+
+#[test]
+fn estimate_reports_a_trailing_partial_frame_and_goes_on() {
+    let (_d, cap) = simulated("crawl", "2");
+    let adc = cap.join("adc_data.bin");
+    let mut bytes = fs::read(&adc).unwrap();
+    bytes.truncate(bytes.len() - 1000);
+    let path = cap.with_file_name("partial.bin");
+    fs::write(&path, &bytes).unwrap();
+    let res = run(&[
+        "estimate",
+        path.to_str().unwrap(),
+        "--cfg",
+        cap.join("capture.cfg").to_str().unwrap(),
+    ]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    assert_eq!(
+        String::from_utf8_lossy(&res.stdout).lines().count(),
+        2,
+        "header and the one whole frame"
+    );
+    assert!(stderr(&res).contains("partial"), "{}", stderr(&res));
+}
+
+#[test]
+fn estimate_of_random_bytes_is_an_error_or_garbage_estimates_never_a_panic() {
+    let (d, cap) = simulated("crawl", "1");
+    let path = d.path().join("noise.bin");
+    let mut x = 0x1234_5678_u64;
+    let bytes: Vec<u8> = (0..2_236_416 * 2)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect();
+    fs::write(&path, bytes).unwrap();
+    let res = run(&[
+        "estimate",
+        path.to_str().unwrap(),
+        "--cfg",
+        cap.join("capture.cfg").to_str().unwrap(),
+    ]);
+    assert!(!stderr(&res).contains("panicked"), "{}", stderr(&res));
+    assert!(res.status.code() == Some(0) || res.status.code() == Some(1));
+}
