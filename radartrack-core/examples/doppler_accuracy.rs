@@ -83,6 +83,7 @@ struct SceneStats {
     ransac: SplitCounts,
     kde: SplitCounts,
     mad: SplitCounts,
+    no_estimate: std::collections::BTreeMap<String, usize>,
 }
 
 fn run_scene(name: &str, frames: u64) -> Result<SceneStats, Box<dyn std::error::Error>> {
@@ -104,10 +105,13 @@ fn run_scene(name: &str, frames: u64) -> Result<SceneStats, Box<dyn std::error::
         dsp.process(&frame, &mut out);
         let truth = sim.truth(idx);
         stats.frames += 1;
-        let ok = ego.estimate_into(out.points(), &mut velocity).is_ok();
+        let result = ego.estimate_into(out.points(), &mut velocity);
         let in_band = name == "crawl" || (0.2..=1.5).contains(&truth.speed_mps);
         stats.in_band += usize::from(in_band);
-        if !ok {
+        if let Err(why) = result {
+            let variant =
+                format!("{why:?}").split([' ', '{']).next().unwrap_or_default().to_owned();
+            *stats.no_estimate.entry(variant).or_default() += 1;
             continue;
         }
         stats.estimates += 1;
@@ -121,9 +125,19 @@ fn run_scene(name: &str, frames: u64) -> Result<SceneStats, Box<dyn std::error::
         }
         let truth_static = truth_labels(&sim, &config, idx, out.points());
         stats.ransac.add(tally(ego.labels(), &truth_static));
+        // The distribution splits see the same gated points as the RANSAC fit.
+        let gate = |labels: &mut Vec<PointClass>| {
+            for (l, e) in labels.iter_mut().zip(ego.labels()) {
+                if *e == PointClass::Gated {
+                    *l = PointClass::Gated;
+                }
+            }
+        };
         split_kde(out.points(), velocity.heading_rad, &mut labels);
+        gate(&mut labels);
         stats.kde.add(tally(&labels, &truth_static));
         split_mad(out.points(), velocity.heading_rad, 0.01, &mut labels);
+        gate(&mut labels);
         stats.mad.add(tally(&labels, &truth_static));
     }
     Ok(stats)
@@ -143,9 +157,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "(speed band 0.2–1.5 m/s except crawl; heading errors for frames faster than 0.05 m/s)\n"
     );
     println!(
-        "| scene | frames in band | estimates | speed MAE median m/s | speed err p90 m/s | heading err median ° |"
+        "| scene | frames in band | estimates | speed MAE median m/s | speed err p90 m/s | heading err median ° | no estimate |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|");
     let mut splits = Vec::new();
     for name in ["walk", "crowd", "oblique", "crawl", "stopgo", "corridor"] {
         let mut s = run_scene(name, frames)?;
@@ -154,14 +168,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             e.sort_by(f64::total_cmp);
             e.get(e.len() * 9 / 10).copied().unwrap_or(f64::NAN)
         };
+        let reasons: Vec<String> = s.no_estimate.iter().map(|(k, n)| format!("{k} {n}")).collect();
         println!(
-            "| {name} | {}/{} | {} | {:.4} | {:.4} | {:.2} |",
+            "| {name} | {}/{} | {} | {:.4} | {:.4} | {:.2} | {} |",
             s.in_band,
             s.frames,
             s.estimates,
             median(&mut s.speed_err),
             p90,
-            median(&mut s.heading_err_deg)
+            median(&mut s.heading_err_deg),
+            reasons.join(", ")
         );
         if name == "walk" || name == "crowd" {
             splits.push((name, s.ransac, s.kde, s.mad));

@@ -60,7 +60,8 @@ pub struct DopplerParams {
 
 impl Default for DopplerParams {
     /// Range 0.3–100 m, SNR ≥ 15 dB, ±60°, leakage < 0.5 m and < 0.02 m/s, standstill below
-    /// 0.01 m/s for 75 % of the points, RANSAC p = 0.9999 with 50 % outliers (33 draws), inlier threshold
+    /// 3 mm/s for 75 % of the points (REVE uses 0.05 m/s for bin-quantised Doppler; the sub-bin Doppler
+    /// here resolves a few mm/s, so a crawling platform is not declared stopped), RANSAC p = 0.9999 with 50 % outliers (33 draws), inlier threshold
     /// 0.1 m/s (two Doppler bins of the RadarTrack profile), condition ≤ 1000, ≥ 5 inliers, σ ≤ 0.1 m/s.
     fn default() -> Self {
         Self {
@@ -70,7 +71,7 @@ impl Default for DopplerParams {
             max_azimuth_rad: 60f64.to_radians(),
             leakage_range_m: 0.5,
             leakage_velocity_mps: 0.02,
-            zero_velocity_threshold_mps: 0.01,
+            zero_velocity_threshold_mps: 0.003,
             zero_velocity_outlier_fraction: 0.25,
             zero_velocity_sigma_mps: 0.005,
             ransac_success_probability: 0.9999,

@@ -71,7 +71,7 @@ fn recovers_velocity_and_separates_movers() {
 
 #[test]
 fn standstill_reports_zero_with_fixed_covariance() {
-    let (mut pts, _) = cloud([0.0, 0.0], 30, 0, 0.002, SEED);
+    let (mut pts, _) = cloud([0.0, 0.0], 30, 0, 0.0005, SEED);
     pts.push(point(3.0, 0.1, 1.2)); // one person walking by
     let ego = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
     assert!(ego.zero_velocity);

@@ -2,11 +2,16 @@
 
 /// Parameters of the two-pass cell-averaging CFAR.
 ///
-/// A cell under test is a detection when it is a local maximum of its 3 × 3 neighbourhood (so one
-/// reflector gives one point) and its power exceeds `threshold_db` over **both** noise estimates: the
-/// mean of `training_cells` cells on each side along range (skipping `guard_cells` next to it; at the
-/// map's edges only the cells that exist are averaged) and the same along Doppler (cyclic, since the
-/// Doppler axis wraps).
+/// A cell under test is a detection when
+/// 1. it is a local maximum of its 3 × 3 neighbourhood (so one reflector gives one point);
+/// 2. its power exceeds `threshold_db` over the noise estimate along range (`training_cells` cells on
+///    each side, skipping `guard_cells` next to it; at the map's edges only the cells that exist) **or**
+///    along Doppler (the same, cyclic since the Doppler axis wraps), or over both when
+///    `require_both` is set. Either is the default because a static room fills one axis or the other
+///    with reflectors: at standstill every static reflector sits in the zero-Doppler column (the range
+///    window is full of them), moving fast they spread along the cosine profile within each range row;
+/// 3. no cell within `sidelobe_cells` along its row or column is `sidelobe_rejection_db` stronger: the
+///    Hann window's first sidelobe is 31.5 dB down, so such a peak is most likely a sidelobe.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CfarParams {
     /// Cells skipped on each side of the cell under test.
@@ -17,6 +22,12 @@ pub struct CfarParams {
     pub threshold_db: f64,
     /// How the two sides' training cells make the noise estimate.
     pub mode: CfarMode,
+    /// Whether both the range and the Doppler test must pass (else either).
+    pub require_both: bool,
+    /// Peaks this much weaker than a cell within `sidelobe_cells` on their row or column are dropped, dB.
+    pub sidelobe_rejection_db: f64,
+    /// Reach of the sidelobe test along each axis, cells.
+    pub sidelobe_cells: usize,
 }
 
 /// How a CFAR combines the training cells before and after the cell under test.
@@ -31,11 +42,19 @@ pub enum CfarMode {
 }
 
 impl Default for CfarParams {
-    /// Guard 2, training 8 on each side, 13 dB. The noise cells of the integrated map (12 antennas)
-    /// are a χ² with 24 degrees of freedom, so 13 dB gives a false-alarm rate far below one cell per
-    /// frame on noise alone.
+    /// Guard 2, training 8 on each side, 13 dB, smallest-of, either axis, sidelobes 28 dB within 6
+    /// cells. The noise cells of the integrated map (12 antennas) are a χ² with 24 degrees of freedom,
+    /// so 13 dB gives a false-alarm rate far below one cell per frame on noise alone.
     fn default() -> Self {
-        Self { guard_cells: 2, training_cells: 8, threshold_db: 13.0, mode: CfarMode::SmallestOf }
+        Self {
+            guard_cells: 2,
+            training_cells: 8,
+            threshold_db: 13.0,
+            mode: CfarMode::SmallestOf,
+            require_both: false,
+            sidelobe_rejection_db: 28.0,
+            sidelobe_cells: 6,
+        }
     }
 }
 
@@ -48,7 +67,8 @@ pub(super) struct Detection {
     pub(super) doppler_bin: usize,
     /// Power of the cell (linear).
     pub(super) power: f32,
-    /// The larger of the two noise estimates (linear).
+    /// The noise estimate the detection is measured against (linear): the larger of the two when
+    /// both tests must pass, else the smaller.
     pub(super) noise: f32,
 }
 
@@ -69,6 +89,7 @@ pub(super) fn detect(
     assert_eq!(map.len(), range_bins * doppler_bins, "map size does not match its shape");
     out.clear();
     let scale = 10f64.powf(params.threshold_db / 10.0) as f32;
+    let sidelobe = 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32;
     for r in first_range_bin..range_bins {
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         for d in 0..doppler_bins {
@@ -83,21 +104,41 @@ pub(super) fn detect(
                 continue;
             }
             let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
-            if p.is_nan() || p <= scale * noise_r {
+            let noise_d = doppler_noise(row, d, params);
+            let (pass_r, pass_d) = (p > scale * noise_r, p > scale * noise_d);
+            let (pass, noise) = if params.require_both {
+                (pass_r && pass_d, noise_r.max(noise_d))
+            } else {
+                (pass_r || pass_d, noise_r.min(noise_d))
+            };
+            if !pass
+                || is_sidelobe(map, range_bins, doppler_bins, r, d, sidelobe, params.sidelobe_cells)
+            {
                 continue;
             }
-            let noise_d = doppler_noise(&map[r * doppler_bins..(r + 1) * doppler_bins], d, params);
-            if p <= scale * noise_d {
-                continue;
-            }
-            out.push(Detection {
-                range_bin: r,
-                doppler_bin: d,
-                power: p,
-                noise: noise_r.max(noise_d),
-            });
+            out.push(Detection { range_bin: r, doppler_bin: d, power: p, noise });
         }
     }
+}
+
+/// Whether a cell within `reach` on the row or column of (r, d) is `factor` times stronger.
+fn is_sidelobe(
+    map: &[f32],
+    range_bins: usize,
+    doppler_bins: usize,
+    r: usize,
+    d: usize,
+    factor: f32,
+    reach: usize,
+) -> bool {
+    let limit = map[r * doppler_bins + d] * factor;
+    let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
+    let reach_d = reach.min(doppler_bins / 2);
+    let in_row = (1..=reach_d).any(|k| {
+        row[(d + k) % doppler_bins] > limit || row[(d + doppler_bins - k) % doppler_bins] > limit
+    });
+    let (lo, hi) = (r.saturating_sub(reach), (r + reach).min(range_bins - 1));
+    in_row || (lo..=hi).any(|rr| map[rr * doppler_bins + d] > limit)
 }
 
 /// Whether (r, d) beats its earlier neighbours strictly and its later ones or ties, so a plateau
@@ -226,10 +267,44 @@ mod tests {
         let p = CfarParams {
             guard_cells: 2,
             training_cells: 2,
-            threshold_db: 0.0,
             mode: CfarMode::CellAveraging,
+            ..CfarParams::default()
         };
         // Training cells of d = 0: k = 3, 4 on both sides → (1 + 9 + 1 + 1) / 4.
         assert!((doppler_noise(&row, 0, &p) - 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn finds_a_zero_doppler_column_of_reflectors_that_both_tests_would_miss() {
+        // Standstill: reflectors every 3 range bins, all at zero Doppler; the range window is full of
+        // them, the Doppler window is noise.
+        let (nr, nd) = (64, 32);
+        let mut map = vec![1.0f32; nr * nd];
+        for r in (10..50).step_by(3) {
+            map[r * nd + nd / 2] = 1000.0;
+        }
+        let mut out = Vec::new();
+        detect(&map, nr, nd, 0, &CfarParams::default(), &mut out);
+        assert_eq!(out.len(), 14);
+        let both = CfarParams {
+            require_both: true,
+            mode: CfarMode::CellAveraging,
+            ..CfarParams::default()
+        };
+        detect(&map, nr, nd, 0, &both, &mut out);
+        assert!(out.len() < 3, "{}", out.len());
+    }
+
+    #[test]
+    fn drops_sidelobes_of_a_strong_peak() {
+        let (nr, nd) = (64, 64);
+        let mut map = vec![1.0f32; nr * nd];
+        map[30 * nd + 20] = 1e7; // 70 dB
+        map[30 * nd + 23] = 3e3; // a "sidelobe" 35 dB down, 3 Doppler cells away
+        map[30 * nd + 40] = 3e3; // a real weak reflector, 20 cells away
+        let mut out = Vec::new();
+        detect(&map, nr, nd, 0, &CfarParams::default(), &mut out);
+        let cells: Vec<usize> = out.iter().map(|d| d.doppler_bin).collect();
+        assert_eq!(cells, vec![20, 40]);
     }
 }
