@@ -10,7 +10,7 @@ pub struct Point {
     pub azimuth_rad: f64,
     /// Radial velocity, m/s, **receding positive**, refined to a fraction of a Doppler bin.
     pub radial_velocity_mps: f64,
-    /// Peak power over the CFAR noise estimate (the larger of the range and Doppler estimates), dB.
+    /// Peak power over the CFAR noise estimate it passed (see [`CfarParams`](crate::CfarParams)), dB.
     pub snr_db: f64,
     /// Integrated peak power (sum of |X|² over the virtual antennas), ADC counts², linear.
     pub power: f64,

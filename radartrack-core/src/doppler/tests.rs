@@ -161,3 +161,41 @@ fn mad_split_leaks_fewer_movers_than_the_kde_split_in_a_crowd() {
     assert!(mad.movers_leaked <= kde.movers_leaked, "mad {mad:?} kde {kde:?}");
     assert!(mad.movers_leaked * 20 <= mad.movers_total, "{mad:?}");
 }
+
+/// The whole chain on `radar_hal::sim` scenes with moving people: speed within 2 cm/s and heading
+/// within 3° of the truth on every sampled frame in the 0.2–1.5 m/s band.
+#[test]
+fn sim_scenes_give_speed_within_two_cm_per_s_and_heading_within_three_degrees() {
+    use radar_hal::{
+        AdcFrame, RadarConfig,
+        sim::{Scene, SimRadar},
+    };
+
+    use crate::{DspOutput, DspPlan};
+
+    let config = RadarConfig::radartrack();
+    let mut dsp = DspPlan::new(&config).unwrap();
+    let mut out = DspOutput::new(&dsp);
+    let mut ego = DopplerEgo::new(DopplerParams::default());
+    let mut frame = AdcFrame::new(config.layout());
+    for (name, frames) in [("walk", [12, 35, 52]), ("crowd", [3, 20, 41]), ("oblique", [5, 40, 70])]
+    {
+        let mut sim = SimRadar::new(config.clone(), Scene::builtin(name).unwrap(), SEED).unwrap();
+        for idx in frames {
+            sim.synthesize(idx, &mut frame);
+            dsp.process(&frame, &mut out);
+            let truth = sim.truth(idx);
+            assert!(
+                (0.2..=1.5).contains(&truth.speed_mps),
+                "{name} frame {idx}: {}",
+                truth.speed_mps
+            );
+            let v =
+                ego.estimate(out.points()).unwrap_or_else(|e| panic!("{name} frame {idx}: {e}"));
+            let speed_err = (v.speed_mps - truth.speed_mps).abs();
+            let heading_err_deg = (v.heading_rad - truth.heading_rad).abs().to_degrees();
+            assert!(speed_err < 0.02, "{name} frame {idx}: {} vs {}", v.speed_mps, truth.speed_mps);
+            assert!(heading_err_deg < 3.0, "{name} frame {idx}: heading off by {heading_err_deg}°");
+        }
+    }
+}
