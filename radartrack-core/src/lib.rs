@@ -3,6 +3,9 @@
 mod cloud;
 mod doppler;
 mod dsp;
+mod estimate;
+pub mod phase;
+mod pipeline;
 
 pub use crate::{
     cloud::Point,
@@ -14,4 +17,9 @@ pub use crate::{
         AzimuthElement, CfarMode, CfarParams, DspError, DspOutput, DspParams, DspPlan,
         HANN_COHERENT_GAIN, RangeCube,
     },
+    estimate::{SpeedEstimate, radar_to_rep103, radar_to_rep103_covariance},
+    phase::{
+        PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector,
+    },
+    pipeline::{Estimators, Pipeline, PipelineOptions},
 };

@@ -3,6 +3,8 @@
 
 #![allow(clippy::unwrap_used, reason = "test helpers: a failed unwrap is a failed test")]
 
+mod dashboard;
+mod info;
 mod simulate;
 mod tidy;
 mod util;
