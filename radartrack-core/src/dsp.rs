@@ -293,8 +293,16 @@ impl DspPlan {
     pub fn process(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
         assert_eq!(frame.layout(), self.layout, "frame layout does not match the DSP plan");
         assert_eq!(out.layout, self.layout, "DspOutput was made for another plan");
-        self.range_fft_into(frame, out);
-        self.range_doppler_into(out);
+        // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
+        // when the Doppler pass reads them back across loops.
+        out.power_map.fill(0.0);
+        out.range_profile.fill(0.0);
+        for v in 0..self.layout.slots * self.layout.rx {
+            self.range_fft_into(frame, out, v);
+            self.range_doppler_into(out, v);
+        }
+        let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
+        out.range_profile.iter_mut().for_each(|p| *p /= chirps);
         cfar::detect(
             &out.power_map,
             self.layout.samples,
@@ -316,61 +324,55 @@ impl DspPlan {
         }
     }
 
-    /// Range FFT of every chirp and RX into the range cube.
-    fn range_fft_into(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
+    /// Range FFT of every chirp of virtual antenna `v` (slot × RX) into the range cube.
+    fn range_fft_into(&mut self, frame: &AdcFrame, out: &mut DspOutput, v: usize) {
         let n = self.layout.samples;
-        for (chirp_in, chirp_out) in
-            frame.samples().chunks_exact(n).zip(out.range_cube.chunks_exact_mut(n))
-        {
+        let virt = self.layout.slots * self.layout.rx;
+        for l in 0..self.layout.loops {
+            let start = (l * virt + v) * n;
+            let chirp_in = &frame.samples()[start..start + n];
+            let chirp_out = &mut out.range_cube[start..start + n];
             for ((x, w), y) in chirp_in.iter().zip(&self.range_window).zip(chirp_out.iter_mut()) {
                 *y = Complex::new(f32::from(x.re) * w, f32::from(x.im) * w);
             }
+            self.range_fft.process_with_scratch(chirp_out, &mut self.fft_scratch);
         }
-        self.range_fft.process_with_scratch(&mut out.range_cube, &mut self.fft_scratch);
     }
 
-    /// Doppler FFT per range bin and virtual antenna, summed non-coherently into the (fft-shifted)
+    /// Doppler FFT of virtual antenna `v` per range bin, added non-coherently into the (fft-shifted)
     /// power map; the range profile is accumulated from the same reads of the range cube.
-    fn range_doppler_into(&mut self, out: &mut DspOutput) {
+    fn range_doppler_into(&mut self, out: &mut DspOutput, v: usize) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
         let m = self.doppler_bins;
         let virt = slots * rx;
         let half = m / 2;
-        out.power_map.fill(0.0);
-        out.range_profile.fill(0.0);
-        for v in 0..virt {
-            for rb in (0..n).step_by(DOPPLER_BLOCK) {
-                let width = DOPPLER_BLOCK.min(n - rb);
-                let columns = &mut self.columns[..width * m];
-                let profile = &mut out.range_profile[rb..rb + width];
-                for l in 0..loops {
-                    let base = (l * virt + v) * n + rb;
-                    let w = self.doppler_window[l];
-                    for (b, (x, p)) in out.range_cube[base..base + width]
-                        .iter()
-                        .zip(profile.iter_mut())
-                        .enumerate()
-                    {
-                        *p += x.norm_sqr();
-                        columns[b * m + l] = x * w;
-                    }
+        for rb in (0..n).step_by(DOPPLER_BLOCK) {
+            let width = DOPPLER_BLOCK.min(n - rb);
+            let columns = &mut self.columns[..width * m];
+            let profile = &mut out.range_profile[rb..rb + width];
+            for l in 0..loops {
+                let base = (l * virt + v) * n + rb;
+                let w = self.doppler_window[l];
+                for (b, (x, p)) in
+                    out.range_cube[base..base + width].iter().zip(profile.iter_mut()).enumerate()
+                {
+                    *p += x.norm_sqr();
+                    columns[b * m + l] = x * w;
                 }
-                self.doppler_fft.process_with_scratch(columns, &mut self.fft_scratch);
-                for (b, spectrum) in columns.chunks_exact(m).enumerate() {
-                    let row = &mut out.power_map[(rb + b) * m..(rb + b + 1) * m];
-                    // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
-                    // negative bins m − half … m − 1 to 0 … half − 1.
-                    for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
-                        *p += x.norm_sqr();
-                    }
-                    for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
-                        *p += x.norm_sqr();
-                    }
+            }
+            self.doppler_fft.process_with_scratch(columns, &mut self.fft_scratch);
+            for (b, spectrum) in columns.chunks_exact(m).enumerate() {
+                let row = &mut out.power_map[(rb + b) * m..(rb + b + 1) * m];
+                // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
+                // negative bins m − half … m − 1 to 0 … half − 1.
+                for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
+                    *p += x.norm_sqr();
+                }
+                for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
+                    *p += x.norm_sqr();
                 }
             }
         }
-        let chirps = (loops * virt) as f32;
-        out.range_profile.iter_mut().for_each(|p| *p /= chirps);
     }
 
     /// Refines one detection and estimates its azimuth.

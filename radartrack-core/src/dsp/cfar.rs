@@ -135,7 +135,7 @@ fn is_sidelobe(
     let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
     let reach_d = reach.min(doppler_bins / 2);
     let in_row = (1..=reach_d).any(|k| {
-        row[(d + k) % doppler_bins] > limit || row[(d + doppler_bins - k) % doppler_bins] > limit
+        row[wrap_add(d, k, doppler_bins)] > limit || row[wrap_sub(d, k, doppler_bins)] > limit
     });
     let (lo, hi) = (r.saturating_sub(reach), (r + reach).min(range_bins - 1));
     in_row || (lo..=hi).any(|rr| map[rr * doppler_bins + d] > limit)
@@ -151,7 +151,11 @@ fn is_local_max(map: &[f32], range_bins: usize, doppler_bins: usize, r: usize, d
             if dr == 0 && dd == 0 {
                 continue;
             }
-            let ddx = (d as isize + dd).rem_euclid(doppler_bins as isize) as usize;
+            let ddx = match dd {
+                -1 => wrap_sub(d, 1, doppler_bins),
+                1 => wrap_add(d, 1, doppler_bins),
+                _ => d,
+            };
             let q = map[rr * doppler_bins + ddx];
             let earlier = dr < 0 || (dr == 0 && dd < 0);
             if q > p || (earlier && q >= p) {
@@ -191,10 +195,21 @@ fn doppler_noise(row: &[f32], d: usize, params: &CfarParams) -> f32 {
         if 2 * k >= len {
             break;
         }
-        lead.add(row[(d + len - k) % len]);
-        lag.add(row[(d + k) % len]);
+        lead.add(row[wrap_sub(d, k, len)]);
+        lag.add(row[wrap_add(d, k, len)]);
     }
     combine(lead, lag, params.mode)
+}
+
+/// (d + k) mod len for d < len, k ≤ len, without a division (this runs for every candidate cell).
+fn wrap_add(d: usize, k: usize, len: usize) -> usize {
+    let i = d + k;
+    if i >= len { i - len } else { i }
+}
+
+/// (d − k) mod len for d < len, k ≤ len.
+fn wrap_sub(d: usize, k: usize, len: usize) -> usize {
+    if d >= k { d - k } else { d + len - k }
 }
 
 /// The training cells on one side of the cell under test.
