@@ -230,8 +230,9 @@ impl DopplerEgo {
         self.estimate_into(points, &mut out).map(|()| out)
     }
 
-    /// As [`estimate`](Self::estimate), writing into `out` (cleared first, also on error) so that no
-    /// allocation happens once the buffers have grown to the frame's point count.
+    /// As [`estimate`](Self::estimate), writing into `out` so that no allocation happens once its
+    /// buffers have grown to the frame's point count. On error `out` is left cleared (zero velocity, no
+    /// inliers) and every gated point is labelled [`PointClass::Moving`].
     ///
     /// # Errors
     ///
@@ -250,8 +251,15 @@ impl DopplerEgo {
         if self.standstill(points, out) {
             return Ok(());
         }
-        let best = self.ransac(points)?;
-        self.refine(points, best, out)
+        let result = self.ransac(points).and_then(|best| self.refine(points, best, out));
+        if result.is_err() {
+            // No fit: nothing is known to be static.
+            out.clear();
+            for &i in &self.gated {
+                self.labels[i] = PointClass::Moving;
+            }
+        }
+        result
     }
 
     fn gate(&mut self, points: &[Point]) {

@@ -107,8 +107,12 @@ fn one_direction_is_ill_conditioned() {
 fn rejects_fit_whose_sigma_exceeds_the_bound() {
     let (pts, _) = cloud([0.0, 1.0], 30, 0, 0.03, SEED);
     let params = DopplerParams { max_sigma_mps: 0.002, ..DopplerParams::default() };
-    let err = DopplerEgo::new(params).estimate(&pts).unwrap_err();
+    let mut ego = DopplerEgo::new(params);
+    let mut out = EgoVelocity::default();
+    let err = ego.estimate_into(&pts, &mut out).unwrap_err();
     assert!(matches!(err, NoEstimate::SigmaTooLarge { .. }), "{err}");
+    assert!(out.inliers.is_empty() && out.speed_mps.abs() < 1e-12, "{out:?}");
+    assert!(ego.labels().iter().all(|&c| c != PointClass::Static));
     assert!(DopplerEgo::new(DopplerParams::default()).estimate(&pts).is_ok());
 }
 
