@@ -60,7 +60,8 @@ pub struct DopplerParams {
 
 impl Default for DopplerParams {
     /// Range 0.3–100 m, SNR ≥ 15 dB, ±60°, leakage < 0.5 m and < 0.02 m/s, standstill below
-    /// 0.01 m/s for 75 % of the points, RANSAC p = 0.9999 with 50 % outliers (33 draws), inlier threshold
+    /// 3 mm/s for 75 % of the points (REVE uses 0.05 m/s for bin-quantised Doppler; the sub-bin Doppler
+    /// here resolves a few mm/s, so a crawling platform is not declared stopped), RANSAC p = 0.9999 with 50 % outliers (33 draws), inlier threshold
     /// 0.1 m/s (two Doppler bins of the RadarTrack profile), condition ≤ 1000, ≥ 5 inliers, σ ≤ 0.1 m/s.
     fn default() -> Self {
         Self {
@@ -70,7 +71,7 @@ impl Default for DopplerParams {
             max_azimuth_rad: 60f64.to_radians(),
             leakage_range_m: 0.5,
             leakage_velocity_mps: 0.02,
-            zero_velocity_threshold_mps: 0.01,
+            zero_velocity_threshold_mps: 0.003,
             zero_velocity_outlier_fraction: 0.25,
             zero_velocity_sigma_mps: 0.005,
             ransac_success_probability: 0.9999,
@@ -229,8 +230,9 @@ impl DopplerEgo {
         self.estimate_into(points, &mut out).map(|()| out)
     }
 
-    /// As [`estimate`](Self::estimate), writing into `out` (cleared first, also on error) so that no
-    /// allocation happens once the buffers have grown to the frame's point count.
+    /// As [`estimate`](Self::estimate), writing into `out` so that no allocation happens once its
+    /// buffers have grown to the frame's point count. On error `out` is left cleared (zero velocity, no
+    /// inliers) and every gated point is labelled [`PointClass::Moving`].
     ///
     /// # Errors
     ///
@@ -249,8 +251,15 @@ impl DopplerEgo {
         if self.standstill(points, out) {
             return Ok(());
         }
-        let best = self.ransac(points)?;
-        self.refine(points, best, out)
+        let result = self.ransac(points).and_then(|best| self.refine(points, best, out));
+        if result.is_err() {
+            // No fit: nothing is known to be static.
+            out.clear();
+            for &i in &self.gated {
+                self.labels[i] = PointClass::Moving;
+            }
+        }
+        result
     }
 
     fn gate(&mut self, points: &[Point]) {
