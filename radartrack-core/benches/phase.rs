@@ -9,10 +9,11 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use radar_hal::{
-    AdcFrame, FrameSource as _, RadarConfig,
+    AdcFrame, Complex, FrameSource as _, RadarConfig,
     sim::{Scene, SimRadar},
 };
 use radartrack_core::{PhaseEstimator, PhaseMethod, PhaseOptions, StaticReflector};
+use rustfft::FftPlanner;
 
 /// One RadarTrack-profile frame and 10–20 of its static reflectors.
 fn frame_and_reflectors(
@@ -59,7 +60,36 @@ fn bench_phase(c: &mut Criterion) {
             });
         }
     }
+    // The phase part alone, on a range-FFT cube the Doppler stage would have computed anyway.
+    let (config, frame, meta, statics, heading) = frame_and_reflectors(20);
+    let cube = range_fft_cube(&frame);
+    let mut estimator = PhaseEstimator::new(&config);
+    group.bench_function("Slope_20_reflectors_from_range_fft", |b| {
+        b.iter(|| {
+            estimator.reset();
+            black_box(estimator.estimate_range_fft(&cube, &meta, &statics, heading))
+        });
+    });
     group.finish();
+}
+
+/// A symmetric-Hann range FFT of every chirp, in the frame's order.
+fn range_fft_cube(frame: &AdcFrame) -> Vec<Complex<f32>> {
+    let n = frame.layout().samples;
+    let fft = FftPlanner::<f32>::new().plan_fft_forward(n);
+    let mut cube: Vec<Complex<f32>> = frame
+        .samples()
+        .chunks_exact(n)
+        .flat_map(|chirp| {
+            chirp.iter().enumerate().map(move |(i, x)| {
+                let w =
+                    (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n - 1) as f64).cos()) as f32;
+                Complex::new(f32::from(x.re) * w, f32::from(x.im) * w)
+            })
+        })
+        .collect();
+    fft.process(&mut cube);
+    cube
 }
 
 criterion_group!(benches, bench_phase);

@@ -68,7 +68,7 @@ use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 use self::{
     aggregate::{Sample, aggregate},
     series::{SeriesGeometry, slope, unwrap},
-    spectrum::RangeSpectrum,
+    spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
 };
 
@@ -216,6 +216,14 @@ pub enum PhaseNoEstimate {
         expected: FrameLayout,
         /// The frame's.
         found: FrameLayout,
+    },
+    /// A range-FFT cube has the wrong number of values.
+    #[error("range-FFT cube holds {found} values, expected {expected} (loops × slots × RX × bins)")]
+    RangeFftLength {
+        /// One per sample of the configured frame.
+        expected: usize,
+        /// What was given.
+        found: usize,
     },
     /// Part of the frame was zero-filled; its phases would be wrong.
     #[error("frame incomplete: {zero_filled_bytes} bytes were zero-filled")]
@@ -378,6 +386,45 @@ impl PhaseEstimator {
                 found: frame.layout(),
             });
         }
+        self.estimate_source(Source::Adc(frame), meta, reflectors, heading_rad)
+    }
+
+    /// [`estimate`](Self::estimate) from a range-FFT cube computed elsewhere (the Doppler stage
+    /// computes one anyway), which saves this estimator's own range FFTs, most of its cost.
+    ///
+    /// `range_fft` is in the frame's order loop → chirp slot → RX → bin, `samples_per_chirp` bins per
+    /// chirp, bin `k` = range `k·Δr`. Any real window symmetric about `(N−1)/2` keeps the phase law
+    /// `φ₀ + 4π·r/λ` the estimator relies on; a periodic window (symmetric about `N/2`) adds a phase
+    /// error that grows with range migration but stays far below the phase noise. Scaling does not
+    /// matter.
+    ///
+    /// # Errors
+    ///
+    /// As [`estimate`](Self::estimate); [`PhaseNoEstimate::RangeFftLength`] when `range_fft` does not
+    /// hold one value per sample of the configured frame.
+    pub fn estimate_range_fft(
+        &mut self,
+        range_fft: &[Complex<f32>],
+        meta: &FrameMeta,
+        reflectors: &[StaticReflector],
+        heading_rad: f64,
+    ) -> Result<PhaseSpeed, PhaseNoEstimate> {
+        if range_fft.len() != self.layout.sample_count() {
+            return Err(PhaseNoEstimate::RangeFftLength {
+                expected: self.layout.sample_count(),
+                found: range_fft.len(),
+            });
+        }
+        self.estimate_source(Source::RangeFft(range_fft), meta, reflectors, heading_rad)
+    }
+
+    fn estimate_source(
+        &mut self,
+        source: Source<'_>,
+        meta: &FrameMeta,
+        reflectors: &[StaticReflector],
+        heading_rad: f64,
+    ) -> Result<PhaseSpeed, PhaseNoEstimate> {
         if !meta.is_complete() {
             return Err(PhaseNoEstimate::FrameIncomplete {
                 zero_filled_bytes: meta.zero_filled_bytes(),
@@ -399,7 +446,7 @@ impl PhaseEstimator {
             self.last_frame = Some((meta.index, [0.0; 3]));
             return Err(PhaseNoEstimate::NoStaticReflector);
         }
-        let result = self.measure(frame, heading_rad);
+        let result = self.measure(source, heading_rad);
         let (sh, ch) = heading_rad.sin_cos();
         let velocity = match &result {
             Ok(speed) => [speed.speed_mps * sh, speed.speed_mps * ch, 0.0],
@@ -420,7 +467,8 @@ impl PhaseEstimator {
             Some(_) => self.tracker.clear(),
             None => {}
         }
-        let max_range = (self.layout.samples - 1 - self.options.peak_search_bins) as f64
+        let max_range = self.layout.samples.saturating_sub(1 + self.options.peak_search_bins)
+            as f64
             * self.range_resolution_m;
         self.tracker.merge(
             reflectors,
@@ -433,18 +481,18 @@ impl PhaseEstimator {
 
     fn measure(
         &mut self,
-        frame: &AdcFrame,
+        source: Source<'_>,
         heading_rad: f64,
     ) -> Result<PhaseSpeed, PhaseNoEstimate> {
         let (sh, ch) = heading_rad.sin_cos();
         let heading = [sh, ch, 0.0];
-        self.select_bins(frame, heading);
+        self.select_bins(source, heading);
         if self.bins.is_empty() {
             return Err(PhaseNoEstimate::NoUsableReflector {
                 reflectors: self.tracker.tracks().len(),
             });
         }
-        self.spectrum.extract(frame, &self.bins, &mut self.series);
+        self.spectrum.extract(source, &self.bins, &mut self.series);
         let near_limit = self.series_speeds(heading);
         if near_limit > self.samples.len() {
             return Err(PhaseNoEstimate::BeyondUnambiguous { limit_mps: self.max_radial_mps });
@@ -471,9 +519,9 @@ impl PhaseEstimator {
     }
 
     /// Picks the bins of this frame's followed reflectors from the range profile (Algorithm 1).
-    fn select_bins(&mut self, frame: &AdcFrame, heading: [f64; 3]) {
+    fn select_bins(&mut self, source: Source<'_>, heading: [f64; 3]) {
         let n = self.layout.samples;
-        let profile = self.spectrum.profile(frame, &self.profile_loops);
+        let profile = self.spectrum.profile(source, &self.profile_loops);
         let min_bin = (self.options.min_range_m / self.range_resolution_m).ceil() as usize;
         let usable = &profile[min_bin.min(n)..];
         let sorted = &mut self.sorted_profile[..usable.len()];

@@ -19,14 +19,52 @@ pub(crate) fn unwrap(series: &[Complex<f32>], phase: &mut [f64], diffs: &mut [f6
     let mut acc = f64::from(first.im.atan2(first.re));
     phase[0] = acc;
     for (l, pair) in series.windows(2).enumerate() {
-        let (a, b) = (Complex::new(f64::from(pair[0].re), f64::from(pair[0].im)), pair[1]);
-        let b = Complex::new(f64::from(b.re), f64::from(b.im));
+        let (a, b) = (widen(pair[0]), widen(pair[1]));
         let z = b * a.conj();
-        let d = z.im.atan2(z.re);
+        let d = atan2(z.im, z.re);
         diffs[l] = d;
         acc += d;
         phase[l + 1] = acc;
     }
+}
+
+fn widen(z: Complex<f32>) -> Complex<f64> {
+    Complex::new(f64::from(z.re), f64::from(z.im))
+}
+
+/// `atan2(y, x)` in (−π, π] to within 6·10⁻⁹ rad, about three times faster than the libm call that
+/// otherwise dominates the per-series cost (one per chirp pair).
+///
+/// A polynomial in `t²` times `t` for `atan t` on `t ∈ [0, 1]` (coefficients fitted to minimise the
+/// maximum error, 5.8·10⁻⁹ rad), then the octant folds. The error is far below phase noise, and
+/// a constant per-pair error of 6·10⁻⁹ rad would bias a speed by under 10⁻⁸ m/s.
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    const C: [f64; 9] = [
+        0.999_999_886_385_474_9,
+        -0.333_325_970_316_239_1,
+        0.199_859_067_513_643_2,
+        -0.141_612_288_246_428_74,
+        0.104_989_441_372_031_95,
+        -0.072_348_525_892_079_66,
+        0.039_781_161_749_813_22,
+        -0.014_401_317_308_555_883,
+        0.002_456_713_894_470_941,
+    ];
+    let (ax, ay) = (x.abs(), y.abs());
+    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    if den == 0.0 || !den.is_finite() {
+        return y.atan2(x);
+    }
+    let t = num / den;
+    let t2 = t * t;
+    let mut a = C.iter().rev().fold(0.0, |acc, &c| acc * t2 + c) * t;
+    if ay > ax {
+        a = std::f64::consts::FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = std::f64::consts::PI - a;
+    }
+    if y < 0.0 { -a } else { a }
 }
 
 /// Least-squares slope of `phase` against the loop index, rad per loop, and its standard error from the
@@ -136,7 +174,7 @@ pub(crate) fn median(values: &mut [f64]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use std::f64::consts::TAU;
+    use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
     use super::*;
 
@@ -175,6 +213,20 @@ mod tests {
         let expected_se = 0.1 / (400f64.powi(3) / 12.0).sqrt();
         assert!((se / expected_se - 1.0).abs() < 0.2, "{se} vs {expected_se}");
         assert!((b - 0.05).abs() < 4.0 * expected_se, "{b}");
+    }
+
+    #[test]
+    fn fast_atan2_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for i in 0..100_000 {
+            let angle = -PI + TAU * (i as f64 + 0.5) / 100_000.0;
+            let (y, x) = (3.7 * angle.sin(), 3.7 * angle.cos());
+            worst = worst.max((atan2(y, x) - y.atan2(x)).abs());
+        }
+        assert!(worst < 1e-8, "{worst}");
+        assert_eq!(atan2(0.0, 0.0).to_bits(), 0f64.to_bits());
+        assert!((atan2(0.0, -1.0) - PI).abs() < 1e-15);
+        assert!((atan2(-1.0, 0.0) + FRAC_PI_2).abs() < 1e-15);
     }
 
     #[test]

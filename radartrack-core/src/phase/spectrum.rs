@@ -20,6 +20,15 @@ use num_complex::Complex;
 use radar_hal::{AdcFrame, FrameLayout};
 use rustfft::{Fft, FftPlanner};
 
+/// Where the range spectra come from.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Source<'a> {
+    /// Transform the ADC samples here.
+    Adc(&'a AdcFrame),
+    /// A range-FFT cube computed elsewhere, in the frame's order loop → slot → RX → bin.
+    RangeFft(&'a [Complex<f32>]),
+}
+
 /// A planned per-loop range transform with its buffers, allocated once.
 pub(crate) struct RangeSpectrum {
     layout: FrameLayout,
@@ -70,18 +79,34 @@ impl RangeSpectrum {
         self.fft.process_with_scratch(&mut self.loop_buf, &mut self.scratch);
     }
 
+    /// The spectra of loop `loop_idx`: transformed from the ADC samples into `loop_buf`, or borrowed
+    /// from a precomputed range-FFT cube.
+    fn loop_spectra<'a>(&'a mut self, source: Source<'a>, loop_idx: usize) -> &'a [Complex<f32>] {
+        match source {
+            Source::Adc(frame) => {
+                self.transform_loop(frame, loop_idx);
+                &self.loop_buf
+            }
+            Source::RangeFft(cube) => {
+                let start = self.layout.offset(loop_idx, 0, 0);
+                &cube[start..start + self.loop_buf.len()]
+            }
+        }
+    }
+
     /// The mean power per bin over `loops` (all virtual antennas), arbitrary units (counts²).
-    pub(crate) fn profile(&mut self, frame: &AdcFrame, loops: &[usize]) -> &[f64] {
+    pub(crate) fn profile(&mut self, source: Source<'_>, loops: &[usize]) -> &[f64] {
         let n = self.layout.samples;
-        self.profile.fill(0.0);
+        let mut profile = std::mem::take(&mut self.profile);
+        profile.fill(0.0);
         for &loop_idx in loops {
-            self.transform_loop(frame, loop_idx);
-            for chirp in self.loop_buf.chunks_exact(n) {
-                for (p, z) in self.profile.iter_mut().zip(chirp) {
+            for chirp in self.loop_spectra(source, loop_idx).chunks_exact(n) {
+                for (p, z) in profile.iter_mut().zip(chirp) {
                     *p += f64::from(z.norm_sqr());
                 }
             }
         }
+        self.profile = profile;
         let count = (loops.len() * self.layout.slots * self.layout.rx).max(1) as f64;
         self.profile.iter_mut().for_each(|p| *p /= count);
         &self.profile
@@ -95,7 +120,7 @@ impl RangeSpectrum {
     /// If `series` is shorter than `bins.len() × antennas × loops` or a bin is outside the spectrum.
     pub(crate) fn extract(
         &mut self,
-        frame: &AdcFrame,
+        source: Source<'_>,
         bins: &[usize],
         series: &mut [Complex<f32>],
     ) {
@@ -104,11 +129,11 @@ impl RangeSpectrum {
         let antennas = self.layout.slots * self.layout.rx;
         assert!(series.len() >= bins.len() * antennas * loops, "series buffer too short");
         for loop_idx in 0..loops {
-            self.transform_loop(frame, loop_idx);
+            let spectra = self.loop_spectra(source, loop_idx);
             for (bin_idx, &bin) in bins.iter().enumerate() {
                 for antenna_idx in 0..antennas {
                     series[(bin_idx * antennas + antenna_idx) * loops + loop_idx] =
-                        self.loop_buf[antenna_idx * n + bin];
+                        spectra[antenna_idx * n + bin];
                 }
             }
         }
@@ -141,7 +166,7 @@ mod tests {
         let mut spectrum = RangeSpectrum::new(layout);
         let bins = [3usize, 17];
         let mut series = vec![Complex::new(0.0f32, 0.0); bins.len() * 4 * 3];
-        spectrum.extract(&frame, &bins, &mut series);
+        spectrum.extract(Source::Adc(&frame), &bins, &mut series);
         for (bin_idx, &bin) in bins.iter().enumerate() {
             for antenna_idx in 0..4 {
                 for loop_idx in 0..3 {

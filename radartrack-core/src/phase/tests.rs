@@ -275,3 +275,42 @@ fn reflector_round_trips_through_position() {
     assert!((back.azimuth_rad + 0.4).abs() < 1e-12);
     assert!((back.elevation_rad - 0.1).abs() < 1e-12);
 }
+
+/// The same estimate from a range-FFT cube computed outside (here: a plain symmetric-Hann FFT).
+#[test]
+fn range_fft_input_matches_adc_input() {
+    let mut synth = Synthetic::new(0.7, 0.15);
+    let (frame, meta) = synth.frame(0);
+    let reflectors = synth.truth_reflectors(0);
+    let layout = synth.config.layout();
+    let n = layout.samples;
+    let fft = rustfft::FftPlanner::<f32>::new().plan_fft_forward(n);
+    let cube: Vec<Complex<f32>> = frame
+        .samples()
+        .chunks_exact(n)
+        .flat_map(|chirp| {
+            let mut buf: Vec<Complex<f32>> = chirp
+                .iter()
+                .enumerate()
+                .map(|(i, x)| {
+                    let w = (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n - 1) as f64).cos())
+                        as f32;
+                    Complex::new(f32::from(x.re) * w, f32::from(x.im) * w)
+                })
+                .collect();
+            fft.process(&mut buf);
+            buf
+        })
+        .collect();
+    let from_adc =
+        PhaseEstimator::new(&synth.config).estimate(&frame, &meta, &reflectors, 0.15).unwrap();
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let from_cube = estimator.estimate_range_fft(&cube, &meta, &reflectors, 0.15).unwrap();
+    assert!(
+        (from_adc.speed_mps - from_cube.speed_mps).abs() < 1e-6,
+        "{from_adc:?} vs {from_cube:?}"
+    );
+    assert!((from_cube.speed_mps - 0.7).abs() < 0.002, "{from_cube:?}");
+    let err = estimator.estimate_range_fft(&cube[1..], &meta, &reflectors, 0.15).unwrap_err();
+    assert!(matches!(err, PhaseNoEstimate::RangeFftLength { .. }), "{err}");
+}
