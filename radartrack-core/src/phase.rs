@@ -59,6 +59,7 @@ mod kinematics;
 mod series;
 mod spectrum;
 mod tracking;
+mod velocity;
 
 use std::f64::consts::PI;
 
@@ -66,10 +67,11 @@ use num_complex::Complex;
 use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
-    aggregate::{Sample, aggregate},
+    aggregate::{Aggregate, Sample, aggregate},
     series::{SeriesGeometry, slope, unwrap},
     spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
+    velocity::fit_velocity,
 };
 
 /// Sign of the range-bin phase rate of a receding reflector: `+1`, the TI convention
@@ -152,6 +154,15 @@ pub struct PhaseOptions {
     /// Series whose unwrapped phase scatters more than this around its linear fit are dropped, rad RMS.
     /// Default 0.5 rad (an SNR of about 3 dB per chirp, where unwrapping starts to slip).
     pub max_phase_rms_rad: f64,
+    /// Fit the velocity vector (speed and heading) to the phase-derived range rates instead of trusting
+    /// the given heading ([`PhaseMethod::Slope`] only). Default on: the given heading (from the
+    /// Doppler fit) is far less precise than the phases, and its error δα costs `tan(θ − α)·δα`.
+    pub refine_heading: bool,
+    /// The velocity fit needs lines of sight spread in azimuth: smallest over largest share of the
+    /// normal matrix, default 0.002 (about ±5° of spread).
+    pub min_azimuth_spread: f64,
+    /// A fitted heading further than this from the given one is not trusted, rad. Default 15°.
+    pub max_heading_correction_rad: f64,
     /// The platform counts as stationary when `|speed| ≤ stationary_sigmas × σ`. Default 3.
     pub stationary_sigmas: f64,
     /// Most reflectors followed at once. Default 128.
@@ -177,6 +188,9 @@ impl Default for PhaseOptions {
             mode_width_rel: 0.01,
             quartic_trim: 0.1,
             max_phase_rms_rad: 0.5,
+            refine_heading: true,
+            min_azimuth_spread: 0.002,
+            max_heading_correction_rad: 15f64.to_radians(),
             stationary_sigmas: 3.0,
             max_tracks: 128,
             track_max_misses: 3,
@@ -203,6 +217,10 @@ pub struct PhaseSpeed {
     pub stationary: bool,
     /// The per-series method used.
     pub method: PhaseMethod,
+    /// Heading the speed refers to, rad: the fitted one when `heading_refined`, else the given one.
+    pub heading_rad: f64,
+    /// The heading was fitted to the phases ([`PhaseOptions::refine_heading`]).
+    pub heading_refined: bool,
 }
 
 /// Why a frame has no phase speed.
@@ -298,6 +316,7 @@ pub struct PhaseEstimator {
     diffs: Vec<f64>,
     roots: Vec<f64>,
     samples: Vec<Sample>,
+    inliers: Vec<Sample>,
     scratch: Vec<f64>,
     seen: Vec<bool>,
     antennas_seen: Vec<bool>,
@@ -345,6 +364,7 @@ impl PhaseEstimator {
             diffs: vec![0.0; loops],
             roots: vec![0.0; loops],
             samples: Vec::with_capacity(max_bins * antennas),
+            inliers: Vec::with_capacity(max_bins * antennas),
             scratch: vec![0.0; max_bins * antennas],
             seen: vec![false; max_bins],
             antennas_seen: vec![false; antennas],
@@ -507,7 +527,7 @@ impl PhaseEstimator {
         )
         .ok_or(PhaseNoEstimate::NoUsableReflector { reflectors: self.bins.len() })?;
         let stationary = agg.speed_mps.abs() <= self.options.stationary_sigmas * agg.sigma_mps;
-        Ok(PhaseSpeed {
+        let mut speed = PhaseSpeed {
             speed_mps: if stationary { 0.0 } else { agg.speed_mps },
             sigma_mps: agg.sigma_mps,
             reflectors_used: agg.reflectors,
@@ -515,7 +535,94 @@ impl PhaseEstimator {
             series_used: agg.samples,
             stationary,
             method: self.options.method,
-        })
+            heading_rad,
+            heading_refined: false,
+        };
+        if !stationary && self.options.refine_heading && self.options.method == PhaseMethod::Slope {
+            self.refine_heading(&agg, heading_rad, &mut speed);
+        }
+        Ok(speed)
+    }
+
+    /// Replaces the fixed-heading speed by the fitted velocity vector when the fit is well posed and
+    /// agrees with the given heading to within [`PhaseOptions::max_heading_correction_rad`].
+    fn refine_heading(&mut self, agg: &Aggregate, heading_rad: f64, speed: &mut PhaseSpeed) {
+        let (sh, ch) = heading_rad.sin_cos();
+        // Pass 1: the series within ±30 % of the modal speed. A wrong heading spreads the per-series
+        // speeds by tan(θ − α)·δα, so the modal bin alone would hold only reflectors at similar
+        // azimuths, the worst set to fit a heading to; ±30 % covers 15° of heading error at 50° off it
+        // and still drops movers and mixed bins far from the mode.
+        let half_width = 0.3 * agg.speed_mps.abs() + self.options.mode_width_abs_mps;
+        let (lo, hi) = (agg.speed_mps - half_width, agg.speed_mps + half_width);
+        let first = self.samples.partition_point(|s| s.speed_mps < lo);
+        let last = self.samples.partition_point(|s| s.speed_mps <= hi);
+        let initial = [agg.speed_mps * sh, agg.speed_mps * ch];
+        let min_spread = self.options.min_azimuth_spread;
+        let Some(mut v) = fit_velocity(&self.samples[first..last], initial, min_spread) else {
+            return;
+        };
+        // Passes 2 and 3: every series whose range rate the fitted velocity explains, within a gate
+        // that narrows from 10 to 3 modal-bin widths.
+        for gate in [10.0, 3.0] {
+            let norm_v = v[0].hypot(v[1]);
+            let tolerance =
+                gate * self.options.mode_width_abs_mps.max(self.options.mode_width_rel * norm_v);
+            self.inliers.clear();
+            self.inliers.extend(self.samples.iter().filter(|s| {
+                let p = [
+                    s.position_m[0] - v[0] * s.time_s,
+                    s.position_m[1] - v[1] * s.time_s,
+                    s.position_m[2],
+                ];
+                let r = norm(p);
+                (s.radial_mps + (p[0] * v[0] + p[1] * v[1]) / r).abs() <= tolerance
+            }));
+            let Some(next) = fit_velocity(&self.inliers, v, min_spread) else { return };
+            v = next;
+        }
+        let fitted_heading = v[0].atan2(v[1]);
+        let along = v[0] * sh + v[1] * ch;
+        let correction = (fitted_heading - heading_rad + PI).rem_euclid(2.0 * PI) - PI;
+        let correction = if along < 0.0 { (correction.abs() - PI).abs() } else { correction.abs() };
+        if correction > self.options.max_heading_correction_rad {
+            return;
+        }
+        let refined = if along < 0.0 {
+            (fitted_heading + 2.0 * PI).rem_euclid(2.0 * PI) - PI
+        } else {
+            fitted_heading
+        };
+        // The fit fixes the heading; the speed along it comes from the same robust per-series route as
+        // before (mode, then median), which shrugs off a few reflectors with bad azimuths where a least
+        // squares fit would average them in.
+        let (sr, cr) = refined.sin_cos();
+        for s in &mut self.samples {
+            let k_m = s.position_m[0] * sr + s.position_m[1] * cr;
+            let r0_m = norm(s.position_m);
+            s.speed_mps =
+                kinematics::consistent_speed(k_m, r0_m, s.time_s, s.radial_mps).unwrap_or(f64::NAN);
+        }
+        self.samples.retain(|s| s.speed_mps.is_finite());
+        let Some(again) = aggregate(
+            &mut self.samples,
+            self.options.mode_width_abs_mps,
+            self.options.mode_width_rel,
+            &mut self.scratch,
+            &mut self.seen,
+            &mut self.antennas_seen,
+        ) else {
+            return;
+        };
+        *speed = PhaseSpeed {
+            speed_mps: again.speed_mps,
+            sigma_mps: again.sigma_mps,
+            reflectors_used: again.reflectors,
+            antennas_used: again.antennas,
+            series_used: again.samples,
+            heading_rad: refined,
+            heading_refined: true,
+            ..*speed
+        };
     }
 
     /// Picks the bins of this frame's followed reflectors from the range profile (Algorithm 1).
@@ -613,7 +720,18 @@ impl PhaseEstimator {
                     }
                 };
                 if let Some(speed_mps) = speed {
-                    self.samples.push(Sample { speed_mps, reflector_idx: bin_idx, antenna_idx });
+                    let radial_mps =
+                        geometry.mps_per_rad_per_s * slope_rad / geometry.loop_period_s;
+                    let time_s = geometry.slot_offset_s
+                        + 0.5 * (loops as f64 - 1.0) * geometry.loop_period_s;
+                    self.samples.push(Sample {
+                        speed_mps,
+                        reflector_idx: bin_idx,
+                        antenna_idx,
+                        radial_mps,
+                        position_m: rel,
+                        time_s,
+                    });
                 }
             }
         }
@@ -631,6 +749,7 @@ impl PhaseEstimator {
             (self.diffs.as_ptr() as usize, self.diffs.capacity()),
             (self.roots.as_ptr() as usize, self.roots.capacity()),
             (self.samples.as_ptr() as usize, self.samples.capacity()),
+            (self.inliers.as_ptr() as usize, self.inliers.capacity()),
             (self.scratch.as_ptr() as usize, self.scratch.capacity()),
             self.tracker.buffer_fingerprint(),
         ];

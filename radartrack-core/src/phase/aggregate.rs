@@ -12,6 +12,12 @@ pub(crate) struct Sample {
     pub(crate) reflector_idx: usize,
     /// Index of the virtual antenna it came from.
     pub(crate) antenna_idx: usize,
+    /// The series' mean range rate (receding positive), m/s.
+    pub(crate) radial_mps: f64,
+    /// The reflector's frame-start position relative to the antenna's phase centre, m.
+    pub(crate) position_m: [f64; 3],
+    /// Time the range rate refers to (middle of this TX's chirp train), s after the frame start.
+    pub(crate) time_s: f64,
 }
 
 /// The aggregate of the samples of one frame.
@@ -27,6 +33,8 @@ pub(crate) struct Aggregate {
     pub(crate) antennas: usize,
     /// Samples used.
     pub(crate) samples: usize,
+    /// Lowest and highest speed of the samples used (the modal bin widened by one bin each side), m/s.
+    pub(crate) window_mps: (f64, f64),
 }
 
 /// Binned mode, then the median of the samples within one bin width of the modal bin.
@@ -95,7 +103,14 @@ pub(crate) fn aggregate(
     }
     let mad = median(&mut scratch[..m])?;
     let sigma = 1.4826 * mad / (reflectors.max(1) as f64).sqrt();
-    Some(Aggregate { speed_mps: speed, sigma_mps: sigma, reflectors, antennas, samples: m })
+    Some(Aggregate {
+        speed_mps: speed,
+        sigma_mps: sigma,
+        reflectors,
+        antennas,
+        samples: m,
+        window_mps: (lo_edge, hi_edge),
+    })
 }
 
 #[cfg(test)]
@@ -110,6 +125,9 @@ mod tests {
                 speed_mps,
                 reflector_idx,
                 antenna_idx: i % 3,
+                radial_mps: 0.0,
+                position_m: [0.0; 3],
+                time_s: 0.0,
             })
             .collect()
     }

@@ -145,6 +145,30 @@ fn slope_recovers_fast_oblique_motion() {
 }
 
 #[test]
+fn heading_error_is_absorbed_by_the_velocity_fit() {
+    let truth_heading = 10f64.to_radians();
+    let wrong_heading = truth_heading + 4f64.to_radians();
+    let mut synth = Synthetic::new(1.2, truth_heading);
+    let (frame, meta) = synth.frame(0);
+    let reflectors = synth.truth_reflectors(0);
+    let mut refining = PhaseEstimator::new(&synth.config);
+    let got = refining.estimate(&frame, &meta, &reflectors, wrong_heading).unwrap();
+    assert!(got.heading_refined, "{got:?}");
+    assert!((got.heading_rad - truth_heading).abs() < 0.2f64.to_radians(), "{got:?}");
+    assert!((got.speed_mps - 1.2).abs() < 0.003, "{got:?}");
+    // Without the fit the 4° heading error shows in the speed.
+    let options = PhaseOptions { refine_heading: false, ..PhaseOptions::default() };
+    let fixed = PhaseEstimator::with_options(&synth.config, options)
+        .estimate(&frame, &meta, &reflectors, wrong_heading)
+        .unwrap();
+    assert!(!fixed.heading_refined);
+    assert!(
+        (fixed.speed_mps - 1.2).abs() > 2.0 * (got.speed_mps - 1.2).abs(),
+        "{fixed:?} vs {got:?}"
+    );
+}
+
+#[test]
 fn quartic_recovers_walking_speed_on_synthetic_beats() {
     let got = run(0.5, 0.0, PhaseMethod::Quartic);
     assert_eq!(got.method, PhaseMethod::Quartic);
