@@ -24,6 +24,32 @@
 //!    speeds in and next to the modal bin; uncertainty `1.4826·MAD/√reflectors`.
 //! 5. **Stationary**: when the aggregate is within [`PhaseOptions::stationary_sigmas`] uncertainties of
 //!    zero, the platform is reported stationary with speed exactly 0.
+//! 6. **Heading refinement** ([`PhaseOptions::refine_heading`], slope method): the horizontal velocity
+//!    vector is fitted to the series' range rates (`ṙ = −p̂(t)·V`, the same kinematics), with gated
+//!    re-fits against movers; the fitted heading replaces the given one when it is within
+//!    [`PhaseOptions::max_heading_correction_rad`], and step 4 is redone along it. This removes the
+//!    given heading's error, which otherwise costs `tan(θ − α)·δα` (in simulation, 2° of heading noise
+//!    cost 5–10 mm/s at 0.5–1.5 m/s without it).
+//!
+//! A frame's range spectra can also come from a range-FFT cube the caller already has
+//! ([`PhaseEstimator::estimate_range_fft`]), which skips this estimator's own FFTs.
+//!
+//! # Example
+//!
+//! ```
+//! use radar_hal::{AdcFrame, FrameSource as _, RadarConfig, sim::{Scene, SimRadar, SimTarget}};
+//! use radartrack_core::phase::{PhaseEstimator, StaticReflector};
+//!
+//! // One static reflector 2 m ahead, seen from a stationary platform.
+//! let config = RadarConfig::radartrack();
+//! let mut sim = SimRadar::new(config.clone(), Scene::single(SimTarget::at(2.0, 0.0, 0.0)), 1)?;
+//! let mut frame = AdcFrame::new(sim.layout());
+//! let meta = sim.read_frame(&mut frame)?;
+//! let mut estimator = PhaseEstimator::new(&config);
+//! let speed = estimator.estimate(&frame, &meta, &[StaticReflector::new(2.0, 0.0)], 0.0).unwrap();
+//! assert!(speed.stationary && speed.speed_mps == 0.0);
+//! # Ok::<(), radar_hal::Error>(())
+//! ```
 //!
 //! # Range spectrum
 //!
@@ -154,6 +180,9 @@ pub struct PhaseOptions {
     /// Series whose unwrapped phase scatters more than this around its linear fit are dropped, rad RMS.
     /// Default 0.5 rad (an SNR of about 3 dB per chirp, where unwrapping starts to slip).
     pub max_phase_rms_rad: f64,
+    /// An incomplete frame is estimated from its longest run of complete loops when that run holds at
+    /// least this fraction of the loops (the precision falls as the run's length^1.5). Default 0.5.
+    pub min_loops_fraction: f64,
     /// Fit the velocity vector (speed and heading) to the phase-derived range rates instead of trusting
     /// the given heading ([`PhaseMethod::Slope`] only). Default on: the given heading (from the
     /// Doppler fit) is far less precise than the phases, and its error δα costs `tan(θ − α)·δα`.
@@ -188,6 +217,7 @@ impl Default for PhaseOptions {
             mode_width_rel: 0.01,
             quartic_trim: 0.1,
             max_phase_rms_rad: 0.5,
+            min_loops_fraction: 0.5,
             refine_heading: true,
             min_azimuth_spread: 0.002,
             max_heading_correction_rad: 15f64.to_radians(),
@@ -221,6 +251,9 @@ pub struct PhaseSpeed {
     pub heading_rad: f64,
     /// The heading was fitted to the phases ([`PhaseOptions::refine_heading`]).
     pub heading_refined: bool,
+    /// Loops (chirps per TX) the phases span: all of them, or the longest complete run of an
+    /// incomplete frame.
+    pub loops_used: usize,
 }
 
 /// Why a frame has no phase speed.
@@ -243,7 +276,8 @@ pub enum PhaseNoEstimate {
         /// What was given.
         found: usize,
     },
-    /// Part of the frame was zero-filled; its phases would be wrong.
+    /// Too much of the frame was zero-filled: its longest complete run of loops is shorter than
+    /// [`PhaseOptions::min_loops_fraction`] of the frame.
     #[error("frame incomplete: {zero_filled_bytes} bytes were zero-filled")]
     FrameIncomplete {
         /// Bytes that did not arrive.
@@ -302,6 +336,9 @@ pub struct PhaseEstimator {
     max_radial_mps: f64,
     frame_period_s: f64,
     profile_loops: [usize; 3],
+    /// Loops `[start, end)` of the current frame in use.
+    loops_used: (usize, usize),
+    loop_ok: Vec<bool>,
     /// Per virtual antenna (slot-major): phase centre, m, and TX slot start within a loop, s.
     antenna_centres_m: Vec<[f64; 3]>,
     slot_offsets_s: Vec<f64>,
@@ -351,6 +388,8 @@ impl PhaseEstimator {
             max_radial_mps: config.max_radial_velocity_mps(),
             frame_period_s: config.frame_period_s,
             profile_loops: [0, loops / 2, loops.saturating_sub(1)],
+            loops_used: (0, loops),
+            loop_ok: vec![true; loops],
             antenna_centres_m,
             slot_offsets_s,
             geometry_base,
@@ -387,11 +426,14 @@ impl PhaseEstimator {
     /// The phase speed of one frame.
     ///
     /// `reflectors` are this frame's static reflectors at the frame start (may be empty when reflectors
-    /// followed from earlier frames should carry on); `heading_rad` is the platform's heading α.
+    /// followed from earlier frames should carry on); `heading_rad` is the platform's heading α. An
+    /// incomplete frame (`meta.zero_filled`, wire-byte ranges) is estimated from its longest run of
+    /// complete loops ([`PhaseSpeed::loops_used`] says how many) or refused when that run is short.
     ///
     /// # Errors
     ///
-    /// A [`PhaseNoEstimate`] saying why there is no estimate: wrong frame shape, incomplete frame, bad
+    /// A [`PhaseNoEstimate`] saying why there is no estimate: wrong frame shape, too little of the frame
+    /// complete, bad
     /// heading or reflector, no static reflector, no usable one, or a speed at the unambiguous limit.
     pub fn estimate(
         &mut self,
@@ -445,11 +487,11 @@ impl PhaseEstimator {
         reflectors: &[StaticReflector],
         heading_rad: f64,
     ) -> Result<PhaseSpeed, PhaseNoEstimate> {
-        if !meta.is_complete() {
-            return Err(PhaseNoEstimate::FrameIncomplete {
-                zero_filled_bytes: meta.zero_filled_bytes(),
-            });
-        }
+        self.loops_used = self.complete_loops(meta).ok_or(PhaseNoEstimate::FrameIncomplete {
+            zero_filled_bytes: meta.zero_filled_bytes(),
+        })?;
+        let (start, end) = self.loops_used;
+        self.profile_loops = [start, (start + end) / 2, end - 1];
         if !heading_rad.is_finite() {
             return Err(PhaseNoEstimate::InvalidHeading { heading_rad });
         }
@@ -475,6 +517,35 @@ impl PhaseEstimator {
         };
         self.last_frame = Some((meta.index, velocity));
         result
+    }
+
+    /// The longest run of loops without zero-filled bytes, if it holds at least
+    /// [`PhaseOptions::min_loops_fraction`] of the frame's loops.
+    fn complete_loops(&mut self, meta: &FrameMeta) -> Option<(usize, usize)> {
+        let loops = self.layout.loops;
+        if meta.is_complete() {
+            return Some((0, loops));
+        }
+        let loop_bytes = self.layout.frame_bytes() / loops.max(1);
+        self.loop_ok.fill(true);
+        for range in &meta.zero_filled {
+            let first = range.start / loop_bytes.max(1);
+            let last = range.end.saturating_sub(1) / loop_bytes.max(1);
+            for ok in self.loop_ok.iter_mut().take(last + 1).skip(first) {
+                *ok = false;
+            }
+        }
+        let (mut best, mut run_start) = ((0, 0), 0);
+        for l in 0..=loops {
+            if l == loops || !self.loop_ok[l] {
+                if l - run_start > best.1 - best.0 {
+                    best = (run_start, l);
+                }
+                run_start = l + 1;
+            }
+        }
+        let needed = ((loops as f64 * self.options.min_loops_fraction).ceil() as usize).max(3);
+        (best.1 - best.0 >= needed).then_some(best)
     }
 
     /// Moves the followed reflectors to this frame and merges the reported ones.
@@ -512,7 +583,7 @@ impl PhaseEstimator {
                 reflectors: self.tracker.tracks().len(),
             });
         }
-        self.spectrum.extract(source, &self.bins, &mut self.series);
+        self.spectrum.extract(source, &self.bins, self.loops_used, &mut self.series);
         let near_limit = self.series_speeds(heading);
         if near_limit > self.samples.len() {
             return Err(PhaseNoEstimate::BeyondUnambiguous { limit_mps: self.max_radial_mps });
@@ -537,6 +608,7 @@ impl PhaseEstimator {
             method: self.options.method,
             heading_rad,
             heading_refined: false,
+            loops_used: self.loops_used.1 - self.loops_used.0,
         };
         if !stationary && self.options.refine_heading && self.options.method == PhaseMethod::Slope {
             self.refine_heading(&agg, heading_rad, &mut speed);
@@ -683,13 +755,15 @@ impl PhaseEstimator {
     /// Fills `samples` with one speed per usable (bin, antenna) series; returns how many series advance
     /// by about π per loop (at the unambiguous limit).
     fn series_speeds(&mut self, heading: [f64; 3]) -> usize {
-        let loops = self.layout.loops;
+        let stride = self.layout.loops;
+        let (first_loop, end_loop) = self.loops_used;
+        let loops = end_loop - first_loop;
         let antennas = self.layout.slots * self.layout.rx;
         let mut near_limit = 0;
         self.samples.clear();
         for (bin_idx, candidate) in self.candidates.iter().enumerate() {
             for antenna_idx in 0..antennas {
-                let start = (bin_idx * antennas + antenna_idx) * loops;
+                let start = (bin_idx * antennas + antenna_idx) * stride;
                 let series = &self.series[start..start + loops];
                 unwrap(series, &mut self.phase, &mut self.diffs);
                 let diffs = &mut self.diffs[..loops - 1];
@@ -699,7 +773,7 @@ impl PhaseEstimator {
                     near_limit += 1;
                     continue;
                 }
-                let Some((slope_rad, se)) = slope(&self.phase) else { continue };
+                let Some((slope_rad, se)) = slope(&self.phase[..loops]) else { continue };
                 let sum_x2 = (loops as f64).powi(3) / 12.0;
                 if se * sum_x2.sqrt() > self.options.max_phase_rms_rad {
                     continue;
@@ -710,7 +784,8 @@ impl PhaseEstimator {
                 let geometry = SeriesGeometry {
                     k_m: rel[0] * heading[0] + rel[1] * heading[1] + rel[2] * heading[2],
                     r0_m: norm(rel),
-                    slot_offset_s: self.slot_offsets_s[antenna_idx],
+                    slot_offset_s: self.slot_offsets_s[antenna_idx]
+                        + first_loop as f64 * self.geometry_base.loop_period_s,
                     ..self.geometry_base
                 };
                 let speed = match self.options.method {

@@ -112,27 +112,31 @@ impl RangeSpectrum {
         &self.profile
     }
 
-    /// The spectrum at `bins` on every loop and virtual antenna, written to `series` in the order
-    /// bin → virtual antenna → loop.
+    /// The spectrum at `bins` on loops `first_loop..end_loop` and every virtual antenna, written to
+    /// `series` in the order bin → virtual antenna → loop (stride: the frame's loop count; the first
+    /// `end_loop − first_loop` entries of each series are filled).
     ///
     /// # Panics
     ///
-    /// If `series` is shorter than `bins.len() × antennas × loops` or a bin is outside the spectrum.
+    /// If `series` is shorter than `bins.len() × antennas × loops`, a bin is outside the spectrum, or
+    /// the loop range is empty or outside the frame.
     pub(crate) fn extract(
         &mut self,
         source: Source<'_>,
         bins: &[usize],
+        (first_loop, end_loop): (usize, usize),
         series: &mut [Complex<f32>],
     ) {
         let n = self.layout.samples;
         let loops = self.layout.loops;
         let antennas = self.layout.slots * self.layout.rx;
         assert!(series.len() >= bins.len() * antennas * loops, "series buffer too short");
-        for loop_idx in 0..loops {
+        assert!(first_loop < end_loop && end_loop <= loops, "loop range outside the frame");
+        for loop_idx in first_loop..end_loop {
             let spectra = self.loop_spectra(source, loop_idx);
             for (bin_idx, &bin) in bins.iter().enumerate() {
                 for antenna_idx in 0..antennas {
-                    series[(bin_idx * antennas + antenna_idx) * loops + loop_idx] =
+                    series[(bin_idx * antennas + antenna_idx) * loops + loop_idx - first_loop] =
                         spectra[antenna_idx * n + bin];
                 }
             }
@@ -166,7 +170,7 @@ mod tests {
         let mut spectrum = RangeSpectrum::new(layout);
         let bins = [3usize, 17];
         let mut series = vec![Complex::new(0.0f32, 0.0); bins.len() * 4 * 3];
-        spectrum.extract(Source::Adc(&frame), &bins, &mut series);
+        spectrum.extract(Source::Adc(&frame), &bins, (0, 3), &mut series);
         for (bin_idx, &bin) in bins.iter().enumerate() {
             for antenna_idx in 0..4 {
                 for loop_idx in 0..3 {

@@ -136,6 +136,7 @@ fn slope_recovers_walking_speed_on_synthetic_beats() {
     assert!(!got.stationary);
     assert!(got.reflectors_used >= 6, "{got:?}");
     assert_eq!(got.antennas_used, 12);
+    assert_eq!(got.loops_used, 182);
 }
 
 #[test]
@@ -252,14 +253,31 @@ fn reflector_without_a_peak_is_not_usable() {
 }
 
 #[test]
-fn incomplete_frame_is_refused() {
+fn incomplete_frame_uses_its_longest_complete_run_of_loops() {
     let mut synth = Synthetic::new(0.3, 0.0);
     let mut estimator = PhaseEstimator::new(&synth.config);
     let (frame, mut meta) = synth.frame(0);
-    meta.zero_filled = vec![1456..2000, 2000..2912];
+    let loop_bytes = synth.config.frame_bytes() / synth.config.loops_per_frame;
+    // Loops 40 and 41 lost: the longest complete run is loops 42..182 (140 loops).
+    meta.zero_filled =
+        vec![40 * loop_bytes + 100..40 * loop_bytes + 1556, 41 * loop_bytes..41 * loop_bytes + 8];
+    let got = estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), 0.0).unwrap();
+    assert_eq!(got.loops_used, 140);
+    assert!((got.speed_mps - 0.3).abs() < 0.002, "{got:?}");
+}
+
+#[test]
+fn frame_missing_its_middle_is_refused() {
+    let mut synth = Synthetic::new(0.3, 0.0);
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let (frame, mut meta) = synth.frame(0);
+    let loop_bytes = synth.config.frame_bytes() / synth.config.loops_per_frame;
+    meta.zero_filled =
+        vec![60 * loop_bytes..100 * loop_bytes, 120 * loop_bytes..120 * loop_bytes + 1456];
     let err = estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), 0.0).unwrap_err();
-    assert_eq!(err, PhaseNoEstimate::FrameIncomplete { zero_filled_bytes: 1456 });
-    assert!(err.to_string().contains("1456 bytes"), "{err}");
+    let lost = 40 * loop_bytes + 1456;
+    assert_eq!(err, PhaseNoEstimate::FrameIncomplete { zero_filled_bytes: lost });
+    assert!(err.to_string().contains(&format!("{lost} bytes")), "{err}");
 }
 
 #[test]
