@@ -24,6 +24,32 @@
 //!    speeds in and next to the modal bin; uncertainty `1.4826·MAD/√reflectors`.
 //! 5. **Stationary**: when the aggregate is within [`PhaseOptions::stationary_sigmas`] uncertainties of
 //!    zero, the platform is reported stationary with speed exactly 0.
+//! 6. **Heading refinement** ([`PhaseOptions::refine_heading`], slope method): the horizontal velocity
+//!    vector is fitted to the series' range rates (`ṙ = −p̂(t)·V`, the same kinematics), with gated
+//!    re-fits against movers; the fitted heading replaces the given one when it is within
+//!    [`PhaseOptions::max_heading_correction_rad`], and step 4 is redone along it. This removes the
+//!    given heading's error, which otherwise costs `tan(θ − α)·δα` (in simulation, 2° of heading noise
+//!    cost 5–10 mm/s at 0.5–1.5 m/s without it).
+//!
+//! A frame's range spectra can also come from a range-FFT cube the caller already has
+//! ([`PhaseEstimator::estimate_range_fft`]), which skips this estimator's own FFTs.
+//!
+//! # Example
+//!
+//! ```
+//! use radar_hal::{AdcFrame, FrameSource as _, RadarConfig, sim::{Scene, SimRadar, SimTarget}};
+//! use radartrack_core::phase::{PhaseEstimator, StaticReflector};
+//!
+//! // One static reflector 2 m ahead, seen from a stationary platform.
+//! let config = RadarConfig::radartrack();
+//! let mut sim = SimRadar::new(config.clone(), Scene::single(SimTarget::at(2.0, 0.0, 0.0)), 1)?;
+//! let mut frame = AdcFrame::new(sim.layout());
+//! let meta = sim.read_frame(&mut frame)?;
+//! let mut estimator = PhaseEstimator::new(&config);
+//! let speed = estimator.estimate(&frame, &meta, &[StaticReflector::new(2.0, 0.0)], 0.0).unwrap();
+//! assert!(speed.stationary && speed.speed_mps == 0.0);
+//! # Ok::<(), radar_hal::Error>(())
+//! ```
 //!
 //! # Range spectrum
 //!
@@ -59,6 +85,7 @@ mod kinematics;
 mod series;
 mod spectrum;
 mod tracking;
+mod velocity;
 
 use std::f64::consts::PI;
 
@@ -66,10 +93,11 @@ use num_complex::Complex;
 use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
-    aggregate::{Sample, aggregate},
+    aggregate::{Aggregate, Sample, aggregate},
     series::{SeriesGeometry, slope, unwrap},
-    spectrum::RangeSpectrum,
+    spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
+    velocity::fit_velocity,
 };
 
 /// Sign of the range-bin phase rate of a receding reflector: `+1`, the TI convention
@@ -152,6 +180,18 @@ pub struct PhaseOptions {
     /// Series whose unwrapped phase scatters more than this around its linear fit are dropped, rad RMS.
     /// Default 0.5 rad (an SNR of about 3 dB per chirp, where unwrapping starts to slip).
     pub max_phase_rms_rad: f64,
+    /// An incomplete frame is estimated from its longest run of complete loops when that run holds at
+    /// least this fraction of the loops (the precision falls as the run's length^1.5). Default 0.5.
+    pub min_loops_fraction: f64,
+    /// Fit the velocity vector (speed and heading) to the phase-derived range rates instead of trusting
+    /// the given heading ([`PhaseMethod::Slope`] only). Default on: the given heading (from the
+    /// Doppler fit) is far less precise than the phases, and its error δα costs `tan(θ − α)·δα`.
+    pub refine_heading: bool,
+    /// The velocity fit needs lines of sight spread in azimuth: smallest over largest share of the
+    /// normal matrix, default 0.002 (about ±5° of spread).
+    pub min_azimuth_spread: f64,
+    /// A fitted heading further than this from the given one is not trusted, rad. Default 15°.
+    pub max_heading_correction_rad: f64,
     /// The platform counts as stationary when `|speed| ≤ stationary_sigmas × σ`. Default 3.
     pub stationary_sigmas: f64,
     /// Most reflectors followed at once. Default 128.
@@ -177,6 +217,10 @@ impl Default for PhaseOptions {
             mode_width_rel: 0.01,
             quartic_trim: 0.1,
             max_phase_rms_rad: 0.5,
+            min_loops_fraction: 0.5,
+            refine_heading: true,
+            min_azimuth_spread: 0.002,
+            max_heading_correction_rad: 15f64.to_radians(),
             stationary_sigmas: 3.0,
             max_tracks: 128,
             track_max_misses: 3,
@@ -203,6 +247,13 @@ pub struct PhaseSpeed {
     pub stationary: bool,
     /// The per-series method used.
     pub method: PhaseMethod,
+    /// Heading the speed refers to, rad: the fitted one when `heading_refined`, else the given one.
+    pub heading_rad: f64,
+    /// The heading was fitted to the phases ([`PhaseOptions::refine_heading`]).
+    pub heading_refined: bool,
+    /// Loops (chirps per TX) the phases span: all of them, or the longest complete run of an
+    /// incomplete frame.
+    pub loops_used: usize,
 }
 
 /// Why a frame has no phase speed.
@@ -217,7 +268,16 @@ pub enum PhaseNoEstimate {
         /// The frame's.
         found: FrameLayout,
     },
-    /// Part of the frame was zero-filled; its phases would be wrong.
+    /// A range-FFT cube has the wrong number of values.
+    #[error("range-FFT cube holds {found} values, expected {expected} (loops × slots × RX × bins)")]
+    RangeFftLength {
+        /// One per sample of the configured frame.
+        expected: usize,
+        /// What was given.
+        found: usize,
+    },
+    /// Too much of the frame was zero-filled: its longest complete run of loops is shorter than
+    /// [`PhaseOptions::min_loops_fraction`] of the frame.
     #[error("frame incomplete: {zero_filled_bytes} bytes were zero-filled")]
     FrameIncomplete {
         /// Bytes that did not arrive.
@@ -276,6 +336,9 @@ pub struct PhaseEstimator {
     max_radial_mps: f64,
     frame_period_s: f64,
     profile_loops: [usize; 3],
+    /// Loops `[start, end)` of the current frame in use.
+    loops_used: (usize, usize),
+    loop_ok: Vec<bool>,
     /// Per virtual antenna (slot-major): phase centre, m, and TX slot start within a loop, s.
     antenna_centres_m: Vec<[f64; 3]>,
     slot_offsets_s: Vec<f64>,
@@ -290,6 +353,7 @@ pub struct PhaseEstimator {
     diffs: Vec<f64>,
     roots: Vec<f64>,
     samples: Vec<Sample>,
+    inliers: Vec<Sample>,
     scratch: Vec<f64>,
     seen: Vec<bool>,
     antennas_seen: Vec<bool>,
@@ -324,6 +388,8 @@ impl PhaseEstimator {
             max_radial_mps: config.max_radial_velocity_mps(),
             frame_period_s: config.frame_period_s,
             profile_loops: [0, loops / 2, loops.saturating_sub(1)],
+            loops_used: (0, loops),
+            loop_ok: vec![true; loops],
             antenna_centres_m,
             slot_offsets_s,
             geometry_base,
@@ -337,6 +403,7 @@ impl PhaseEstimator {
             diffs: vec![0.0; loops],
             roots: vec![0.0; loops],
             samples: Vec::with_capacity(max_bins * antennas),
+            inliers: Vec::with_capacity(max_bins * antennas),
             scratch: vec![0.0; max_bins * antennas],
             seen: vec![false; max_bins],
             antennas_seen: vec![false; antennas],
@@ -359,11 +426,14 @@ impl PhaseEstimator {
     /// The phase speed of one frame.
     ///
     /// `reflectors` are this frame's static reflectors at the frame start (may be empty when reflectors
-    /// followed from earlier frames should carry on); `heading_rad` is the platform's heading α.
+    /// followed from earlier frames should carry on); `heading_rad` is the platform's heading α. An
+    /// incomplete frame (`meta.zero_filled`, wire-byte ranges) is estimated from its longest run of
+    /// complete loops ([`PhaseSpeed::loops_used`] says how many) or refused when that run is short.
     ///
     /// # Errors
     ///
-    /// A [`PhaseNoEstimate`] saying why there is no estimate: wrong frame shape, incomplete frame, bad
+    /// A [`PhaseNoEstimate`] saying why there is no estimate: wrong frame shape, too little of the frame
+    /// complete, bad
     /// heading or reflector, no static reflector, no usable one, or a speed at the unambiguous limit.
     pub fn estimate(
         &mut self,
@@ -378,11 +448,50 @@ impl PhaseEstimator {
                 found: frame.layout(),
             });
         }
-        if !meta.is_complete() {
-            return Err(PhaseNoEstimate::FrameIncomplete {
-                zero_filled_bytes: meta.zero_filled_bytes(),
+        self.estimate_source(Source::Adc(frame), meta, reflectors, heading_rad)
+    }
+
+    /// [`estimate`](Self::estimate) from a range-FFT cube computed elsewhere (the Doppler stage
+    /// computes one anyway), which saves this estimator's own range FFTs, most of its cost.
+    ///
+    /// `range_fft` is in the frame's order loop → chirp slot → RX → bin, `samples_per_chirp` bins per
+    /// chirp, bin `k` = range `k·Δr`. Any real window symmetric about `(N−1)/2` keeps the phase law
+    /// `φ₀ + 4π·r/λ` the estimator relies on; a periodic window (symmetric about `N/2`) adds a phase
+    /// error that grows with range migration but stays far below the phase noise. Scaling does not
+    /// matter.
+    ///
+    /// # Errors
+    ///
+    /// As [`estimate`](Self::estimate); [`PhaseNoEstimate::RangeFftLength`] when `range_fft` does not
+    /// hold one value per sample of the configured frame.
+    pub fn estimate_range_fft(
+        &mut self,
+        range_fft: &[Complex<f32>],
+        meta: &FrameMeta,
+        reflectors: &[StaticReflector],
+        heading_rad: f64,
+    ) -> Result<PhaseSpeed, PhaseNoEstimate> {
+        if range_fft.len() != self.layout.sample_count() {
+            return Err(PhaseNoEstimate::RangeFftLength {
+                expected: self.layout.sample_count(),
+                found: range_fft.len(),
             });
         }
+        self.estimate_source(Source::RangeFft(range_fft), meta, reflectors, heading_rad)
+    }
+
+    fn estimate_source(
+        &mut self,
+        source: Source<'_>,
+        meta: &FrameMeta,
+        reflectors: &[StaticReflector],
+        heading_rad: f64,
+    ) -> Result<PhaseSpeed, PhaseNoEstimate> {
+        self.loops_used = self.complete_loops(meta).ok_or(PhaseNoEstimate::FrameIncomplete {
+            zero_filled_bytes: meta.zero_filled_bytes(),
+        })?;
+        let (start, end) = self.loops_used;
+        self.profile_loops = [start, (start + end) / 2, end - 1];
         if !heading_rad.is_finite() {
             return Err(PhaseNoEstimate::InvalidHeading { heading_rad });
         }
@@ -399,7 +508,7 @@ impl PhaseEstimator {
             self.last_frame = Some((meta.index, [0.0; 3]));
             return Err(PhaseNoEstimate::NoStaticReflector);
         }
-        let result = self.measure(frame, heading_rad);
+        let result = self.measure(source, heading_rad);
         let (sh, ch) = heading_rad.sin_cos();
         let velocity = match &result {
             Ok(speed) => [speed.speed_mps * sh, speed.speed_mps * ch, 0.0],
@@ -408,6 +517,35 @@ impl PhaseEstimator {
         };
         self.last_frame = Some((meta.index, velocity));
         result
+    }
+
+    /// The longest run of loops without zero-filled bytes, if it holds at least
+    /// [`PhaseOptions::min_loops_fraction`] of the frame's loops.
+    fn complete_loops(&mut self, meta: &FrameMeta) -> Option<(usize, usize)> {
+        let loops = self.layout.loops;
+        if meta.is_complete() {
+            return Some((0, loops));
+        }
+        let loop_bytes = self.layout.frame_bytes() / loops.max(1);
+        self.loop_ok.fill(true);
+        for range in &meta.zero_filled {
+            let first = range.start / loop_bytes.max(1);
+            let last = range.end.saturating_sub(1) / loop_bytes.max(1);
+            for ok in self.loop_ok.iter_mut().take(last + 1).skip(first) {
+                *ok = false;
+            }
+        }
+        let (mut best, mut run_start) = ((0, 0), 0);
+        for l in 0..=loops {
+            if l == loops || !self.loop_ok[l] {
+                if l - run_start > best.1 - best.0 {
+                    best = (run_start, l);
+                }
+                run_start = l + 1;
+            }
+        }
+        let needed = ((loops as f64 * self.options.min_loops_fraction).ceil() as usize).max(3);
+        (best.1 - best.0 >= needed).then_some(best)
     }
 
     /// Moves the followed reflectors to this frame and merges the reported ones.
@@ -420,7 +558,8 @@ impl PhaseEstimator {
             Some(_) => self.tracker.clear(),
             None => {}
         }
-        let max_range = (self.layout.samples - 1 - self.options.peak_search_bins) as f64
+        let max_range = self.layout.samples.saturating_sub(1 + self.options.peak_search_bins)
+            as f64
             * self.range_resolution_m;
         self.tracker.merge(
             reflectors,
@@ -433,18 +572,18 @@ impl PhaseEstimator {
 
     fn measure(
         &mut self,
-        frame: &AdcFrame,
+        source: Source<'_>,
         heading_rad: f64,
     ) -> Result<PhaseSpeed, PhaseNoEstimate> {
         let (sh, ch) = heading_rad.sin_cos();
         let heading = [sh, ch, 0.0];
-        self.select_bins(frame, heading);
+        self.select_bins(source, heading);
         if self.bins.is_empty() {
             return Err(PhaseNoEstimate::NoUsableReflector {
                 reflectors: self.tracker.tracks().len(),
             });
         }
-        self.spectrum.extract(frame, &self.bins, &mut self.series);
+        self.spectrum.extract(source, &self.bins, self.loops_used, &mut self.series);
         let near_limit = self.series_speeds(heading);
         if near_limit > self.samples.len() {
             return Err(PhaseNoEstimate::BeyondUnambiguous { limit_mps: self.max_radial_mps });
@@ -459,7 +598,7 @@ impl PhaseEstimator {
         )
         .ok_or(PhaseNoEstimate::NoUsableReflector { reflectors: self.bins.len() })?;
         let stationary = agg.speed_mps.abs() <= self.options.stationary_sigmas * agg.sigma_mps;
-        Ok(PhaseSpeed {
+        let mut speed = PhaseSpeed {
             speed_mps: if stationary { 0.0 } else { agg.speed_mps },
             sigma_mps: agg.sigma_mps,
             reflectors_used: agg.reflectors,
@@ -467,13 +606,101 @@ impl PhaseEstimator {
             series_used: agg.samples,
             stationary,
             method: self.options.method,
-        })
+            heading_rad,
+            heading_refined: false,
+            loops_used: self.loops_used.1 - self.loops_used.0,
+        };
+        if !stationary && self.options.refine_heading && self.options.method == PhaseMethod::Slope {
+            self.refine_heading(&agg, heading_rad, &mut speed);
+        }
+        Ok(speed)
+    }
+
+    /// Replaces the fixed-heading speed by the fitted velocity vector when the fit is well posed and
+    /// agrees with the given heading to within [`PhaseOptions::max_heading_correction_rad`].
+    fn refine_heading(&mut self, agg: &Aggregate, heading_rad: f64, speed: &mut PhaseSpeed) {
+        let (sh, ch) = heading_rad.sin_cos();
+        // Pass 1: the series within ±30 % of the modal speed. A wrong heading spreads the per-series
+        // speeds by tan(θ − α)·δα, so the modal bin alone would hold only reflectors at similar
+        // azimuths, the worst set to fit a heading to; ±30 % covers 15° of heading error at 50° off it
+        // and still drops movers and mixed bins far from the mode.
+        let half_width = 0.3 * agg.speed_mps.abs() + self.options.mode_width_abs_mps;
+        let (lo, hi) = (agg.speed_mps - half_width, agg.speed_mps + half_width);
+        let first = self.samples.partition_point(|s| s.speed_mps < lo);
+        let last = self.samples.partition_point(|s| s.speed_mps <= hi);
+        let initial = [agg.speed_mps * sh, agg.speed_mps * ch];
+        let min_spread = self.options.min_azimuth_spread;
+        let Some(mut v) = fit_velocity(&self.samples[first..last], initial, min_spread) else {
+            return;
+        };
+        // Passes 2 and 3: every series whose range rate the fitted velocity explains, within a gate
+        // that narrows from 10 to 3 modal-bin widths.
+        for gate in [10.0, 3.0] {
+            let norm_v = v[0].hypot(v[1]);
+            let tolerance =
+                gate * self.options.mode_width_abs_mps.max(self.options.mode_width_rel * norm_v);
+            self.inliers.clear();
+            self.inliers.extend(self.samples.iter().filter(|s| {
+                let p = [
+                    s.position_m[0] - v[0] * s.time_s,
+                    s.position_m[1] - v[1] * s.time_s,
+                    s.position_m[2],
+                ];
+                let r = norm(p);
+                (s.radial_mps + (p[0] * v[0] + p[1] * v[1]) / r).abs() <= tolerance
+            }));
+            let Some(next) = fit_velocity(&self.inliers, v, min_spread) else { return };
+            v = next;
+        }
+        let fitted_heading = v[0].atan2(v[1]);
+        let along = v[0] * sh + v[1] * ch;
+        let correction = (fitted_heading - heading_rad + PI).rem_euclid(2.0 * PI) - PI;
+        let correction = if along < 0.0 { (correction.abs() - PI).abs() } else { correction.abs() };
+        if correction > self.options.max_heading_correction_rad {
+            return;
+        }
+        let refined = if along < 0.0 {
+            (fitted_heading + 2.0 * PI).rem_euclid(2.0 * PI) - PI
+        } else {
+            fitted_heading
+        };
+        // The fit fixes the heading; the speed along it comes from the same robust per-series route as
+        // before (mode, then median), which shrugs off a few reflectors with bad azimuths where a least
+        // squares fit would average them in.
+        let (sr, cr) = refined.sin_cos();
+        for s in &mut self.samples {
+            let k_m = s.position_m[0] * sr + s.position_m[1] * cr;
+            let r0_m = norm(s.position_m);
+            s.speed_mps =
+                kinematics::consistent_speed(k_m, r0_m, s.time_s, s.radial_mps).unwrap_or(f64::NAN);
+        }
+        self.samples.retain(|s| s.speed_mps.is_finite());
+        let Some(again) = aggregate(
+            &mut self.samples,
+            self.options.mode_width_abs_mps,
+            self.options.mode_width_rel,
+            &mut self.scratch,
+            &mut self.seen,
+            &mut self.antennas_seen,
+        ) else {
+            return;
+        };
+        *speed = PhaseSpeed {
+            speed_mps: again.speed_mps,
+            sigma_mps: again.sigma_mps,
+            reflectors_used: again.reflectors,
+            antennas_used: again.antennas,
+            series_used: again.samples,
+            heading_rad: refined,
+            heading_refined: true,
+            ..*speed
+        };
     }
 
     /// Picks the bins of this frame's followed reflectors from the range profile (Algorithm 1).
-    fn select_bins(&mut self, frame: &AdcFrame, heading: [f64; 3]) {
+    fn select_bins(&mut self, source: Source<'_>, heading: [f64; 3]) {
         let n = self.layout.samples;
-        let profile = self.spectrum.profile(frame, &self.profile_loops);
+        let profile = self.spectrum.profile(source, &self.profile_loops);
         let min_bin = (self.options.min_range_m / self.range_resolution_m).ceil() as usize;
         let usable = &profile[min_bin.min(n)..];
         let sorted = &mut self.sorted_profile[..usable.len()];
@@ -528,13 +755,15 @@ impl PhaseEstimator {
     /// Fills `samples` with one speed per usable (bin, antenna) series; returns how many series advance
     /// by about π per loop (at the unambiguous limit).
     fn series_speeds(&mut self, heading: [f64; 3]) -> usize {
-        let loops = self.layout.loops;
+        let stride = self.layout.loops;
+        let (first_loop, end_loop) = self.loops_used;
+        let loops = end_loop - first_loop;
         let antennas = self.layout.slots * self.layout.rx;
         let mut near_limit = 0;
         self.samples.clear();
         for (bin_idx, candidate) in self.candidates.iter().enumerate() {
             for antenna_idx in 0..antennas {
-                let start = (bin_idx * antennas + antenna_idx) * loops;
+                let start = (bin_idx * antennas + antenna_idx) * stride;
                 let series = &self.series[start..start + loops];
                 unwrap(series, &mut self.phase, &mut self.diffs);
                 let diffs = &mut self.diffs[..loops - 1];
@@ -544,7 +773,7 @@ impl PhaseEstimator {
                     near_limit += 1;
                     continue;
                 }
-                let Some((slope_rad, se)) = slope(&self.phase) else { continue };
+                let Some((slope_rad, se)) = slope(&self.phase[..loops]) else { continue };
                 let sum_x2 = (loops as f64).powi(3) / 12.0;
                 if se * sum_x2.sqrt() > self.options.max_phase_rms_rad {
                     continue;
@@ -555,7 +784,8 @@ impl PhaseEstimator {
                 let geometry = SeriesGeometry {
                     k_m: rel[0] * heading[0] + rel[1] * heading[1] + rel[2] * heading[2],
                     r0_m: norm(rel),
-                    slot_offset_s: self.slot_offsets_s[antenna_idx],
+                    slot_offset_s: self.slot_offsets_s[antenna_idx]
+                        + first_loop as f64 * self.geometry_base.loop_period_s,
                     ..self.geometry_base
                 };
                 let speed = match self.options.method {
@@ -565,7 +795,18 @@ impl PhaseEstimator {
                     }
                 };
                 if let Some(speed_mps) = speed {
-                    self.samples.push(Sample { speed_mps, reflector_idx: bin_idx, antenna_idx });
+                    let radial_mps =
+                        geometry.mps_per_rad_per_s * slope_rad / geometry.loop_period_s;
+                    let time_s = geometry.slot_offset_s
+                        + 0.5 * (loops as f64 - 1.0) * geometry.loop_period_s;
+                    self.samples.push(Sample {
+                        speed_mps,
+                        reflector_idx: bin_idx,
+                        antenna_idx,
+                        radial_mps,
+                        position_m: rel,
+                        time_s,
+                    });
                 }
             }
         }
@@ -583,6 +824,7 @@ impl PhaseEstimator {
             (self.diffs.as_ptr() as usize, self.diffs.capacity()),
             (self.roots.as_ptr() as usize, self.roots.capacity()),
             (self.samples.as_ptr() as usize, self.samples.capacity()),
+            (self.inliers.as_ptr() as usize, self.inliers.capacity()),
             (self.scratch.as_ptr() as usize, self.scratch.capacity()),
             self.tracker.buffer_fingerprint(),
         ];

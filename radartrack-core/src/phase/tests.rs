@@ -136,12 +136,37 @@ fn slope_recovers_walking_speed_on_synthetic_beats() {
     assert!(!got.stationary);
     assert!(got.reflectors_used >= 6, "{got:?}");
     assert_eq!(got.antennas_used, 12);
+    assert_eq!(got.loops_used, 182);
 }
 
 #[test]
 fn slope_recovers_fast_oblique_motion() {
     let got = run(1.5, 20f64.to_radians(), PhaseMethod::Slope);
     assert!((got.speed_mps - 1.5).abs() < 0.003, "{got:?}");
+}
+
+#[test]
+fn heading_error_is_absorbed_by_the_velocity_fit() {
+    let truth_heading = 10f64.to_radians();
+    let wrong_heading = truth_heading + 4f64.to_radians();
+    let mut synth = Synthetic::new(1.2, truth_heading);
+    let (frame, meta) = synth.frame(0);
+    let reflectors = synth.truth_reflectors(0);
+    let mut refining = PhaseEstimator::new(&synth.config);
+    let got = refining.estimate(&frame, &meta, &reflectors, wrong_heading).unwrap();
+    assert!(got.heading_refined, "{got:?}");
+    assert!((got.heading_rad - truth_heading).abs() < 0.2f64.to_radians(), "{got:?}");
+    assert!((got.speed_mps - 1.2).abs() < 0.003, "{got:?}");
+    // Without the fit the 4° heading error shows in the speed.
+    let options = PhaseOptions { refine_heading: false, ..PhaseOptions::default() };
+    let fixed = PhaseEstimator::with_options(&synth.config, options)
+        .estimate(&frame, &meta, &reflectors, wrong_heading)
+        .unwrap();
+    assert!(!fixed.heading_refined);
+    assert!(
+        (fixed.speed_mps - 1.2).abs() > 2.0 * (got.speed_mps - 1.2).abs(),
+        "{fixed:?} vs {got:?}"
+    );
 }
 
 #[test]
@@ -228,14 +253,31 @@ fn reflector_without_a_peak_is_not_usable() {
 }
 
 #[test]
-fn incomplete_frame_is_refused() {
+fn incomplete_frame_uses_its_longest_complete_run_of_loops() {
     let mut synth = Synthetic::new(0.3, 0.0);
     let mut estimator = PhaseEstimator::new(&synth.config);
     let (frame, mut meta) = synth.frame(0);
-    meta.zero_filled = vec![1456..2000, 2000..2912];
+    let loop_bytes = synth.config.frame_bytes() / synth.config.loops_per_frame;
+    // Loops 40 and 41 lost: the longest complete run is loops 42..182 (140 loops).
+    meta.zero_filled =
+        vec![40 * loop_bytes + 100..40 * loop_bytes + 1556, 41 * loop_bytes..41 * loop_bytes + 8];
+    let got = estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), 0.0).unwrap();
+    assert_eq!(got.loops_used, 140);
+    assert!((got.speed_mps - 0.3).abs() < 0.002, "{got:?}");
+}
+
+#[test]
+fn frame_missing_its_middle_is_refused() {
+    let mut synth = Synthetic::new(0.3, 0.0);
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let (frame, mut meta) = synth.frame(0);
+    let loop_bytes = synth.config.frame_bytes() / synth.config.loops_per_frame;
+    meta.zero_filled =
+        vec![60 * loop_bytes..100 * loop_bytes, 120 * loop_bytes..120 * loop_bytes + 1456];
     let err = estimator.estimate(&frame, &meta, &synth.truth_reflectors(0), 0.0).unwrap_err();
-    assert_eq!(err, PhaseNoEstimate::FrameIncomplete { zero_filled_bytes: 1456 });
-    assert!(err.to_string().contains("1456 bytes"), "{err}");
+    let lost = 40 * loop_bytes + 1456;
+    assert_eq!(err, PhaseNoEstimate::FrameIncomplete { zero_filled_bytes: lost });
+    assert!(err.to_string().contains(&format!("{lost} bytes")), "{err}");
 }
 
 #[test]
@@ -274,4 +316,43 @@ fn reflector_round_trips_through_position() {
     assert!((back.range_m - 3.0).abs() < 1e-12);
     assert!((back.azimuth_rad + 0.4).abs() < 1e-12);
     assert!((back.elevation_rad - 0.1).abs() < 1e-12);
+}
+
+/// The same estimate from a range-FFT cube computed outside (here: a plain symmetric-Hann FFT).
+#[test]
+fn range_fft_input_matches_adc_input() {
+    let mut synth = Synthetic::new(0.7, 0.15);
+    let (frame, meta) = synth.frame(0);
+    let reflectors = synth.truth_reflectors(0);
+    let layout = synth.config.layout();
+    let n = layout.samples;
+    let fft = rustfft::FftPlanner::<f32>::new().plan_fft_forward(n);
+    let cube: Vec<Complex<f32>> = frame
+        .samples()
+        .chunks_exact(n)
+        .flat_map(|chirp| {
+            let mut buf: Vec<Complex<f32>> = chirp
+                .iter()
+                .enumerate()
+                .map(|(i, x)| {
+                    let w = (0.5 - 0.5 * (std::f64::consts::TAU * i as f64 / (n - 1) as f64).cos())
+                        as f32;
+                    Complex::new(f32::from(x.re) * w, f32::from(x.im) * w)
+                })
+                .collect();
+            fft.process(&mut buf);
+            buf
+        })
+        .collect();
+    let from_adc =
+        PhaseEstimator::new(&synth.config).estimate(&frame, &meta, &reflectors, 0.15).unwrap();
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    let from_cube = estimator.estimate_range_fft(&cube, &meta, &reflectors, 0.15).unwrap();
+    assert!(
+        (from_adc.speed_mps - from_cube.speed_mps).abs() < 1e-6,
+        "{from_adc:?} vs {from_cube:?}"
+    );
+    assert!((from_cube.speed_mps - 0.7).abs() < 0.002, "{from_cube:?}");
+    let err = estimator.estimate_range_fft(&cube[1..], &meta, &reflectors, 0.15).unwrap_err();
+    assert!(matches!(err, PhaseNoEstimate::RangeFftLength { .. }), "{err}");
 }
