@@ -15,6 +15,7 @@ struct Errors {
     phase: Vec<f64>,
     doppler: Vec<f64>,
     phase_rel: Vec<f64>,
+    doppler_rel: Vec<f64>,
     phase_missing: usize,
     doppler_missing: usize,
     frames: usize,
@@ -52,7 +53,12 @@ fn run_scene(name: &str, frames: u64, seeds: u64) -> Errors {
                 None => errors.phase_missing += 1,
             }
             match e.doppler_speed_mps {
-                Some(v) => errors.doppler.push((v - truth).abs()),
+                Some(v) => {
+                    errors.doppler.push((v - truth).abs());
+                    if truth > 0.0 {
+                        errors.doppler_rel.push((v - truth).abs() / truth);
+                    }
+                }
                 None => errors.doppler_missing += 1,
             }
         }
@@ -68,9 +74,9 @@ fn main() {
     println!("{frames} frames × {seeds} seeds per scene, RadarTrack profile; errors in mm/s");
     println!();
     println!(
-        "| scene | phase median | phase p95 | phase median rel. | Doppler median | Doppler p95 | no phase | no Doppler |"
+        "| scene | phase median | phase p95 | phase median rel. | Doppler median | Doppler p95 | Doppler median rel. | no phase | no Doppler |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let names: Vec<&str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
     // Two worker threads, one scene at a time each (the machine has two cores).
     let next = std::sync::atomic::AtomicUsize::new(0);
@@ -92,13 +98,14 @@ fn main() {
     results.sort_by_key(|(i, _)| *i);
     for (i, mut e) in results {
         println!(
-            "| {} | {:.2} | {:.2} | {:.1} % | {:.2} | {:.2} | {}/{} | {}/{} |",
+            "| {} | {:.2} | {:.2} | {:.2} % | {:.2} | {:.2} | {:.2} % | {}/{} | {}/{} |",
             names[i],
             1e3 * percentile(&mut e.phase, 0.5),
             1e3 * percentile(&mut e.phase, 0.95),
             100.0 * percentile(&mut e.phase_rel, 0.5),
             1e3 * percentile(&mut e.doppler, 0.5),
             1e3 * percentile(&mut e.doppler, 0.95),
+            100.0 * percentile(&mut e.doppler_rel, 0.5),
             e.phase_missing,
             e.frames,
             e.doppler_missing,

@@ -47,9 +47,14 @@ impl Default for PipelineOptions {
 /// Turns frames into [`SpeedEstimate`]s. Plans and buffers are made once in [`new`](Self::new);
 /// [`process`](Self::process) allocates nothing once the point buffers have grown to a frame's size.
 ///
-/// Incomplete frames (zero-filled byte ranges) are **skipped**: both speeds are absent with the reason
-/// `"frame incomplete"`, because a zero-filled chirp corrupts every Doppler bin of its range bins and
-/// every phase series through it. The phase estimator keeps following its reflectors across the gap.
+/// Incomplete frames (zero-filled byte ranges) are handled per estimator, and the estimate says which
+/// (`complete: false`):
+/// - the **Doppler** speed is absent with the reason `"frame incomplete"`: a zero-filled chirp smears
+///   every Doppler bin of its range bins;
+/// - the **phase** speed is estimated from the longest run of loops that arrived whole, on the
+///   reflectors followed from earlier frames and the last heading (see [`PhaseEstimator::estimate`]).
+///
+/// The phase estimator reads its phases from the DSP's range-FFT cube, so the range FFT is done once.
 ///
 /// # Examples
 ///
@@ -122,15 +127,37 @@ impl Pipeline {
             e.doppler_absent = e.phase_absent;
             return e;
         }
-        if !meta.is_complete() {
-            e.phase_absent = Some("frame incomplete");
-            e.doppler_absent = e.phase_absent;
+        self.dsp.process(frame, &mut self.out);
+        self.reflectors.clear();
+        if meta.is_complete() {
+            self.fit_doppler(&mut e);
+        } else {
+            e.doppler_absent = Some("frame incomplete");
+        }
+        if self.options.estimators == Estimators::Doppler {
             return e;
         }
-        self.dsp.process(frame, &mut self.out);
-        let doppler = self.doppler.estimate_into(self.out.points(), &mut self.ego);
-        self.reflectors.clear();
-        match doppler {
+        let cube = self.out.range_cube();
+        match self.phase.estimate_range_fft(
+            cube.as_slice(),
+            meta,
+            &self.reflectors,
+            self.last_heading_rad,
+        ) {
+            Ok(p) => {
+                e.phase_speed_mps = Some(p.speed_mps.abs());
+                e.phase_sigma_mps = Some(p.sigma_mps);
+                e.stationary = p.stationary;
+                e.reflectors_used = p.reflectors_used;
+            }
+            Err(why) => e.phase_absent = Some(phase_reason(&why)),
+        }
+        e
+    }
+
+    /// Fits the Doppler ego-velocity to the last DSP output and collects its static reflectors.
+    fn fit_doppler(&mut self, e: &mut SpeedEstimate) {
+        match self.doppler.estimate_into(self.out.points(), &mut self.ego) {
             Ok(()) => {
                 e.static_points = self.ego.inliers.len();
                 e.dynamic_points = self.ego.outliers.len();
@@ -152,23 +179,8 @@ impl Pipeline {
                         .map(|&i| StaticReflector::new(points[i].range_m, points[i].azimuth_rad)),
                 );
             }
-            Err(why) => {
-                e.doppler_absent = Some(doppler_reason(why));
-            }
+            Err(why) => e.doppler_absent = Some(doppler_reason(why)),
         }
-        if self.options.estimators == Estimators::Doppler {
-            return e;
-        }
-        match self.phase.estimate(frame, meta, &self.reflectors, self.last_heading_rad) {
-            Ok(p) => {
-                e.phase_speed_mps = Some(p.speed_mps.abs());
-                e.phase_sigma_mps = Some(p.sigma_mps);
-                e.stationary = p.stationary;
-                e.reflectors_used = p.reflectors_used;
-            }
-            Err(why) => e.phase_absent = Some(phase_reason(&why)),
-        }
-        e
     }
 
     /// The last frame's point cloud.
@@ -229,7 +241,9 @@ fn doppler_reason(why: NoEstimate) -> &'static str {
 
 fn phase_reason(why: &PhaseNoEstimate) -> &'static str {
     match why {
-        PhaseNoEstimate::LayoutMismatch { .. } => "frame layout does not match the configuration",
+        PhaseNoEstimate::LayoutMismatch { .. } | PhaseNoEstimate::RangeFftLength { .. } => {
+            "frame layout does not match the configuration"
+        }
         PhaseNoEstimate::FrameIncomplete { .. } => "frame incomplete",
         PhaseNoEstimate::InvalidHeading { .. } => "no heading",
         PhaseNoEstimate::InvalidReflector { .. } => "invalid static reflector",
