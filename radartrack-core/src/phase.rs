@@ -187,8 +187,8 @@ pub struct PhaseOptions {
     /// the given heading ([`PhaseMethod::Slope`] only). Default on: the given heading (from the
     /// Doppler fit) is far less precise than the phases, and its error δα costs `tan(θ − α)·δα`.
     pub refine_heading: bool,
-    /// The velocity fit needs lines of sight spread in azimuth: smallest over largest share of the
-    /// normal matrix, default 0.002 (about ±5° of spread).
+    /// The velocity fit needs lines of sight spread in azimuth: the smallest eigenvalue of its normal
+    /// matrix over the trace must exceed this. Default 0.002 (`sin²δ` for lines of sight at ±δ: δ ≈ 2.6°).
     pub min_azimuth_spread: f64,
     /// A fitted heading further than this from the given one is not trusted, rad. Default 15°.
     pub max_heading_correction_rad: f64,
@@ -233,7 +233,9 @@ impl Default for PhaseOptions {
 /// One frame's phase-based speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PhaseSpeed {
-    /// Speed along the given heading, m/s (negative: moving against it). Exactly 0 when `stationary`.
+    /// Speed along [`heading_rad`](Self::heading_rad), m/s (negative: moving against it; a fitted
+    /// heading is kept within 90° of the given one, so the sign keeps its meaning). Exactly 0 when
+    /// `stationary`.
     pub speed_mps: f64,
     /// One-sigma uncertainty of `speed_mps`, m/s (`1.4826·MAD/√reflectors_used` of the modal samples).
     pub sigma_mps: f64,

@@ -83,14 +83,15 @@ impl Tracker {
                 .tracks
                 .iter_mut()
                 .filter(|t| !t.matched)
-                .map(|t| {
+                .filter_map(|t| {
+                    // The cheap range gate first: the azimuth needs an atan2.
                     let dr = (t.range_m() - r.range_m).abs();
-                    let da = wrap_pi(t.azimuth_rad() - r.azimuth_rad).abs();
-                    (dr, da, t)
+                    let inside = dr <= gate_range_m
+                        && wrap_pi(t.azimuth_rad() - r.azimuth_rad).abs() <= gate_azimuth_rad;
+                    inside.then_some((dr, t))
                 })
-                .filter(|(dr, da, _)| *dr <= gate_range_m && *da <= gate_azimuth_rad)
                 .min_by(|a, b| a.0.total_cmp(&b.0));
-            if let Some((_, _, t)) = best {
+            if let Some((_, t)) = best {
                 t.position_m = r.position_m();
                 t.misses = 0;
                 t.matched = true;
