@@ -75,10 +75,13 @@
 //! phase rate under white phase noise; the quartic route takes the median of 181 noisy one-loop phase
 //! advances and then a ±10 % trim around it, which at low speed (a few mm/s, where one-loop advances are
 //! dominated by noise) keeps few values and is much noisier, and costs 181 root solves per series
-//! instead of one. Measured on the simulator's built-in scenes with ground-truth reflectors (40 frames,
-//! two seeds), the slope's median error is at most the quartic's on every scene and far lower on the
-//! sub-Doppler `crawl` (under 5 µm/s against about 40 µm/s; test `slope_is_more_accurate_than_quartic_on_crawl`),
-//! and its 95th percentile is lower everywhere (e.g. `crowd` 0.17 against 0.40 mm/s).
+//! instead of one. Measured on the simulator's six built-in scenes with ground-truth reflectors and
+//! heading (40 frames × 2 seeds each, tests in `sim_tests.rs`), median absolute error in mm/s, slope
+//! (with the default heading fit) against quartic: corridor 0.12 / 0.14, crawl 0.011 / 0.042, walk
+//! 0.16 / 0.28, stopgo 0.04 / 0.06, crowd 0.07 / 0.10, oblique 0.065 / 0.058. The slope wins clearly
+//! at sub-Doppler speed (test `slope_is_more_accurate_than_quartic_on_crawl`); with an exact heading
+//! the heading fit costs a little on corridor and oblique (95th percentile 0.43 and 0.20 mm/s against
+//! the quartic's 0.29 and 0.12), but it removes the given heading's error, which dominates otherwise.
 
 mod aggregate;
 mod kinematics;
