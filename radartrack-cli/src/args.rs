@@ -26,6 +26,8 @@ pub(crate) enum Command {
     Demo(DemoArgs),
     /// Estimate phase-based and Doppler-based speed for every frame of a recording.
     Estimate(EstimateArgs),
+    /// Play the DCA1000EVM capture card on loopback UDP, streaming simulated or pattern frames.
+    EmulateDca(EmulateDcaArgs),
 }
 
 /// Arguments of `radartrack simulate`.
@@ -160,4 +162,51 @@ pub(crate) struct DemoArgs {
     pub(crate) out: Option<PathBuf>,
     #[command(flatten)]
     pub(crate) dashboard: DashboardArgs,
+}
+
+/// Arguments of `radartrack emulate-dca`.
+#[derive(Debug, Args)]
+pub(crate) struct EmulateDcaArgs {
+    /// Loopback address the emulated card answers on (all of 127/8 is loopback on Linux, so it can
+    /// keep TI's port numbers beside a client on 127.0.0.1).
+    #[arg(long, default_value = "127.0.0.2", value_name = "A")]
+    pub(crate) card_ip: std::net::IpAddr,
+    /// UDP port of the card's config socket (TI: 4096; 0 for a free one).
+    #[arg(long, default_value_t = 4096, value_name = "P")]
+    pub(crate) config_port: u16,
+    /// Where data packets go: the host's data address (TI: port 4098).
+    #[arg(long, default_value = "127.0.0.1:4098", value_name = "ADDR")]
+    pub(crate) data_dest: SocketAddr,
+    /// Stream frames of this built-in simulated scene: corridor, crawl, walk, stopgo, crowd or oblique.
+    #[arg(long, value_name = "NAME", conflicts_with = "pattern")]
+    pub(crate) scene: Option<String>,
+    /// Stream deterministic pseudo-random frames (dca1000's PatternSource) instead of a scene.
+    #[arg(long)]
+    pub(crate) pattern: bool,
+    /// Frames per recording; with it the emulator exits after one recording of N frames once the host
+    /// has sent RECORD_STOP (or 10 s later). Default: stream until Ctrl-C.
+    #[arg(long, value_name = "N")]
+    pub(crate) frames: Option<u64>,
+    /// Gap between data packets in µs (0: as fast as possible); default: the delay the host
+    /// configures with CONFIG_PACKET_DATA.
+    #[arg(long, value_name = "D")]
+    pub(crate) packet_delay_us: Option<u32>,
+    /// Probability that a data packet is not sent.
+    #[arg(long, default_value_t = 0.0, value_name = "P")]
+    pub(crate) loss: f64,
+    /// Probability that a data packet is sent after its successor.
+    #[arg(long, default_value_t = 0.0, value_name = "P")]
+    pub(crate) reorder: f64,
+    /// Probability that a data packet is sent twice.
+    #[arg(long, default_value_t = 0.0, value_name = "P")]
+    pub(crate) duplicate: f64,
+    /// Seed of the injected faults, the pattern and the simulated receiver noise.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub(crate) seed: u64,
+    /// Radar configuration (.cfg) giving the frame shape and period; default: the RadarTrack profile.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) cfg: Option<PathBuf>,
+    /// Also write the wire bytes of every streamed frame, back to back, to this file.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) sent: Option<PathBuf>,
 }

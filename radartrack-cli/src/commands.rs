@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub(crate) mod demo;
+pub(crate) mod emulate_dca;
 pub(crate) mod estimate;
 pub(crate) mod info;
 pub(crate) mod input;

@@ -51,6 +51,7 @@ fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
         Command::Info(args) => commands::info::run(&args).map(|()| None),
         Command::Estimate(args) => commands::estimate::run(&args),
         Command::Demo(args) => commands::demo::run(&args),
+        Command::EmulateDca(args) => commands::emulate_dca::run(&args).map(|()| None),
     }
 }
 

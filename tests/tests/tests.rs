@@ -5,6 +5,7 @@
 
 mod dashboard;
 mod info;
+mod interop;
 mod simulate;
 mod tidy;
 mod util;
