@@ -391,3 +391,38 @@ fn interop_xwr_radar_class_configures_the_demo_cli_emulator_and_accepts_every_an
     let sent_trimmed: Vec<&str> = sent.iter().map(|l| l.trim()).collect();
     assert_eq!(received, sent_trimmed, "the emulator answered every line xwr sent, in order");
 }
+
+#[test]
+fn interop_emulate_dca_runs_until_sigterm_then_reports_and_exits_zero() {
+    let (config_port, data_port) = free_port_pair();
+    let args: Vec<String> = vec![
+        "--card-ip".into(),
+        CARD_IP.to_string(),
+        "--config-port".into(),
+        config_port.to_string(),
+        "--data-dest".into(),
+        SocketAddr::from((HOST_IP, data_port)).to_string(),
+        "--pattern".into(),
+    ];
+    let emulator = EmulateDca::spawn(&args);
+    // A SYSTEM_CONNECT from the host's side is answered before the signal.
+    let host = UdpSocket::bind((HOST_IP, config_port)).unwrap();
+    host.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    host.send_to(&[0x5A, 0xA5, 0x09, 0x00, 0x00, 0x00, 0xAA, 0xEE], (CARD_IP, config_port))
+        .unwrap();
+    let mut reply = [0u8; 16];
+    let (n, from) = host.recv_from(&mut reply).unwrap();
+    assert_eq!(&reply[..n], [0x5A, 0xA5, 0x09, 0x00, 0x00, 0x00, 0xAA, 0xEE]);
+    assert_eq!(from, SocketAddr::from((CARD_IP, config_port)), "replies come from the config port");
+    let pid = nix::unistd::Pid::from_raw(i32::try_from(emulator.child.id()).unwrap());
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM).unwrap();
+    let report = emulator.finish();
+    assert_eq!(report["commands"], serde_json::json!(["SYSTEM_CONNECT"]));
+    assert_eq!(report["recordings"], 0);
+}
+
+#[test]
+fn interop_emulate_dca_rejects_a_loss_probability_above_one() {
+    let out = crate::util::run(&["emulate-dca", "--pattern", "--loss", "1.5"]);
+    crate::util::assert_one_line_error(&out, 2, "--loss must be a probability between 0 and 1");
+}
