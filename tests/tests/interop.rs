@@ -26,7 +26,10 @@ use std::{
 
 use dca1000::emulator::PatternSource;
 use iwr1843_config::{Firmware, emulator::CliEmulator};
-use radar_hal::{IqOrder, RadarConfig};
+use radar_hal::{
+    AdcFrame, FrameSource as _, IqOrder, RadarConfig,
+    sim::{Scene, SimRadar},
+};
 use serde_json::Value;
 
 use crate::util::{radartrack, workspace_root};
@@ -185,6 +188,11 @@ struct Capture {
 
 /// One recording: `emulate-dca` with the pattern source and `faults`, received by xwr.
 fn capture_with_xwr(frames: u64, seed: u64, faults: &[&str]) -> Capture {
+    capture_from(&["--pattern"], frames, seed, faults)
+}
+
+/// One recording: `emulate-dca` with the frame source `source` and `faults`, received by xwr.
+fn capture_from(source: &[&str], frames: u64, seed: u64, faults: &[&str]) -> Capture {
     let dir = tempfile::tempdir().unwrap();
     let sent_path = dir.path().join("sent.bin");
     let received_path = dir.path().join("received.bin");
@@ -196,7 +204,6 @@ fn capture_with_xwr(frames: u64, seed: u64, faults: &[&str]) -> Capture {
         config_port.to_string(),
         "--data-dest".into(),
         SocketAddr::from((HOST_IP, data_port)).to_string(),
-        "--pattern".into(),
         "--frames".into(),
         frames.to_string(),
         "--seed".into(),
@@ -205,7 +212,7 @@ fn capture_with_xwr(frames: u64, seed: u64, faults: &[&str]) -> Capture {
         path_str(&sent_path),
     ]
     .into();
-    args.extend(faults.iter().map(|s| (*s).to_owned()));
+    args.extend(source.iter().chain(faults).map(|s| (*s).to_owned()));
     let emulator = EmulateDca::spawn(&args);
     assert_eq!(
         emulator.ready["config_addr"].as_str(),
@@ -303,6 +310,24 @@ fn interop_xwr_dca1000_class_receives_exactly_the_bytes_emulate_dca_sent() {
         ]
     );
     assert_eq!(commands.last(), Some(&"RECORD_STOP"));
+    assert_xwr_reads_the_status_packet_as_the_stop_reply(&capture);
+}
+
+#[test]
+fn interop_xwr_receives_a_simulated_scene_byte_exact() {
+    let (frames, seed) = (3, 4);
+    let capture = capture_from(&["--scene", "walk"], frames, seed, &[]);
+    let config = RadarConfig::radartrack();
+    let mut sim = SimRadar::new(config.clone(), Scene::builtin("walk").unwrap(), seed).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    let mut expected = vec![0u8; config.frame_bytes() * frames as usize];
+    for chunk in expected.chunks_exact_mut(config.frame_bytes()) {
+        sim.read_frame(&mut frame).unwrap();
+        radar_hal::wire::encode(frame.samples(), config.iq_order, chunk).unwrap();
+    }
+    assert!(capture.sent == expected, "the emulator's --sent file is not the simulated walk");
+    assert_eq!(capture.xwr["frames"].as_array().unwrap().len() as u64, frames);
+    assert!(capture.received == expected, "xwr's frames differ from the simulated frames' bytes");
     assert_xwr_reads_the_status_packet_as_the_stop_reply(&capture);
 }
 
