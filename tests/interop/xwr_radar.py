@@ -7,7 +7,8 @@ boilerplate), then `start()` and `stop()`. xwr raises `XWRError` on any answer t
 one of the forms it tolerates) and `TimeoutError` when no prompt comes back; either makes this script
 exit 1 with the command and the answer on stderr.
 
-Prints one JSON line on stdout: {"sent": [every line xwr sent, in order]}.
+Prints one JSON line on stdout: {"sent": [every line xwr sent, in order], "answers": [xwr's reading
+of each answer, in order]}.
 """
 
 import argparse
@@ -25,6 +26,20 @@ def main() -> None:
     parser.add_argument("--timeout-s", type=float, default=10.0)
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
+
+    answers = []
+
+    class Answers(logging.Handler):
+        # xwr logs its reading of every answer as "Response: ..." at debug level.
+        def emit(self, record: logging.LogRecord) -> None:
+            message = record.getMessage()
+            if message.startswith("Response: "):
+                answers.append(message[len("Response: "):])
+
+    xwr_log = logging.getLogger("xwr/AWR1843")
+    xwr_log.setLevel(logging.DEBUG)
+    xwr_log.addHandler(Answers())
+    xwr_log.propagate = False
 
     radar = AWR1843(port=args.port, baudrate=args.baud)
     sent = []
@@ -53,7 +68,7 @@ def main() -> None:
         print(f"xwr_radar: no prompt after '{last}' within {args.timeout_s} s during {step}",
               file=sys.stderr)
         sys.exit(1)
-    print(json.dumps({"sent": sent}))
+    print(json.dumps({"sent": sent, "answers": answers}))
 
 
 if __name__ == "__main__":

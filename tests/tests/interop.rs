@@ -411,6 +411,13 @@ fn interop_xwr_radar_class_configures_the_demo_cli_emulator_and_accepts_every_an
             "xwr sent {command}: {sent:?}"
         );
     }
+    let answers: Vec<&str> =
+        out["answers"].as_array().unwrap().iter().filter_map(Value::as_str).collect();
+    assert_eq!(answers.len(), sent.len(), "one answer per line: {out}");
+    // The demo answers `Ignored: Sensor is already stopped` before `Done` to the first sensorStop and
+    // prints the calibration status before `Done` to sensorStart; xwr tolerates both forms.
+    assert!(answers.iter().all(|a| a.ends_with("Done")), "every line ends in Done: {answers:?}");
+    assert!(answers[0].starts_with("Ignored: "), "{answers:?}");
     let received = emulator.received();
     let received: Vec<&str> = received.iter().map(|l| l.trim()).collect();
     let sent_trimmed: Vec<&str> = sent.iter().map(|l| l.trim()).collect();
