@@ -4,6 +4,7 @@ pub(crate) mod capture;
 pub(crate) mod configure;
 pub(crate) mod convert;
 pub(crate) mod demo;
+pub(crate) mod emulate_dca;
 pub(crate) mod estimate;
 pub(crate) mod info;
 pub(crate) mod input;

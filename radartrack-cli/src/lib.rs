@@ -56,6 +56,7 @@ fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
         Command::Capture(args) => commands::capture::run(&args),
         Command::Run(args) => commands::run::run(&args),
         Command::Convert(args) => commands::convert::run(&args).map(|()| None),
+        Command::EmulateDca(args) => commands::emulate_dca::run(&args).map(|()| None),
     }
 }
 

@@ -8,6 +8,7 @@ mod configure;
 mod dashboard;
 mod estimate;
 mod info;
+mod interop;
 mod simulate;
 mod tidy;
 mod util;
