@@ -68,6 +68,7 @@ pub(crate) fn run(
     let mut latencies_ms = Vec::new();
     let started = Instant::now();
     let mut timeouts = 0u32;
+    let mut first_timestamp_s: Option<f64> = None;
     while !stop.load(Ordering::Relaxed) && out.frame_limit.is_none_or(|n| stats.frames < n) {
         let LiveSource::Capture(capture) = source;
         let read = capture.read_raw_frame_at(&mut bytes).map_err(radar_hal::Error::from).and_then(

@@ -163,7 +163,7 @@ async function main() {
   check(/^-?\d+\.\d\d$/.test(a1.shown.doppler), `Doppler speed shown as ${JSON.stringify(a1.shown.doppler)}`);
   check(/^\d+$/.test(a1.shown.frame), `frame shown as ${JSON.stringify(a1.shown.frame)}`);
   check(a1.truthVisible && a1.speedTruth >= 2, 'ground truth is neither shown nor plotted');
-  check(a1.title === 'radartrack browser test', `title shown as ${JSON.stringify(a1.title)}`);
+  check(a1.title === 'radartrack demo', `title shown as ${JSON.stringify(a1.title)}`);
 
   say({ step: 'waiting for the displayed values to update' });
   const a2 = await waitFor(a, 'the shown frame changes', (s) => s.shown.frame !== a1.shown.frame && s.received > a1.received);

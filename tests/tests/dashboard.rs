@@ -15,24 +15,19 @@ use std::io::{BufRead as _, BufReader, Read as _, Write as _};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
-
-use radartrack_cli::dashboard::{Dashboard, DashboardInfo};
 
 use crate::util::workspace_root;
 
 /// The whole browser session, with generous room for a loaded 2-core machine.
 const SESSION_TIMEOUT: Duration = Duration::from_secs(240);
-/// Time between two synthetic frames.
-const FRAME_PERIOD: Duration = Duration::from_millis(100);
 
-/// A running dashboard fed with one estimate per frame period; stops when dropped.
+/// `radartrack demo` serving the dashboard; interrupted (SIGINT) and reaped when dropped.
 struct DashboardUnderTest {
     addr: SocketAddr,
-    stop: Option<Sender<()>>,
-    feeder: Option<JoinHandle<()>>,
+    child: Child,
 }
 
 impl DashboardUnderTest {
@@ -43,105 +38,70 @@ impl DashboardUnderTest {
 
 impl Drop for DashboardUnderTest {
     fn drop(&mut self) {
-        drop(self.stop.take());
-        if let Some(feeder) = self.feeder.take() {
-            feeder.join().expect("the feeder thread ends cleanly");
-        }
-    }
-}
-
-/// Starts the server under test on `addr` (port 0 for a free one) and feeds it.
-///
-/// This is the one place that knows how the dashboard is started. For now it is the library
-/// in-process with synthetic estimates; once `radartrack demo` exists this becomes
-/// `radartrack demo --dashboard {addr} --frames N` with the address read from its output.
-fn start_dashboard(addr: SocketAddr) -> DashboardUnderTest {
-    let info = DashboardInfo {
-        title: "radartrack browser test".into(),
-        source: "synthetic estimates, 10 frames/s".into(),
-        truth_available: true,
-    };
-    // The address may still be held for a moment by the server being restarted.
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let dashboard = loop {
-        match Dashboard::start(addr, info.clone()) {
-            Ok(dashboard) => break dashboard,
-            Err(error) => {
-                assert!(Instant::now() < deadline, "cannot start the dashboard: {error:#}");
-                thread::sleep(Duration::from_millis(50));
+        let pid = nix::unistd::Pid::from_raw(self.child.id() as i32);
+        let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT);
+        let deadline = Instant::now() + Duration::from_secs(20);
+        while Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return;
             }
+            thread::sleep(Duration::from_millis(50));
         }
-    };
-    let addr = dashboard.local_addr();
-    let (stop, stopped) = mpsc::channel::<()>();
-    let feeder = thread::spawn(move || feed(&dashboard, &stopped));
-    DashboardUnderTest { addr, stop: Some(stop), feeder: Some(feeder) }
-}
-
-/// Publishes a synthetic estimate every frame period until `stopped` is disconnected.
-fn feed(dashboard: &Dashboard, stopped: &Receiver<()>) {
-    let mut frame: u64 = 0;
-    loop {
-        dashboard.publish(&synthetic_event(frame).to_string());
-        frame += 1;
-        match stopped.recv_timeout(FRAME_PERIOD) {
-            Err(RecvTimeoutError::Timeout) => {}
-            Ok(()) | Err(RecvTimeoutError::Disconnected) => return,
-        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 }
 
-/// A plausible estimate: a platform speeding up and slowing down, corridor walls, a walker.
-fn synthetic_event(frame: u64) -> serde_json::Value {
-    let frame_f = frame as f64;
-    let t_s = frame_f * FRAME_PERIOD.as_secs_f64();
-    let truth_mps = 1.0 + 0.5 * (t_s / 3.0).sin();
-    let phase = (frame % 40 != 39).then(|| truth_mps + 0.03 * (frame_f * 1.7).sin());
-    let doppler = truth_mps + 0.08 * (frame_f * 0.9).sin();
-    let range_bin_m = 0.0446;
-    let range_profile_db: Vec<f64> = (0..128u32)
-        .map(|bin| {
-            let r_m = f64::from(bin) * range_bin_m;
-            let wall = 25.0 * (-((r_m - 2.0 - 0.1 * (t_s % 5.0)) / 0.08).powi(2)).exp();
-            let walker = 18.0 * (-((r_m - 3.5) / 0.06).powi(2)).exp();
-            -70.0
-                + 10.0 * (-r_m).exp()
-                + wall
-                + walker
-                + 1.5 * (f64::from(bin) * 2.3 + frame_f).sin()
-        })
-        .collect();
-    let mut points: Vec<serde_json::Value> = (0..20)
-        .map(|i| {
-            let y_m = 0.5 + f64::from(i) * 0.25 - 0.1 * (t_s % 5.0);
-            let x_m = if i % 2 == 0 { -1.2 } else { 1.2 } + 0.05 * (f64::from(i) + frame_f).sin();
-            serde_json::json!({ "x_m": x_m, "y_m": y_m, "v_mps": -truth_mps, "static": true })
-        })
-        .collect();
-    points.push(serde_json::json!({ "x_m": 0.4 * (t_s / 2.0).sin(), "y_m": 3.5, "v_mps": 0.8, "static": false }));
-    serde_json::json!({
-        "frame": frame,
-        "timestamp_s": t_s,
-        "phase_speed_mps": phase,
-        "doppler_speed_mps": doppler,
-        "heading_deg": 2.0 * (t_s / 4.0).sin(),
-        "phase_sigma_mps": phase.map(|_| 0.02),
-        "doppler_sigma_mps": 0.06,
-        "static_points": 20,
-        "dynamic_points": 1,
-        "complete": frame % 50 != 49,
-        "truth_speed_mps": truth_mps,
-        "latency_ms": 3.0 + (frame % 7) as f64 * 0.4,
-        "range_profile_db": range_profile_db,
-        "range_bin_m": range_bin_m,
-        "points": points,
-        "stats": {
-            "frames": frame + 1,
-            "incomplete_frames": (frame + 1) / 50,
-            "packets_lost": (frame + 1) / 50 * 3,
-            "frames_dropped": 0,
-        },
-    })
+/// Starts `radartrack demo --dashboard {addr}` (port 0 for a free one) and reads the address it
+/// prints. The real live pipeline runs behind the page: simulated radar, DCA1000 emulator, capture
+/// engine, estimators.
+fn start_dashboard(addr: SocketAddr) -> DashboardUnderTest {
+    // The address may still be held for a moment by the server being restarted.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let mut child = crate::util::radartrack()
+            .args(["demo", "--scene", "walk", "--dashboard", &addr.to_string()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("radartrack demo starts");
+        let stderr = child.stderr.take().expect("piped stderr");
+        let (tx, rx) = mpsc::channel::<String>();
+        thread::spawn(move || {
+            for line in BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut seen = Vec::new();
+        let url = loop {
+            match rx.recv_timeout(Duration::from_secs(30)) {
+                Ok(line) => {
+                    if let Some(url) = line.strip_prefix("radartrack: dashboard at ") {
+                        break Some(url.trim().to_owned());
+                    }
+                    seen.push(line);
+                }
+                Err(_) => break None,
+            }
+        };
+        // Keep draining the demo's stderr so it never blocks on a full pipe.
+        thread::spawn(move || while rx.recv().is_ok() {});
+        if let Some(url) = url {
+            let addr: SocketAddr = url
+                .trim_start_matches("http://")
+                .trim_end_matches('/')
+                .parse()
+                .expect("an address");
+            return DashboardUnderTest { addr, child };
+        }
+        let _ = child.kill();
+        let _ = child.wait();
+        assert!(Instant::now() < deadline, "radartrack demo never served the dashboard: {seen:?}");
+        thread::sleep(Duration::from_millis(200));
+    }
 }
 
 /// Fails with the set-up instructions when the browser or its driver is missing.

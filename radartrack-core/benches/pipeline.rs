@@ -1,0 +1,82 @@
+//! Criterion bench of the whole per-frame pipeline (DSP → Doppler fit → phase estimate) on consecutive
+//! RadarTrack-profile frames of the simulated `corridor` scene, plus the thread's CPU time per frame
+//! (the build machine is shared, so wall-clock figures include waiting for a core).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_main};
+use radar_hal::{
+    AdcFrame, FrameMeta, RadarConfig,
+    sim::{Scene, SimRadar},
+};
+use radartrack_core::Pipeline;
+
+/// 256 samples × 182 loops × 12 virtual antennas (3 TX × 4 RX): the RadarTrack profile.
+const FRAME_256X182X12: &str = "FRAME_256x182x12";
+/// Frames cycled through, so the phase estimator's tracking sees a moving scene.
+const FRAMES: u64 = 8;
+
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+fn bench_pipeline(c: &mut Criterion) {
+    let config = RadarConfig::radartrack();
+    let mut sim = SimRadar::new(config.clone(), Scene::builtin("corridor").expect("built-in"), 7)
+        .expect("valid");
+    let frames: Vec<(AdcFrame, FrameMeta)> = (0..FRAMES)
+        .map(|i| {
+            let mut f = AdcFrame::new(config.layout());
+            sim.synthesize(i, &mut f);
+            (
+                f,
+                FrameMeta {
+                    index: i,
+                    timestamp_s: i as f64 * config.frame_period_s,
+                    zero_filled: vec![],
+                },
+            )
+        })
+        .collect();
+    let mut pipeline = Pipeline::new(&config).expect("valid");
+    assert!(
+        pipeline.process(&frames[0].0, &frames[0].1).phase_speed_mps.is_some(),
+        "the bench scene gives a phase speed"
+    );
+    let mut i = 0usize;
+    if let Some(start) = thread_cpu_ns() {
+        let n = 100;
+        for _ in 0..n {
+            let (f, m) = &frames[i % frames.len()];
+            black_box(pipeline.process(black_box(f), m));
+            i += 1;
+        }
+        let cpu_ms = thread_cpu_ns().map_or(f64::NAN, |end| (end - start) as f64 / 1e6);
+        #[expect(clippy::print_stderr, reason = "a bench reports its CPU-time figure")]
+        {
+            eprintln!(
+                "pipeline/{FRAME_256X182X12}: {:.2} ms of CPU per frame over {n} frames",
+                cpu_ms / f64::from(n)
+            );
+        }
+    }
+    c.bench_function(&format!("pipeline/{FRAME_256X182X12}"), |b| {
+        b.iter(|| {
+            let (f, m) = &frames[i % frames.len()];
+            i += 1;
+            black_box(pipeline.process(black_box(f), m))
+        });
+    });
+}
+
+fn benches() {
+    let mut c = Criterion::default().configure_from_args();
+    bench_pipeline(&mut c);
+}
+
+criterion_main!(benches);
