@@ -105,7 +105,8 @@ pub(crate) fn run(
         if let Some(dashboard) = &out.dashboard {
             let LiveSource::Capture(capture) = source;
             let capture_stats = Some(capture.stats());
-            let event = dashboard_event(
+            let t0 = *first_timestamp_s.get_or_insert(meta.timestamp_s);
+            let mut event = dashboard_event(
                 &estimate,
                 &meta,
                 &pipeline,
@@ -114,6 +115,8 @@ pub(crate) fn run(
                 latency_ms,
                 capture_stats,
             );
+            // The page plots against time since the run started; files keep the source's clock.
+            event["timestamp_s"] = (meta.timestamp_s - t0).into();
             dashboard.publish(&event.to_string());
         }
         if stats.frames == 1 {
