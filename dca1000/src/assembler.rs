@@ -33,6 +33,11 @@ pub enum StreamOrigin {
     FirstPacket,
     /// A known byte count (0 after RESET_FPGA).
     ByteCount(u64),
+    /// After RESET_FPGA the card counts from 0, but a card that kept counting across captures does not.
+    /// Take 0 when the smallest byte count among the first [`ORIGIN_SETTLE_PACKETS`] packets lies inside
+    /// the first frame (a fresh count: losing the very first packets then does not misalign anything),
+    /// and that smallest byte count otherwise (the stream starts where the radar started).
+    AfterReset,
 }
 
 /// How the assembler groups packets into frames.
@@ -187,7 +192,7 @@ impl FrameAssembler {
         config.open_frames = config.open_frames.max(1);
         let origin = match config.origin {
             StreamOrigin::ByteCount(bc) => Some(bc),
-            StreamOrigin::FirstPacket => None,
+            StreamOrigin::FirstPacket | StreamOrigin::AfterReset => None,
         };
         let stats = AssemblerStats { origin_byte_count: origin, ..AssemblerStats::default() };
         Self {
@@ -274,9 +279,13 @@ impl FrameAssembler {
 
     fn fix_origin(&mut self) {
         let settle = std::mem::take(&mut self.settle);
-        let Some(origin) = settle.iter().map(|(bc, _)| *bc).min() else {
+        let Some(mut origin) = settle.iter().map(|(bc, _)| *bc).min() else {
             return;
         };
+        if self.config.origin == StreamOrigin::AfterReset && origin < self.config.frame_bytes as u64
+        {
+            origin = 0;
+        }
         self.origin = Some(origin);
         self.stats.origin_byte_count = Some(origin);
         for (bc, payload) in &settle {

@@ -15,6 +15,9 @@ use radar_hal::RadarConfig;
 
 use crate::{args::HardwareArgs, commands::load_cfg, exit::usage};
 
+/// Frames queued between the receive thread and the consumer, in bytes (57 RadarTrack frames, 5.7 s).
+pub(crate) const QUEUE_BUDGET_BYTES: usize = 128 << 20;
+
 /// A brought-up capture path.
 pub(crate) struct Hardware {
     pub(crate) card: Dca1000,
@@ -61,11 +64,13 @@ pub(crate) fn bring_up(args: &HardwareArgs) -> anyhow::Result<Hardware> {
     let card_addr = card_config.card_addr();
     let packets = PacketConfig::with_delay_us(args.packet_delay_us)
         .map_err(|e| usage(format!("--packet-delay-us {}: {e}", args.packet_delay_us)))?;
-    let capture = DcaCapture::open(
-        CaptureConfig::new(SocketAddr::new(host_ip, args.data_port), &config)
-            .with_origin(StreamOrigin::ByteCount(0)),
-    )
-    .with_context(|| format!("cannot receive data on {host_ip}:{}", args.data_port))?;
+    let mut capture_config = CaptureConfig::new(SocketAddr::new(host_ip, args.data_port), &config)
+        .with_origin(StreamOrigin::AfterReset);
+    // A recorder must ride out a burst after a stall (the card empties its DDR buffer at line rate) and a
+    // slow disk: queue up to QUEUE_BUDGET_BYTES of frames (filled only when the consumer falls behind).
+    capture_config.queue_frames = (QUEUE_BUDGET_BYTES / config.frame_bytes().max(1)).clamp(8, 4096);
+    let capture = DcaCapture::open(capture_config)
+        .with_context(|| format!("cannot receive data on {host_ip}:{}", args.data_port))?;
     let mut card = Dca1000::open(card_config).with_context(|| {
         format!("cannot open the capture card control socket on {host_ip}:{}", args.config_port)
     })?;

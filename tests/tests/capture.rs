@@ -35,19 +35,19 @@ fn free_port(ip: [u8; 4]) -> u16 {
     UdpSocket::bind(SocketAddr::from((ip, 0))).unwrap().local_addr().unwrap().port()
 }
 
-fn small_config() -> RadarConfig {
+pub(crate) fn small_config() -> RadarConfig {
     iwr1843_config::to_radar_config(&iwr1843_config::CfgFile::parse(SMALL_CFG).unwrap()).unwrap()
 }
 
-struct Rig {
-    emulator: Dca1000Emulator,
-    config_port: u16,
-    data_port: u16,
-    cfg_path: std::path::PathBuf,
+pub(crate) struct Rig {
+    pub(crate) emulator: Dca1000Emulator,
+    pub(crate) config_port: u16,
+    pub(crate) data_port: u16,
+    pub(crate) cfg_path: std::path::PathBuf,
     _dir: tempfile::TempDir,
 }
 
-fn rig(frames: u64, tweak: impl FnOnce(&mut EmulatorConfig)) -> Rig {
+pub(crate) fn rig(frames: u64, tweak: impl FnOnce(&mut EmulatorConfig)) -> Rig {
     let dir = tempfile::tempdir().unwrap();
     let cfg_path = dir.path().join("small.cfg");
     fs::write(&cfg_path, SMALL_CFG).unwrap();
@@ -64,13 +64,7 @@ fn rig(frames: u64, tweak: impl FnOnce(&mut EmulatorConfig)) -> Rig {
     Rig { emulator, config_port, data_port, cfg_path, _dir: dir }
 }
 
-fn capture_args<'a>(
-    rig: &'a Rig,
-    out: &'a str,
-    cfg: &'a str,
-    ports: &'a [String; 2],
-) -> Vec<&'a str> {
-    let _ = rig;
+pub(crate) fn capture_args<'a>(out: &'a str, cfg: &'a str, ports: &'a [String; 2]) -> Vec<&'a str> {
     vec![
         "capture",
         "--out",
@@ -96,8 +90,7 @@ fn capture_records_every_frame_byte_exact() {
     let out_dir = tempfile::tempdir().unwrap();
     let out = out_dir.path().join("cap");
     let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
-    let mut args =
-        capture_args(&rig, out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    let mut args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
     args.extend(["--frames", "10"]);
     let res = run(&args);
     assert!(res.status.success(), "{}", stderr(&res));
@@ -134,8 +127,7 @@ fn capture_flags_exactly_the_frames_that_lost_data() {
     let out_dir = tempfile::tempdir().unwrap();
     let out = out_dir.path().join("cap");
     let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
-    let mut args =
-        capture_args(&rig, out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    let mut args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
     args.extend(["--frames", "30"]);
     let res = run(&args);
     assert!(res.status.success(), "{}", stderr(&res));
@@ -206,7 +198,7 @@ fn sigint_during_capture_leaves_a_consistent_directory() {
     let out_dir = tempfile::tempdir().unwrap();
     let out = out_dir.path().join("cap");
     let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
-    let args = capture_args(&rig, out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    let args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
     let mut child = radartrack().args(&args).stderr(std::process::Stdio::piped()).spawn().unwrap();
     let deadline = Instant::now() + Duration::from_secs(30);
     while fs::read_to_string(out.join("frames.csv")).map_or(0, |s| s.lines().count()) < 5 {

@@ -7,6 +7,7 @@ mod capture;
 mod configure;
 mod dashboard;
 mod estimate;
+mod faults;
 mod info;
 mod interop;
 mod simulate;

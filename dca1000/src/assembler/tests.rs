@@ -327,3 +327,25 @@ proptest! {
         prop_assert!(frames.iter().all(|f| f.bytes.len() == frame_bytes));
     }
 }
+
+#[test]
+fn after_reset_origin_survives_a_lost_first_packet() {
+    // Counting from 0 after RESET_FPGA, the first packet lost: FirstPacket would shift every frame by
+    // 500 bytes; AfterReset keeps frame 0 at byte 0 and flags only its head.
+    let input: Vec<_> = packets(0, 3000, 500).into_iter().skip(1).collect();
+    let (frames, _) =
+        run(AssemblerConfig::new(1000).with_origin(StreamOrigin::AfterReset), &input, false);
+    assert_eq!(frames.len(), 3);
+    assert_eq!(frames[0].zero_filled, vec![0..500]);
+    assert!(frames[1].zero_filled.is_empty() && frames[2].zero_filled.is_empty());
+}
+
+#[test]
+fn after_reset_origin_follows_a_card_that_kept_counting() {
+    let input = packets(1_519_122 * 1456, 3000, 500);
+    let (frames, stats) =
+        run(AssemblerConfig::new(1000).with_origin(StreamOrigin::AfterReset), &input, false);
+    assert_eq!(stats.origin_byte_count, Some(1_519_122 * 1456));
+    assert_eq!(frames.len(), 3);
+    assert!(frames.iter().all(|f| f.zero_filled.is_empty()));
+}

@@ -112,7 +112,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     // The DCA1000 emulator streams the simulated frames over loopback UDP into the real capture engine.
     let mut capture = DcaCapture::open(
         CaptureConfig::new(SocketAddr::from(([127, 0, 0, 1], 0)), &config)
-            .with_origin(StreamOrigin::ByteCount(0)),
+            .with_origin(StreamOrigin::AfterReset),
     )?;
     let mut emu_config = EmulatorConfig::loopback(capture.local_addr());
     emu_config.frame_period = Some(Duration::from_secs_f64(config.frame_period_s));

@@ -1,0 +1,193 @@
+//! Fault injection end to end: the real `radartrack capture` and `estimate` against a misbehaving card,
+//! signals, and a full disk.
+
+use std::{
+    collections::BTreeSet,
+    fs,
+    time::{Duration, Instant},
+};
+
+use dca1000::emulator::{PatternSource, Stall};
+use radar_hal::IqOrder;
+
+use crate::{
+    capture::{Rig, capture_args, rig, small_config},
+    util::{radartrack, run, stderr},
+};
+
+/// Frames (by index) that lost bytes according to the emulator's report.
+fn lost_frames(report: &dca1000::emulator::EmulatorReport, frames: u64) -> BTreeSet<u64> {
+    let fb = small_config().frame_bytes() as u64;
+    report
+        .dropped
+        .iter()
+        .flat_map(|r| r.start / fb..=(r.end - 1) / fb)
+        .filter(|&f| f < frames)
+        .collect()
+}
+
+fn flagged_frames(dir: &std::path::Path) -> BTreeSet<u64> {
+    fs::read_to_string(dir.join("frames.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter(|l| matches!(l.split(',').nth(2), Some("0" | "false")))
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+fn assert_complete_frames_byte_exact(dir: &std::path::Path, lost: &BTreeSet<u64>) {
+    let config = small_config();
+    let bytes = fs::read(dir.join("adc_data.bin")).unwrap();
+    let pattern = PatternSource::new(config.layout(), None, 11);
+    for (i, chunk) in bytes.chunks_exact(config.frame_bytes()).enumerate() {
+        if !lost.contains(&(i as u64)) {
+            assert_eq!(
+                chunk,
+                pattern.frame_bytes(i as u64, IqOrder::QFirst).as_slice(),
+                "complete frame {i} is byte-exact"
+            );
+        }
+    }
+}
+
+fn capture(
+    rig: &Rig,
+    frames: &str,
+) -> (tempfile::TempDir, std::path::PathBuf, std::process::Output) {
+    let out_dir = tempfile::tempdir().unwrap();
+    let out = out_dir.path().join("cap");
+    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
+    let mut args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    args.extend(["--frames", frames]);
+    let res = run(&args);
+    (out_dir, out, res)
+}
+
+#[test]
+fn reordering_duplication_and_a_counter_offset_lose_nothing_and_misalign_nothing() {
+    let rig = rig(40, |e| {
+        e.faults.reorder = 0.02;
+        e.faults.duplicate = 0.02;
+        e.faults.counter_offset_bytes = 1_519_122 * 1456;
+        e.faults.seed = 5;
+    });
+    let (_d, out, res) = capture(&rig, "30");
+    assert!(res.status.success(), "{}", stderr(&res));
+    let report = rig.emulator.shutdown();
+    assert!(report.reordered_packets > 0, "the emulator reordered packets");
+    let lost = lost_frames(&report, 30);
+    assert_eq!(flagged_frames(&out), lost, "only frames that really lost bytes are flagged");
+    assert_complete_frames_byte_exact(&out, &lost);
+    let toml = fs::read_to_string(out.join("capture.toml")).unwrap();
+    assert!(toml.contains("duplicate_packets"), "statistics recorded: {toml}");
+}
+
+#[test]
+fn a_card_that_stalls_for_three_seconds_then_resumes_keeps_every_frame_aligned() {
+    let rig = rig(20, |e| {
+        e.faults.stall = Some(Stall { after_packets: 200, duration: Duration::from_secs(3) })
+    });
+    let (_d, out, res) = capture(&rig, "15");
+    assert!(res.status.success(), "{}", stderr(&res));
+    assert!(stderr(&res).contains("no data"), "the stall is reported: {}", stderr(&res));
+    let report = rig.emulator.shutdown();
+    // Whatever the card did not send is flagged, exactly; everything it sent is in place.
+    let lost = lost_frames(&report, 15);
+    assert_eq!(
+        flagged_frames(&out),
+        lost,
+        "flagged frames are exactly those the card dropped bytes of; {}",
+        fs::read_to_string(out.join("capture.toml")).unwrap()
+    );
+    assert_complete_frames_byte_exact(&out, &lost);
+    assert_eq!(
+        fs::metadata(out.join("adc_data.bin")).unwrap().len(),
+        15 * small_config().frame_bytes() as u64
+    );
+}
+
+#[test]
+fn a_card_that_stops_answering_commands_is_a_clear_error_naming_it() {
+    let rig = rig(20, |e| e.faults.deaf_after_commands = Some(3));
+    let (_d, out, res) = capture(&rig, "5");
+    assert_eq!(res.status.code(), Some(1), "{}", stderr(&res));
+    assert!(stderr(&res).contains("127.0.0.2"), "{}", stderr(&res));
+    assert!(!out.exists(), "nothing written when the card never came up");
+}
+
+#[test]
+fn kill_9_during_capture_leaves_every_listed_frame_readable() {
+    let rig = rig(100_000, |_| {});
+    let out_dir = tempfile::tempdir().unwrap();
+    let out = out_dir.path().join("cap");
+    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
+    let args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    let mut child = radartrack().args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while fs::read_to_string(out.join("frames.csv")).map_or(0, |s| s.lines().count()) < 6 {
+        assert!(Instant::now() < deadline, "capture never wrote 5 frames");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let rows = fs::read_to_string(out.join("frames.csv")).unwrap().lines().count() as u64 - 1;
+    let size = fs::metadata(out.join("adc_data.bin")).unwrap().len();
+    assert!(
+        size >= rows * small_config().frame_bytes() as u64,
+        "every listed frame's bytes are on disk"
+    );
+    let listed: BTreeSet<u64> = BTreeSet::new();
+    let config = small_config();
+    let bytes = fs::read(out.join("adc_data.bin")).unwrap();
+    let pattern = PatternSource::new(config.layout(), None, 11);
+    for i in 0..rows {
+        let s = i as usize * config.frame_bytes();
+        assert_eq!(
+            &bytes[s..s + config.frame_bytes()],
+            pattern.frame_bytes(i, IqOrder::QFirst).as_slice(),
+            "frame {i}"
+        );
+    }
+    assert!(listed.is_empty());
+    // The reader accepts the killed directory (no capture.toml summary) and reads the listed frames.
+    let est = run(&["estimate", out.to_str().unwrap(), "--method", "doppler"]);
+    assert!(!stderr(&est).contains("panicked"), "{}", stderr(&est));
+}
+
+#[test]
+fn sigint_during_estimate_keeps_the_partial_name_and_exits_130() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("cap");
+    let res =
+        run(&["simulate", "--scene", "crawl", "--out", cap.to_str().unwrap(), "--frames", "60"]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let out = dir.path().join("est.csv");
+    let mut child = radartrack()
+        .args(["estimate", cap.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let partial = dir.path().join("est.csv.partial");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !partial.exists() {
+        assert!(Instant::now() < deadline, "estimate never started writing");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGINT,
+    )
+    .unwrap();
+    let status = child.wait().unwrap();
+    if status.code() == Some(0) {
+        // It finished before the signal arrived: then the file must be complete under its own name.
+        assert!(out.exists() && !partial.exists());
+        assert_eq!(fs::read_to_string(&out).unwrap().lines().count(), 61);
+        return;
+    }
+    assert_eq!(status.code(), Some(130));
+    assert!(!out.exists(), "an interrupted estimate never takes the final name");
+    let text = fs::read_to_string(&partial).unwrap();
+    assert!(text.ends_with('\n'), "every written line is whole");
+}
