@@ -264,3 +264,84 @@ fn converting_the_real_pcap_gives_the_documented_samples() {
         assert_eq!(samples[idx], radar_hal::Complex::new(re, im), "sample {idx}");
     }
 }
+
+#[test]
+fn capture_with_serial_configures_and_starts_the_radar_and_stops_both() {
+    let rig = rig(12, |_| {});
+    let cli = iwr1843_config::emulator::CliEmulator::builder(iwr1843_config::Firmware::StudioCli)
+        .build()
+        .unwrap();
+    let out_dir = tempfile::tempdir().unwrap();
+    let out = out_dir.path().join("cap");
+    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
+    let mut args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    let serial = cli.path().to_str().unwrap().to_owned();
+    args.extend(["--frames", "8", "--serial", &serial, "--firmware", "studio-cli"]);
+    let res = run(&args);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let received = cli.received();
+    assert!(received.iter().any(|l| l == "sensorStart"), "{received:?}");
+    assert_eq!(
+        received.last().map(String::as_str),
+        Some("sensorStop"),
+        "radar stopped at the end: {received:?}"
+    );
+    let report = rig.emulator.shutdown();
+    let start = report.commands.iter().position(|&c| c == 0x05).expect("RECORD_START");
+    let stop = report.commands.iter().position(|&c| c == 0x06).expect("RECORD_STOP");
+    assert!(start < stop);
+    assert_eq!(
+        fs::metadata(out.join("adc_data.bin")).unwrap().len(),
+        8 * small_config().frame_bytes() as u64
+    );
+}
+
+#[test]
+fn run_estimates_live_records_raw_frames_and_stops_radar_and_card() {
+    let rig = rig(30, |_| {});
+    let cli = iwr1843_config::emulator::CliEmulator::builder(iwr1843_config::Firmware::StudioCli)
+        .build()
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("raw");
+    let est = dir.path().join("est.csv");
+    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
+    let serial = cli.path().to_str().unwrap().to_owned();
+    let res = run(&[
+        "run",
+        "--cfg",
+        rig.cfg_path.to_str().unwrap(),
+        "--serial",
+        &serial,
+        "--firmware",
+        "studio-cli",
+        "--dca-ip",
+        "127.0.0.2",
+        "--host-ip",
+        "127.0.0.1",
+        "--config-port",
+        &ports[0],
+        "--data-port",
+        &ports[1],
+        "--reset-settle-ms",
+        "0",
+        "--frames",
+        "10",
+        "--record",
+        record.to_str().unwrap(),
+        "--out",
+        est.to_str().unwrap(),
+        "--dashboard",
+        "127.0.0.1:0",
+    ]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    assert!(stderr(&res).contains("dashboard at http://127.0.0.1:"), "{}", stderr(&res));
+    let csv = fs::read_to_string(&est).unwrap();
+    assert_eq!(csv.lines().count(), 11, "a header and 10 estimates: {csv}");
+    assert_eq!(
+        fs::metadata(record.join("adc_data.bin")).unwrap().len(),
+        10 * small_config().frame_bytes() as u64
+    );
+    assert_eq!(cli.received().last().map(String::as_str), Some("sensorStop"));
+    assert!(rig.emulator.shutdown().commands.contains(&0x06), "RECORD_STOP sent");
+}
