@@ -39,8 +39,7 @@ enum Output {
 }
 
 pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
-    let mut input =
-        input::open(&args.input, args.cfg.as_deref(), args.input_format, args.data_port)?;
+    let input = input::open(&args.input, args.cfg.as_deref(), args.input_format, args.data_port)?;
     let estimators = match args.method {
         Method::Phase => Estimators::Phase,
         Method::Doppler => Estimators::Doppler,
@@ -58,18 +57,19 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     };
     let stop = stop_flag()?;
     let progress = progress_bar(input.frames, args.out.is_some());
-    let mut frame = AdcFrame::new(input.source.layout());
+    let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
     let interrupted = loop {
         if stop.load(Ordering::Relaxed) {
             break true;
         }
-        let meta = match input.source.read_frame(&mut frame) {
-            Ok(meta) => meta,
+        let (frame, meta) = match reader.next() {
+            Ok(x) => x,
             Err(e) if e.kind() == ErrorKind::EndOfStream => break false,
             Err(e) => return Err(e).with_context(|| format!("reading {}", args.input.display())),
         };
         let estimate = pipeline.process(&frame, &meta);
+        reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
         match &mut output {
             Output::Text(w) => w.write(&estimate)?,
@@ -110,5 +110,42 @@ fn summary(frames: u64, incomplete: u64, trailing_bytes: u64, frame_bytes: usize
         tracing::warn!(
             "a trailing partial frame of {trailing_bytes} bytes (frames are {frame_bytes} bytes) was not estimated"
         );
+    }
+}
+
+/// Reads and decodes frames on a second thread while the pipeline estimates the previous one; two
+/// buffers circulate, so memory stays at two frames whatever the input's length.
+struct Prefetch {
+    full: std::sync::mpsc::Receiver<Result<(AdcFrame, radar_hal::FrameMeta), radar_hal::Error>>,
+    empty: std::sync::mpsc::SyncSender<AdcFrame>,
+    _reader: std::thread::JoinHandle<()>,
+}
+
+impl Prefetch {
+    fn start(mut source: Box<dyn radar_hal::FrameSource>) -> Self {
+        let layout = source.layout();
+        let (full_tx, full) = std::sync::mpsc::sync_channel(1);
+        let (empty, empty_rx) = std::sync::mpsc::sync_channel::<AdcFrame>(2);
+        for _ in 0..2 {
+            let _ = empty.send(AdcFrame::new(layout));
+        }
+        let reader = std::thread::spawn(move || {
+            while let Ok(mut frame) = empty_rx.recv() {
+                let read = source.read_frame(&mut frame).map(|meta| (frame, meta));
+                let last = read.is_err();
+                if full_tx.send(read).is_err() || last {
+                    return;
+                }
+            }
+        });
+        Self { full, empty, _reader: reader }
+    }
+
+    fn next(&mut self) -> Result<(AdcFrame, radar_hal::FrameMeta), radar_hal::Error> {
+        self.full.recv().unwrap_or_else(|_| Err(radar_hal::Error::end_of_stream()))
+    }
+
+    fn recycle(&mut self, frame: AdcFrame) {
+        let _ = self.empty.send(frame);
     }
 }
