@@ -34,6 +34,10 @@ pub(crate) struct LiveStats {
     pub(crate) max_latency_ms: f64,
     /// Time from the start of the loop to the first estimate, s.
     pub(crate) first_estimate_s: f64,
+    /// Frames the capture engine dropped because this loop fell behind.
+    pub(crate) frames_dropped: u64,
+    /// Gaps in the card's byte stream (lost packets).
+    pub(crate) packet_gaps: u64,
 }
 
 /// Everything the loop writes to.
@@ -124,6 +128,10 @@ pub(crate) fn run(
         }
         latencies_ms.push(latency_ms);
     }
+    let LiveSource::Capture(capture) = source;
+    let capture_stats = capture.stats();
+    stats.frames_dropped = capture_stats.frames_dropped_overflow;
+    stats.packet_gaps = capture_stats.assembler.gaps;
     latencies_ms.sort_by(f64::total_cmp);
     stats.median_latency_ms = latencies_ms.get(latencies_ms.len() / 2).copied().unwrap_or(0.0);
     stats.max_latency_ms = latencies_ms.last().copied().unwrap_or(0.0);

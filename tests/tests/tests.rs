@@ -11,5 +11,6 @@ mod faults;
 mod info;
 mod interop;
 mod simulate;
+mod soak;
 mod tidy;
 mod util;

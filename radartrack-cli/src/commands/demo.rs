@@ -158,9 +158,11 @@ fn announce(d: &Dashboard) {
 #[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]
 fn report(stats: &live::LiveStats) {
     eprintln!(
-        "radartrack: {} frames ({} incomplete), phase estimates {}, Doppler estimates {}, first estimate after {:.2} s, latency median {:.1} ms, max {:.1} ms",
+        "radartrack: {} frames ({} incomplete, {} dropped, {} packet gaps), phase estimates {}, Doppler estimates {}, first estimate after {:.2} s, latency median {:.1} ms, max {:.1} ms",
         stats.frames,
         stats.incomplete_frames,
+        stats.frames_dropped,
+        stats.packet_gaps,
         stats.phase_estimates,
         stats.doppler_estimates,
         stats.first_estimate_s,
