@@ -1,1 +1,3 @@
 //! End-to-end tests of the radartrack workspace (see `tests/`).
+
+pub mod fuzzing;

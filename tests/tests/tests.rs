@@ -4,6 +4,7 @@
 #![allow(clippy::unwrap_used, reason = "test helpers: a failed unwrap is a failed test")]
 
 mod dashboard;
+mod fuzz_replay;
 mod info;
 mod simulate;
 mod tidy;

@@ -12,7 +12,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("dca1000", &["radar-hal"]),
     ("radartrack-core", &["radar-hal"]),
     ("radartrack-cli", &["radar-hal", "iwr1843-config", "dca1000", "radartrack-core"]),
-    ("tests", &["radartrack-cli"]),
+    ("tests", &["radartrack-cli", "radar-hal", "iwr1843-config", "dca1000"]),
 ];
 
 const INTERNAL: &[&str] =
