@@ -8,6 +8,7 @@ mod configure;
 mod dashboard;
 mod estimate;
 mod faults;
+mod fuzz_replay;
 mod info;
 mod interop;
 mod simulate;
