@@ -183,3 +183,38 @@ fn dashboard_event(
     });
     v
 }
+
+/// Serves the dashboard unless `--no-dashboard`, and tells the person at the terminal where.
+///
+/// # Errors
+///
+/// A usage error naming the address when it cannot be served.
+pub(crate) fn start_dashboard(
+    args: &crate::args::DashboardArgs,
+    info: crate::dashboard::DashboardInfo,
+) -> anyhow::Result<Option<Dashboard>> {
+    if args.no_dashboard {
+        return Ok(None);
+    }
+    let d = Dashboard::start(args.dashboard, info).map_err(|e| {
+        crate::exit::usage(format!("cannot serve the dashboard on {}: {e:#}", args.dashboard))
+    })?;
+    announce(&d);
+    Ok(Some(d))
+}
+
+#[expect(clippy::print_stderr, reason = "the dashboard address is for the person at the terminal")]
+fn announce(d: &Dashboard) {
+    eprintln!("radartrack: dashboard at {}", d.url());
+}
+
+/// A live CSV of estimates, flushed every frame, when `path` is given.
+///
+/// # Errors
+///
+/// When the file cannot be created.
+pub(crate) fn estimate_file(
+    path: Option<&std::path::Path>,
+) -> anyhow::Result<Option<EstimateWriter>> {
+    path.map(|p| EstimateWriter::live_file(crate::args::Format::Csv, p)).transpose()
+}

@@ -17,11 +17,9 @@ use radar_hal::{AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfi
 use crate::{
     args::DemoArgs,
     commands::{estimate::stop_flag, simulate::scene_by_name},
-    dashboard::{Dashboard, DashboardInfo},
-    exit::usage,
+    dashboard::DashboardInfo,
     live::{self, LiveOutputs, LiveSource},
     session::with_running_radar,
-    sink::EstimateWriter,
 };
 
 /// The scene restarts every this many frames, so an endless demo never drives out of its room.
@@ -77,24 +75,13 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     let scene = scene_by_name(&args.scene)?;
     let config = RadarConfig::radartrack();
     let stop = stop_flag()?;
-    let dashboard = if args.dashboard.no_dashboard {
-        None
-    } else {
-        let info = DashboardInfo {
-            title: "radartrack demo".into(),
-            source: format!("simulated radar, scene {}", args.scene),
-            truth_available: true,
-        };
-        let d = Dashboard::start(args.dashboard.dashboard, info).map_err(|e| {
-            usage(format!("cannot serve the dashboard on {}: {e:#}", args.dashboard.dashboard))
-        })?;
-        announce(&d);
-        Some(d)
+    let info = DashboardInfo {
+        title: "radartrack demo".into(),
+        source: format!("simulated radar, scene {}", args.scene),
+        truth_available: true,
     };
-    let writer = match &args.out {
-        Some(path) => Some(EstimateWriter::live_file(crate::args::Format::Csv, path)?),
-        None => None,
-    };
+    let dashboard = live::start_dashboard(&args.dashboard, info)?;
+    let writer = live::estimate_file(args.out.as_deref())?;
     let truth = LoopingTruth {
         sim: SimRadar::new(config.clone(), scene.clone(), args.seed)?,
         period: SCENE_LOOP_FRAMES,
@@ -148,11 +135,6 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     } else {
         None
     })
-}
-
-#[expect(clippy::print_stderr, reason = "the dashboard address is for the person at the terminal")]
-fn announce(d: &Dashboard) {
-    eprintln!("radartrack: dashboard at {}", d.url());
 }
 
 #[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]

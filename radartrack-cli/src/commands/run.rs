@@ -7,11 +7,9 @@ use dca1000::format::{CaptureInfo, CaptureWriter};
 use crate::{
     args::RunArgs,
     commands::estimate::{INTERRUPTED_EXIT, stop_flag},
-    dashboard::{Dashboard, DashboardInfo},
-    exit::usage,
+    dashboard::DashboardInfo,
     hardware,
     live::{self, LiveOutputs, LiveSource},
-    sink::EstimateWriter,
 };
 
 pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
@@ -30,24 +28,13 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         }
         None => None,
     };
-    let dashboard = if args.dashboard.no_dashboard {
-        None
-    } else {
-        let info = DashboardInfo {
-            title: "radartrack".into(),
-            source: format!("IWR1843 via DCA1000 at {}", hw.card_addr),
-            truth_available: false,
-        };
-        let d = Dashboard::start(args.dashboard.dashboard, info).map_err(|e| {
-            usage(format!("cannot serve the dashboard on {}: {e:#}", args.dashboard.dashboard))
-        })?;
-        announce(&d);
-        Some(d)
+    let info = DashboardInfo {
+        title: "radartrack".into(),
+        source: format!("IWR1843 via DCA1000 at {}", hw.card_addr),
+        truth_available: false,
     };
-    let writer = match &args.out {
-        Some(path) => Some(EstimateWriter::live_file(crate::args::Format::Csv, path)?),
-        None => None,
-    };
+    let dashboard = live::start_dashboard(&args.dashboard, info)?;
+    let writer = live::estimate_file(args.out.as_deref())?;
     let config = hw.config.clone();
     let mut outputs =
         LiveOutputs { writer, dashboard, truth: None, frame_limit: args.frames, recorder };
@@ -66,9 +53,4 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     stopped?;
     tracing::info!("{} frames, {} incomplete", stats.frames, stats.incomplete_frames);
     Ok(stop.load(Ordering::Relaxed).then_some(INTERRUPTED_EXIT))
-}
-
-#[expect(clippy::print_stderr, reason = "the dashboard address is for the person at the terminal")]
-fn announce(d: &Dashboard) {
-    eprintln!("radartrack: dashboard at {}", d.url());
 }
