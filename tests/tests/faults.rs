@@ -191,3 +191,121 @@ fn sigint_during_estimate_keeps_the_partial_name_and_exits_130() {
     let text = fs::read_to_string(&partial).unwrap();
     assert!(text.ends_with('\n'), "every written line is whole");
 }
+
+/// A small tmpfs, unmounted when dropped.
+struct Tmpfs(std::path::PathBuf, tempfile::TempDir);
+
+impl Tmpfs {
+    fn mount(size: &str) -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let point = dir.path().join("small");
+        fs::create_dir(&point).unwrap();
+        let status = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs", point.to_str().unwrap()])
+            .status()
+            .expect("mount runs");
+        assert!(status.success(), "mounting a tmpfs needs root (the test machines run as root)");
+        Self(point, dir)
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_stops_the_capture_with_a_clear_error_and_a_consistent_directory() {
+    let disk = Tmpfs::mount("200k");
+    let rig = rig(100, |_| {});
+    let out = disk.0.join("cap");
+    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
+    let mut args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    args.extend(["--frames", "40"]);
+    let res = run(&args);
+    assert_eq!(res.status.code(), Some(1), "{}", stderr(&res));
+    let err = stderr(&res);
+    assert!(err.contains("No space left") || err.contains("space"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let config = small_config();
+    let rows =
+        fs::read_to_string(out.join("frames.csv")).unwrap().lines().count().saturating_sub(1);
+    assert!(rows >= 1, "some frames fit");
+    let bytes = fs::read(out.join("adc_data.bin")).unwrap();
+    assert!(bytes.len() >= rows * config.frame_bytes(), "every listed frame is on disk");
+    let pattern = PatternSource::new(config.layout(), None, 11);
+    for i in 0..rows {
+        let s = i * config.frame_bytes();
+        assert_eq!(
+            &bytes[s..s + config.frame_bytes()],
+            pattern.frame_bytes(i as u64, IqOrder::QFirst).as_slice(),
+            "listed frame {i} is whole"
+        );
+    }
+    assert!(
+        rig.emulator.shutdown().commands.contains(&0x06),
+        "the card is stopped after the failure"
+    );
+}
+
+#[test]
+fn sigterm_during_run_stops_radar_and_card_and_flushes_the_files() {
+    let rig = rig(100_000, |_| {});
+    let cli = iwr1843_config::emulator::CliEmulator::builder(iwr1843_config::Firmware::StudioCli)
+        .build()
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("raw");
+    let est = dir.path().join("est.csv");
+    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
+    let serial = cli.path().to_str().unwrap().to_owned();
+    let mut child = radartrack()
+        .args([
+            "run",
+            "--cfg",
+            rig.cfg_path.to_str().unwrap(),
+            "--serial",
+            &serial,
+            "--firmware",
+            "studio-cli",
+            "--dca-ip",
+            "127.0.0.2",
+            "--host-ip",
+            "127.0.0.1",
+            "--config-port",
+            &ports[0],
+            "--data-port",
+            &ports[1],
+            "--reset-settle-ms",
+            "0",
+            "--record",
+            record.to_str().unwrap(),
+            "--out",
+            est.to_str().unwrap(),
+            "--no-dashboard",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while fs::read_to_string(&est).map_or(0, |s| s.lines().count()) < 6 {
+        assert!(Instant::now() < deadline, "run never wrote 5 estimates");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    nix::sys::signal::kill(
+        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::sys::signal::Signal::SIGTERM,
+    )
+    .unwrap();
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    let estimates = fs::read_to_string(&est).unwrap();
+    assert!(estimates.ends_with('\n'), "the CSV ends on a whole line");
+    let rows = fs::read_to_string(record.join("frames.csv")).unwrap().lines().count() - 1;
+    assert_eq!(
+        fs::metadata(record.join("adc_data.bin")).unwrap().len(),
+        (rows * small_config().frame_bytes()) as u64
+    );
+    assert_eq!(cli.received().last().map(String::as_str), Some("sensorStop"), "radar stopped");
+    assert!(rig.emulator.shutdown().commands.contains(&0x06), "card stopped");
+}
