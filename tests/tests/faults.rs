@@ -193,7 +193,10 @@ fn sigint_during_estimate_keeps_the_partial_name_and_exits_130() {
 }
 
 /// A small tmpfs, unmounted when dropped.
-struct Tmpfs(std::path::PathBuf, tempfile::TempDir);
+struct Tmpfs {
+    point: std::path::PathBuf,
+    _dir: tempfile::TempDir,
+}
 
 impl Tmpfs {
     fn mount(size: &str) -> Self {
@@ -205,13 +208,13 @@ impl Tmpfs {
             .status()
             .expect("mount runs");
         assert!(status.success(), "mounting a tmpfs needs root (the test machines run as root)");
-        Self(point, dir)
+        Self { point, _dir: dir }
     }
 }
 
 impl Drop for Tmpfs {
     fn drop(&mut self) {
-        let _ = std::process::Command::new("umount").arg(&self.0).status();
+        let _ = std::process::Command::new("umount").arg(&self.point).status();
     }
 }
 
@@ -219,7 +222,7 @@ impl Drop for Tmpfs {
 fn a_full_disk_stops_the_capture_with_a_clear_error_and_a_consistent_directory() {
     let disk = Tmpfs::mount("200k");
     let rig = rig(100, |_| {});
-    let out = disk.0.join("cap");
+    let out = disk.point.join("cap");
     let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
     let mut args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
     args.extend(["--frames", "40"]);
