@@ -69,8 +69,14 @@ pub enum TransportError {
 
 fn is_disconnect(err: &io::Error) -> bool {
     matches!(err.kind(), io::ErrorKind::BrokenPipe | io::ErrorKind::UnexpectedEof | io::ErrorKind::ConnectionReset)
-        || err.raw_os_error() == Some(5) // EIO: the pty's other side (or the USB device) went away.
-        || err.to_string().contains("Input/output error")
+        // EIO, ENXIO, ENODEV: the pty's other side (or the USB device) went away.
+        || matches!(err.raw_os_error(), Some(5 | 6 | 19))
+        || {
+            // serialport reports errno values as text ("I/O error", "Input/output error", …), and a
+            // tcdrain on a tty whose other side has gone as a bare "flush failed".
+            let text = err.to_string().to_ascii_lowercase();
+            ["input/output error", "i/o error", "no such device", "flush failed"].iter().any(|t| text.contains(t))
+        }
 }
 
 /// The CLI over a byte stream: sends one line at a time and waits for the prompt.
