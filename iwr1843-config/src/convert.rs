@@ -195,8 +195,9 @@ fn num<T: crate::Arg>(value: T) -> Num<T> {
 ///
 /// # Errors
 ///
-/// [`ConvertError::NotRepresentable`] for a TX index above 2 or RX above 3, a sample rate that is not
-/// a whole number of ksps, or a count beyond its command's range.
+/// [`ConvertError::NotRepresentable`] for a TX index above 2 or RX above 3, RX channels not ascending
+/// or repeated, a sample rate that is not a whole number of ksps, a count beyond its command's range,
+/// or (demo firmware) a zero slope or chirp period, which gives an infinite maximum range or speed.
 ///
 /// # Examples
 ///
@@ -224,6 +225,13 @@ pub fn from_radar_config(
         });
     }
     let tx_mask = mask_of("tx_of_slot", &config.tx_of_slot, 3)?;
+    if !config.rx_channels.windows(2).all(|w| w[0] < w[1]) {
+        return Err(ConvertError::NotRepresentable {
+            field: "rx_channels",
+            value: format!("{:?}", config.rx_channels),
+            message: "channelCfg enables RX channels by mask: ascending, each once",
+        });
+    }
     let rx_mask = mask_of("rx_channels", &config.rx_channels, 4)?;
     let last_slot = int::<u16>("tx_of_slot", config.tx_of_slot.len().saturating_sub(1))?;
     let mut cmds: Vec<CliCommand> = vec![
@@ -300,6 +308,21 @@ pub fn from_radar_config(
         .into(),
     );
     if firmware == Firmware::Demo {
+        let max_range_m = config.max_range_m();
+        if !max_range_m.is_finite() {
+            return Err(ConvertError::NotRepresentable {
+                field: "slope_hz_per_s",
+                value: config.slope_hz_per_s.to_string(),
+                message: "cfarFovCfg needs a finite maximum range (a non-zero slope)",
+            });
+        }
+        if !config.nominal_max_radial_velocity_mps().is_finite() {
+            return Err(ConvertError::NotRepresentable {
+                field: "idle_time_s",
+                value: config.idle_time_s.to_string(),
+                message: "cfarFovCfg needs a finite maximum speed (a non-zero chirp period)",
+            });
+        }
         cmds.extend(demo_calibration(config));
     }
     cmds.push(SensorStart { reconfig: None }.into());
