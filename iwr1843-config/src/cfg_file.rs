@@ -332,9 +332,12 @@ impl fmt::Display for CfgFile {
             }
             write!(f, "{line}")?;
         }
+        let crlf = self.lines.last().is_some_and(|l| l.crlf);
         if self.trailing_newline {
-            let crlf = self.lines.last().is_some_and(|l| l.crlf);
             f.write_str(if crlf { "\r\n" } else { "\n" })?;
+        } else if crlf {
+            // A last line ending in a lone `\r` keeps it.
+            f.write_str("\r")?;
         }
         Ok(())
     }
