@@ -175,6 +175,26 @@ impl Profile {
                 });
             }
         }
+        let optional = [
+            ("start_freq_ghz", self.start_freq_ghz, false),
+            ("idle_time_us", self.idle_time_us, true),
+            ("adc_start_time_us", self.adc_start_time_us, true),
+        ];
+        for (field, value, zero_allowed) in optional {
+            if let Some(value) = value
+                && !(value.is_finite() && (value > 0.0 || zero_allowed && value == 0.0))
+            {
+                return Err(ProfileError::Invalid {
+                    field,
+                    value: value.to_string(),
+                    expected: if zero_allowed {
+                        "zero or a positive number"
+                    } else {
+                        "a positive number"
+                    },
+                });
+            }
+        }
         if self.tx.is_empty() || self.tx.iter().any(|&t| t > 2) {
             return Err(ProfileError::Invalid {
                 field: "tx",
