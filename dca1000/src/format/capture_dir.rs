@@ -365,7 +365,7 @@ impl CaptureDirReader {
             );
         }
         records.truncate(whole as usize);
-        let gaps = read_gaps_csv(&dir.join(GAPS_CSV))?;
+        let gaps = read_gaps_csv(&dir.join(GAPS_CSV), frame_bytes)?;
         Ok(Self {
             dir,
             adc: BufReader::with_capacity(1 << 20, adc),
@@ -508,7 +508,10 @@ fn read_frames_csv(path: &Path) -> Result<Vec<FrameRecord>, Error> {
     Ok(records)
 }
 
-fn read_gaps_csv(path: &Path) -> Result<HashMap<u64, Vec<Range<usize>>>, Error> {
+fn read_gaps_csv(
+    path: &Path,
+    frame_bytes: usize,
+) -> Result<HashMap<u64, Vec<Range<usize>>>, Error> {
     let mut gaps: HashMap<u64, Vec<Range<usize>>> = HashMap::new();
     if !path.exists() {
         return Ok(gaps);
@@ -519,6 +522,10 @@ fn read_gaps_csv(path: &Path) -> Result<HashMap<u64, Vec<Range<usize>>>, Error> 
             continue;
         };
         let Ok(end) = parse_field::<usize>(path, line_no, &fields, 2, "end_byte") else { continue };
+        if end > frame_bytes {
+            tracing::warn!(path = %path.display(), "line {line_no}: range {start}..{end} lies outside the {frame_bytes}-byte frame; ignored");
+            continue;
+        }
         if start < end {
             gaps.entry(index).or_default().push(start..end);
         }
