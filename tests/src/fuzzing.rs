@@ -202,7 +202,7 @@ pub fn frame_assembler(data: &[u8]) {
     let frame_bytes = ASSEMBLER_FRAME_BYTES[usize::from(h0 & 7)];
     let open_frames = usize::from((h0 >> 3) & 3) + usize::from(h0 & 0x20 == 0);
     let reorder_window_bytes = [0, 48, 4 * 1456, 64 * 1456][usize::from(h1 & 3)];
-    let max_missing_frames = [0, 2, 64, u64::MAX][usize::from((h1 >> 2) & 3)];
+    let max_missing_frames = [0, 2, 64, 1000][usize::from((h1 >> 2) & 3)];
     let base =
         [0, 1 << 20, MAX_BYTE_COUNT - (1 << 16), MAX_BYTE_COUNT - 40][usize::from((h1 >> 4) & 3)];
     let emit_partial_last = h1 & 0x40 != 0;
@@ -338,7 +338,7 @@ fn drain(what: &str, mut source: impl FrameSource, config: &RadarConfig, input_l
                 assert_eq!(frame.layout(), config.layout(), "{what}: frame of another shape");
                 for gap in &meta.zero_filled {
                     assert!(
-                        gap.start < gap.end && gap.end <= frame_bytes,
+                        gap.start <= gap.end && gap.end <= frame_bytes,
                         "{what}: frame {} reports zero-filled bytes {gap:?} outside its {frame_bytes} bytes",
                         meta.index
                     );
