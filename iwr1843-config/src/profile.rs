@@ -285,6 +285,16 @@ impl Profile {
                 ),
             ));
         }
+        if slope_hz_per_s <= 0.0 {
+            return Err((
+                "range_resolution_m",
+                format!(
+                    "{:.3e} Hz in {:.2} µs rounds to a zero slope (profileCfg takes whole kHz/µs)",
+                    bandwidth_hz,
+                    sampling_s * 1e6
+                ),
+            ));
+        }
         let ramp_end_time_s = ((adc_start_time_s + sampling_s + RAMP_MARGIN_S) * 1e6).ceil() * 1e-6;
         let ramp_end_freq_hz = start_freq_hz + slope_hz_per_s * ramp_end_time_s;
         if ramp_end_freq_hz > 81e9 {
