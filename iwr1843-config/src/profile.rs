@@ -175,6 +175,26 @@ impl Profile {
                 });
             }
         }
+        let optional = [
+            ("start_freq_ghz", self.start_freq_ghz, false),
+            ("idle_time_us", self.idle_time_us, true),
+            ("adc_start_time_us", self.adc_start_time_us, true),
+        ];
+        for (field, value, zero_allowed) in optional {
+            if let Some(value) = value
+                && !(value.is_finite() && (value > 0.0 || zero_allowed && value == 0.0))
+            {
+                return Err(ProfileError::Invalid {
+                    field,
+                    value: value.to_string(),
+                    expected: if zero_allowed {
+                        "zero or a positive number"
+                    } else {
+                        "a positive number"
+                    },
+                });
+            }
+        }
         if self.tx.is_empty() || self.tx.iter().any(|&t| t > 2) {
             return Err(ProfileError::Invalid {
                 field: "tx",
@@ -261,6 +281,16 @@ impl Profile {
                 format!(
                     "{:.3} GHz in {:.2} µs needs {slope_mhz_per_us} MHz/µs, over the 100 MHz/µs the chip sweeps",
                     bandwidth_hz / 1e9,
+                    sampling_s * 1e6
+                ),
+            ));
+        }
+        if slope_hz_per_s <= 0.0 {
+            return Err((
+                "range_resolution_m",
+                format!(
+                    "{:.3e} Hz in {:.2} µs rounds to a zero slope (profileCfg takes whole kHz/µs)",
+                    bandwidth_hz,
                     sampling_s * 1e6
                 ),
             ));
