@@ -20,7 +20,7 @@ pub(crate) fn usage(message: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(UsageError(message.into()))
 }
 
-/// Exit code for a failed command.
+/// Exit code for a failed command (a closed output pipe is handled before, by [`is_broken_pipe`]).
 pub(crate) fn code_for(err: &anyhow::Error) -> ExitCode {
     for cause in err.chain() {
         if cause.downcast_ref::<UsageError>().is_some() {
@@ -30,11 +30,6 @@ pub(crate) fn code_for(err: &anyhow::Error) -> ExitCode {
             && e.kind() == radar_hal::ErrorKind::InvalidConfig
         {
             return ExitCode::from(2);
-        }
-        if let Some(e) = cause.downcast_ref::<std::io::Error>()
-            && e.kind() == std::io::ErrorKind::BrokenPipe
-        {
-            return ExitCode::SUCCESS;
         }
     }
     ExitCode::from(1)

@@ -1,9 +1,6 @@
 //! The real capture path: the DCA1000 over UDP and, optionally, the IWR1843 over its UART.
 
-use std::{
-    net::{IpAddr, SocketAddr},
-    path::Path,
-};
+use std::net::{IpAddr, SocketAddr};
 
 use anyhow::Context as _;
 use dca1000::{
@@ -138,9 +135,4 @@ impl Hardware {
         self.capture.stop();
         radar.and(card)
     }
-}
-
-/// Whether `dir` is a usable new capture directory (created here if missing).
-pub(crate) fn check_out_dir(dir: &Path) -> anyhow::Result<()> {
-    crate::commands::simulate::prepare_out_dir(dir)
 }

@@ -15,13 +15,6 @@ use crate::{
     sink::{EstimateWriter, json_record},
 };
 
-/// Where live frames come from.
-pub(crate) enum LiveSource<'a> {
-    /// The DCA1000 capture engine (real card or emulator): frames carry the instant their last packet
-    /// was assembled, so the latency to the estimate is measured from there.
-    Capture(&'a mut DcaCapture),
-}
-
 /// What the live loop saw.
 #[derive(Debug, Default, Clone, serde::Serialize)]
 pub(crate) struct LiveStats {
@@ -59,7 +52,7 @@ pub(crate) struct LiveOutputs {
 /// A source error other than the end of the stream or a timeout (after `max_timeouts` in a row), or an
 /// output error.
 pub(crate) fn run(
-    source: &mut LiveSource<'_>,
+    capture: &mut DcaCapture,
     config: &RadarConfig,
     out: &mut LiveOutputs,
     stop: &AtomicBool,
@@ -74,7 +67,6 @@ pub(crate) fn run(
     let mut timeouts = 0u32;
     let mut first_timestamp_s: Option<f64> = None;
     while !stop.load(Ordering::Relaxed) && out.frame_limit.is_none_or(|n| stats.frames < n) {
-        let LiveSource::Capture(capture) = source;
         let read = capture.read_raw_frame_at(&mut bytes).map_err(radar_hal::Error::from).and_then(
             |(meta, at)| {
                 if let Some(recorder) = out.recorder.as_mut() {
@@ -107,7 +99,6 @@ pub(crate) fn run(
         }
         let latency_ms = arrived.elapsed().as_secs_f64() * 1e3;
         if let Some(dashboard) = &out.dashboard {
-            let LiveSource::Capture(capture) = source;
             let capture_stats = Some(capture.stats());
             let t0 = *first_timestamp_s.get_or_insert(meta.timestamp_s);
             let mut event = dashboard_event(
@@ -128,7 +119,6 @@ pub(crate) fn run(
         }
         latencies_ms.push(latency_ms);
     }
-    let LiveSource::Capture(capture) = source;
     let capture_stats = capture.stats();
     stats.frames_dropped = capture_stats.frames_dropped_overflow;
     stats.packet_gaps = capture_stats.assembler.gaps;

@@ -11,7 +11,7 @@ use radar_hal::ErrorKind;
 
 use crate::{
     args::CaptureArgs,
-    commands::estimate::{INTERRUPTED_EXIT, stop_flag},
+    commands::{INTERRUPTED_EXIT, stop_flag},
     hardware::{self, Hardware},
 };
 
@@ -36,7 +36,7 @@ pub(crate) fn run(args: &CaptureArgs) -> anyhow::Result<Option<u8>> {
     }
     let stop = stop_flag()?;
     let mut hw = hardware::bring_up(&args.hardware)?;
-    hardware::check_out_dir(&args.out)?;
+    crate::commands::prepare_out_dir(&args.out)?;
     let mut info =
         CaptureInfo::for_config(&hw.config, concat!("radartrack ", env!("CARGO_PKG_VERSION")));
     info.card_firmware = Some(hw.version.to_string());

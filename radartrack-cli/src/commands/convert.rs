@@ -4,7 +4,7 @@ use anyhow::Context as _;
 use dca1000::format::{CaptureInfo, CaptureWriter};
 use radar_hal::{AdcFrame, ErrorKind};
 
-use crate::{args::ConvertArgs, commands::input, commands::simulate::prepare_out_dir};
+use crate::{args::ConvertArgs, commands::input, commands::prepare_out_dir};
 
 pub(crate) fn run(args: &ConvertArgs) -> anyhow::Result<()> {
     let mut input =

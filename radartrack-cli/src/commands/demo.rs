@@ -16,9 +16,9 @@ use radar_hal::{AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfi
 
 use crate::{
     args::DemoArgs,
-    commands::{estimate::stop_flag, simulate::scene_by_name},
+    commands::{simulate::scene_by_name, stop_flag},
     dashboard::DashboardInfo,
-    live::{self, LiveOutputs, LiveSource},
+    live::{self, LiveOutputs},
     session::with_running_radar,
 };
 
@@ -116,9 +116,8 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
         frame_limit: args.frames,
         recorder: None,
     };
-    let mut source = LiveSource::Capture(&mut capture);
     let result = with_running_radar(&mut radar, &config, |_| {
-        live::run(&mut source, &config, &mut outputs, &stop)
+        live::run(&mut capture, &config, &mut outputs, &stop)
     });
     if let Err(e) = card.record_stop() {
         tracing::warn!("could not stop the capture card emulator: {e}");
@@ -130,11 +129,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     drop(emulator.shutdown());
     drop(cli);
     report(&stats);
-    Ok(if stop.load(Ordering::Relaxed) {
-        Some(crate::commands::estimate::INTERRUPTED_EXIT)
-    } else {
-        None
-    })
+    Ok(if stop.load(Ordering::Relaxed) { Some(crate::commands::INTERRUPTED_EXIT) } else { None })
 }
 
 #[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]

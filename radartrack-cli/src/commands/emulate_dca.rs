@@ -62,7 +62,7 @@ pub(crate) fn run(args: &EmulateDcaArgs) -> anyhow::Result<()> {
         Some(path) => Box::new(Recording::create(source, config.iq_order, path)?),
         None => source,
     };
-    let stop = crate::commands::estimate::stop_flag()?;
+    let stop = crate::commands::stop_flag()?;
 
     let emu_config = EmulatorConfig {
         config_addr: SocketAddr::new(args.card_ip, args.config_port),

@@ -1,12 +1,6 @@
 //! `radartrack estimate`: offline estimation of a recorded capture.
 
-use std::{
-    io::IsTerminal as _,
-    sync::{
-        Arc,
-        atomic::{AtomicBool, Ordering},
-    },
-};
+use std::{io::IsTerminal as _, sync::atomic::Ordering};
 
 use anyhow::Context as _;
 use radar_hal::{AdcFrame, ErrorKind};
@@ -14,23 +8,10 @@ use radartrack_core::{Estimators, Pipeline, PipelineOptions};
 
 use crate::{
     args::{EstimateArgs, Method},
-    commands::input,
+    commands::{INTERRUPTED_EXIT, input, stop_flag},
     mcap_sink::McapWriter,
     sink::EstimateWriter,
 };
-
-/// Exit code after SIGINT or SIGTERM: the shell convention 128 + SIGINT.
-pub(crate) const INTERRUPTED_EXIT: u8 = 130;
-
-/// Registers SIGINT and SIGTERM to set the returned flag.
-pub(crate) fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
-    let flag = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, Arc::clone(&flag))
-            .context("cannot install the signal handler")?;
-    }
-    Ok(flag)
-}
 
 /// Where estimates go.
 enum Output {

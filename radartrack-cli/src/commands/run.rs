@@ -6,10 +6,10 @@ use dca1000::format::{CaptureInfo, CaptureWriter};
 
 use crate::{
     args::RunArgs,
-    commands::estimate::{INTERRUPTED_EXIT, stop_flag},
+    commands::{INTERRUPTED_EXIT, stop_flag},
     dashboard::DashboardInfo,
     hardware,
-    live::{self, LiveOutputs, LiveSource},
+    live::{self, LiveOutputs},
 };
 
 pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
@@ -17,7 +17,7 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let mut hw = hardware::bring_up(&args.hardware)?;
     let recorder = match &args.record {
         Some(dir) => {
-            hardware::check_out_dir(dir)?;
+            crate::commands::prepare_out_dir(dir)?;
             let mut info = CaptureInfo::for_config(
                 &hw.config,
                 concat!("radartrack ", env!("CARGO_PKG_VERSION")),
@@ -39,9 +39,7 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let mut outputs =
         LiveOutputs { writer, dashboard, truth: None, frame_limit: args.frames, recorder };
     let started = hw.start();
-    let result = started.and_then(|()| {
-        live::run(&mut LiveSource::Capture(&mut hw.capture), &config, &mut outputs, &stop)
-    });
+    let result = started.and_then(|()| live::run(&mut hw.capture, &config, &mut outputs, &stop));
     let stopped = hw.stop();
     if let Some(w) = outputs.recorder.take() {
         w.finish(&hw.capture.stats())?;

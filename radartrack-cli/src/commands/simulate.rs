@@ -33,7 +33,7 @@ pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     }
     let sim = SimRadar::new(config.clone(), scene, args.seed)
         .map_err(|e| usage(format!("cannot simulate this configuration: {e}")))?;
-    prepare_out_dir(&args.out)?;
+    crate::commands::prepare_out_dir(&args.out)?;
     let mut sim = sim.with_frame_limit(args.frames);
     write_capture(&mut sim, args.seed, &config, &cfg_text, &args.out)
 }
@@ -44,24 +44,6 @@ pub(crate) fn scene_by_name(name: &str) -> anyhow::Result<Scene> {
         let names: Vec<&str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
         usage(format!("unknown scene '{name}': expected one of {}", names.join(", ")))
     })
-}
-
-/// Creates `dir`, or accepts it when it exists and is empty.
-pub(crate) fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
-    match fs::read_dir(dir) {
-        Ok(mut entries) => {
-            if entries.next().is_some() {
-                return Err(usage(format!("output directory is not empty: {}", dir.display())));
-            }
-        }
-        Err(_) => fs::create_dir_all(dir)
-            .map_err(|e| usage(format!("cannot create output directory {}: {e}", dir.display())))?,
-    }
-    let probe = dir.join(".radartrack-write-test");
-    fs::write(&probe, b"")
-        .map_err(|e| usage(format!("output directory is not writable: {}: {e}", dir.display())))?;
-    fs::remove_file(&probe).ok();
-    Ok(())
 }
 
 fn write_capture(
