@@ -370,6 +370,7 @@ fn demo_processing(_config: &RadarConfig) -> Vec<CliCommand> {
 }
 
 /// The demo's calibration, monitor and field-of-view commands (TI's defaults).
+#[expect(clippy::expect_used, reason = "parses a literal, no outside data")]
 fn demo_calibration(config: &RadarConfig) -> Vec<CliCommand> {
     let unity = (num(1.0), num(0.0));
     let fov = |dir: u8, min: f64, max: f64| CfarFovCfg {

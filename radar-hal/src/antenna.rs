@@ -16,6 +16,10 @@ pub const ELEMENT_SPACING_M: f64 = SPEED_OF_LIGHT_MPS / 77e9 / 2.0;
 /// # Panics
 ///
 /// If `tx` is not 0, 1 or 2.
+#[expect(
+    clippy::panic,
+    reason = "a documented contract on a chip constant: the pipeline and the simulator check every TX index of a configuration against the array first"
+)]
 pub fn tx_position_d(tx: u8) -> (f64, f64) {
     match tx {
         0 => (0.0, 0.0),

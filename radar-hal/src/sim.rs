@@ -247,12 +247,10 @@ fn add_path(
     let lane_im: [f32; LANES] = lanes.map(|l| l.im as f32);
     let step8 = lanes[LANES - 1] * step;
     let mut z = Complex::from_polar(amplitude, phase(t0));
-    let mut re_chunks = acc.re.chunks_exact_mut(LANES);
-    let mut im_chunks = acc.im.chunks_exact_mut(LANES);
-    for (re, im) in re_chunks.by_ref().zip(im_chunks.by_ref()) {
+    let (re_chunks, re_rest) = acc.re.as_chunks_mut::<LANES>();
+    let (im_chunks, im_rest) = acc.im.as_chunks_mut::<LANES>();
+    for (re, im) in re_chunks.iter_mut().zip(im_chunks.iter_mut()) {
         let (zr, zi) = (z.re as f32, z.im as f32);
-        let (re, im): (&mut [f32; LANES], &mut [f32; LANES]) =
-            (re.try_into().expect("chunk of LANES"), im.try_into().expect("chunk of LANES"));
         for k in 0..LANES {
             re[k] += zr * lane_re[k] - zi * lane_im[k];
             im[k] += zr * lane_im[k] + zi * lane_re[k];
@@ -260,9 +258,7 @@ fn add_path(
         z *= step8;
     }
     let (zr, zi) = (z.re as f32, z.im as f32);
-    for (k, (re, im)) in
-        re_chunks.into_remainder().iter_mut().zip(im_chunks.into_remainder()).enumerate()
-    {
+    for (k, (re, im)) in re_rest.iter_mut().zip(im_rest).enumerate() {
         *re += zr * lane_re[k] - zi * lane_im[k];
         *im += zr * lane_im[k] + zi * lane_re[k];
     }

@@ -1,6 +1,12 @@
 //! Criterion bench of the whole DSP chain on one RadarTrack-profile frame: range FFT → range–Doppler →
 //! CFAR → angle → Doppler ego-velocity fit (decoding is benchmarked in radar-hal).
 
+#![allow(
+    clippy::expect_used,
+    clippy::panic,
+    reason = "set-up on built-in scenes: a failure is a failed run"
+)]
+
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_main};

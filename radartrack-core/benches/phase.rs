@@ -3,6 +3,12 @@
 //! reflectors at the frame start as input (the estimator keeps the strongest 24 bins).
 //!
 //! Run: `cargo bench -p radartrack-core --bench phase`.
+
+#![allow(
+    clippy::expect_used,
+    clippy::panic,
+    reason = "set-up on built-in scenes: a failure is a failed run"
+)]
 #![expect(missing_docs, reason = "criterion_group! generates an undocumented public function")]
 
 use std::hint::black_box;

@@ -2,6 +2,12 @@
 //! RadarTrack-profile frames of the simulated `corridor` scene, plus the thread's CPU time per frame
 //! (the build machine is shared, so wall-clock figures include waiting for a core).
 
+#![allow(
+    clippy::expect_used,
+    clippy::panic,
+    reason = "set-up on built-in scenes: a failure is a failed run"
+)]
+
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_main};

@@ -4,6 +4,12 @@
 //! BENCHMARKS.md: per scene, the median and 95th-percentile absolute error of each estimator against the
 //! simulator's ground truth, and the frames without an estimate.
 
+#![allow(
+    clippy::expect_used,
+    clippy::panic,
+    reason = "set-up on built-in scenes: a failure is a failed run"
+)]
+
 use radar_hal::{
     AdcFrame, FrameSource as _, RadarConfig,
     sim::{BUILTIN_SCENES, Scene, SimRadar},

@@ -1,6 +1,11 @@
 //! Integration tests of `radartrack-core`: one binary, a module per area.
 
-#![allow(clippy::unwrap_used, reason = "test helpers: a failed unwrap is a failed test")]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    reason = "test code: a failed unwrap, expect or panic is a failed test"
+)]
 
 mod accuracy;
 mod alloc;

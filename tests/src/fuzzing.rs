@@ -4,6 +4,12 @@
 //! every committed corpus file through them, so CI checks the corpora without a fuzzer. Errors on bad
 //! input are expected and ignored; a panic, a broken round trip or a broken invariant is a finding.
 
+#![allow(
+    clippy::expect_used,
+    clippy::panic,
+    reason = "a panic is how a fuzz entry point reports a finding to the fuzzer"
+)]
+
 use std::{fs, ops::Range, path::Path};
 
 use dca1000::{

@@ -2,6 +2,13 @@
 //! with a real IWR1843BOOST and DCA1000EVM attached. The devices come from `RADARTRACK_SERIAL` (the radar's
 //! CLI port) and `RADARTRACK_DCA_ADDR` (the card's IP address); a missing one fails loudly.
 
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    reason = "test code: a failed unwrap, expect or panic is a failed test"
+)]
+
 use std::process::Command;
 
 fn device(var: &str) -> String {

@@ -1,7 +1,12 @@
 //! End-to-end tests: the real `radartrack` binary against the simulated radar, the loopback DCA1000
 //! emulator and the pty radar CLI emulator, plus workspace tidiness checks.
 
-#![allow(clippy::unwrap_used, reason = "test helpers: a failed unwrap is a failed test")]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    reason = "test code: a failed unwrap, expect or panic is a failed test"
+)]
 
 mod capture;
 mod configure;
