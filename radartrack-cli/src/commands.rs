@@ -14,7 +14,10 @@ pub(crate) mod simulate;
 use std::{
     fs,
     path::Path,
-    sync::{Arc, atomic::AtomicBool},
+    sync::{
+        Arc,
+        atomic::{AtomicUsize, Ordering},
+    },
 };
 
 use anyhow::Context as _;
@@ -65,15 +68,52 @@ pub(crate) fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Exit code after SIGINT or SIGTERM: the shell convention 128 + SIGINT.
-pub(crate) const INTERRUPTED_EXIT: u8 = 130;
+/// Set by SIGINT or SIGTERM: remembers the signal, so the exit code can say which one stopped the run.
+#[derive(Debug, Clone)]
+pub(crate) struct StopFlag(Arc<AtomicUsize>);
 
-/// Registers SIGINT and SIGTERM to set the returned flag.
-pub(crate) fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
-    let flag = Arc::new(AtomicBool::new(false));
-    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(signal, Arc::clone(&flag))
-            .context("cannot install the signal handler")?;
+impl StopFlag {
+    /// Registers SIGINT and SIGTERM to set the flag.
+    pub(crate) fn install() -> anyhow::Result<Self> {
+        let flag = Self(Arc::new(AtomicUsize::new(0)));
+        for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            let Ok(number) = usize::try_from(signal) else { continue };
+            signal_hook::flag::register_usize(signal, Arc::clone(&flag.0), number)
+                .context("cannot install the signal handler")?;
+        }
+        Ok(flag)
     }
-    Ok(flag)
+
+    /// Whether a signal asked to stop.
+    pub(crate) fn is_set(&self) -> bool {
+        self.0.load(Ordering::Relaxed) != 0
+    }
+
+    /// The exit code of a run a signal stopped, by the shell convention 128 + the signal's number: 130 after
+    /// SIGINT (Ctrl-C), 143 after SIGTERM (the latest signal when both came). `None` if none came.
+    pub(crate) fn exit_code(&self) -> Option<u8> {
+        match self.0.load(Ordering::Relaxed) {
+            0 => None,
+            n => Some(u8::try_from(128 + n).unwrap_or(u8::MAX)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stop_flag_exits_128_plus_the_signal_that_set_it() {
+        let flag = StopFlag(Arc::new(AtomicUsize::new(0)));
+        assert!(!flag.is_set());
+        assert_eq!(flag.exit_code(), None);
+        for (signal, code) in
+            [(signal_hook::consts::SIGINT, 130), (signal_hook::consts::SIGTERM, 143)]
+        {
+            flag.0.store(usize::try_from(signal).unwrap(), Ordering::Relaxed);
+            assert!(flag.is_set());
+            assert_eq!(flag.exit_code(), Some(code));
+        }
+    }
 }

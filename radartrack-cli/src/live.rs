@@ -1,14 +1,13 @@
 //! The live loop shared by `demo` and `run`: frames in, estimates out to a file and the dashboard.
 
-use std::{
-    sync::atomic::{AtomicBool, Ordering},
-    time::Instant,
-};
+use std::time::Instant;
 
 use anyhow::Context as _;
 use dca1000::DcaCapture;
 use radar_hal::{AdcFrame, ErrorKind, FrameMeta, RadarConfig};
 use radartrack_core::{Pipeline, PointClass, SpeedEstimate};
+
+use crate::commands::StopFlag;
 
 use crate::{
     dashboard::Dashboard,
@@ -55,7 +54,7 @@ pub(crate) fn run(
     capture: &mut DcaCapture,
     config: &RadarConfig,
     out: &mut LiveOutputs,
-    stop: &AtomicBool,
+    stop: &StopFlag,
 ) -> anyhow::Result<LiveStats> {
     let mut pipeline =
         Pipeline::new(config).context("cannot plan the DSP for this configuration")?;
@@ -66,7 +65,7 @@ pub(crate) fn run(
     let started = Instant::now();
     let mut timeouts = 0u32;
     let mut first_timestamp_s: Option<f64> = None;
-    while !stop.load(Ordering::Relaxed) && out.frame_limit.is_none_or(|n| stats.frames < n) {
+    while !stop.is_set() && out.frame_limit.is_none_or(|n| stats.frames < n) {
         let read = capture.read_raw_frame_at(&mut bytes).map_err(radar_hal::Error::from).and_then(
             |(meta, at)| {
                 if let Some(recorder) = out.recorder.as_mut() {

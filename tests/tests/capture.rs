@@ -12,7 +12,7 @@ use dca1000::{
 };
 use radar_hal::{IqOrder, RadarConfig};
 
-use crate::util::{assert_one_line_error, fixture, radartrack, run, stderr};
+use crate::util::{assert_one_line_error, fixture, run, stderr};
 
 /// A small configuration the emulator streams quickly (studio_cli lines, 16 loops, 64 samples).
 pub(crate) const SMALL_CFG: &str = "\
@@ -190,36 +190,6 @@ fn capture_from_an_unreachable_card_fails_fast_and_writes_nothing() {
     assert!(started.elapsed() < Duration::from_secs(20), "gave up within seconds");
     assert_one_line_error(&res, 1, &format!("127.0.0.2:{port}"));
     assert!(!out.exists(), "nothing written for a card that never answered");
-}
-
-#[test]
-fn sigint_during_capture_leaves_a_consistent_directory() {
-    let rig = rig(100_000, |_| {});
-    let out_dir = tempfile::tempdir().unwrap();
-    let out = out_dir.path().join("cap");
-    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
-    let args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
-    let mut child = radartrack().args(&args).stderr(std::process::Stdio::piped()).spawn().unwrap();
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while fs::read_to_string(out.join("frames.csv")).map_or(0, |s| s.lines().count()) < 5 {
-        assert!(Instant::now() < deadline, "capture never wrote 4 frames");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(child.id() as i32),
-        nix::sys::signal::Signal::SIGINT,
-    )
-    .unwrap();
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130), "interrupted runs exit 130");
-    let config = small_config();
-    let rows = fs::read_to_string(out.join("frames.csv")).unwrap().lines().count() as u64 - 1;
-    let size = fs::metadata(out.join("adc_data.bin")).unwrap().len();
-    assert_eq!(size, rows * config.frame_bytes() as u64, "frames.csv matches adc_data.bin");
-    let toml = fs::read_to_string(out.join("capture.toml")).unwrap();
-    assert!(toml.contains("interrupted = true"), "{toml}");
-    let report = rig.emulator.shutdown();
-    assert!(report.commands.contains(&0x06), "RECORD_STOP sent on SIGINT: {:?}", report.commands);
 }
 
 #[test]

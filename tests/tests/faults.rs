@@ -155,43 +155,6 @@ fn kill_9_during_capture_leaves_every_listed_frame_readable() {
     assert!(!stderr(&est).contains("panicked"), "{}", stderr(&est));
 }
 
-#[test]
-fn sigint_during_estimate_keeps_the_partial_name_and_exits_130() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("cap");
-    let res =
-        run(&["simulate", "--scene", "crawl", "--out", cap.to_str().unwrap(), "--frames", "60"]);
-    assert!(res.status.success(), "{}", stderr(&res));
-    let out = dir.path().join("est.csv");
-    let mut child = radartrack()
-        .args(["estimate", cap.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .spawn()
-        .unwrap();
-    let partial = dir.path().join("est.csv.partial");
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while !partial.exists() {
-        assert!(Instant::now() < deadline, "estimate never started writing");
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    std::thread::sleep(Duration::from_millis(300));
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(child.id() as i32),
-        nix::sys::signal::Signal::SIGINT,
-    )
-    .unwrap();
-    let status = child.wait().unwrap();
-    if status.code() == Some(0) {
-        // It finished before the signal arrived: then the file must be complete under its own name.
-        assert!(out.exists() && !partial.exists());
-        assert_eq!(fs::read_to_string(&out).unwrap().lines().count(), 61);
-        return;
-    }
-    assert_eq!(status.code(), Some(130));
-    assert!(!out.exists(), "an interrupted estimate never takes the final name");
-    let text = fs::read_to_string(&partial).unwrap();
-    assert!(text.ends_with('\n'), "every written line is whole");
-}
-
 /// A small tmpfs, unmounted when dropped.
 struct Tmpfs {
     point: std::path::PathBuf,
@@ -250,65 +213,4 @@ fn a_full_disk_stops_the_capture_with_a_clear_error_and_a_consistent_directory()
         rig.emulator.shutdown().commands.contains(&0x06),
         "the card is stopped after the failure"
     );
-}
-
-#[test]
-fn sigterm_during_run_stops_radar_and_card_and_flushes_the_files() {
-    let rig = rig(100_000, |_| {});
-    let cli = iwr1843_config::emulator::CliEmulator::builder(iwr1843_config::Firmware::StudioCli)
-        .build()
-        .unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let record = dir.path().join("raw");
-    let est = dir.path().join("est.csv");
-    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
-    let serial = cli.path().to_str().unwrap().to_owned();
-    let mut child = radartrack()
-        .args([
-            "run",
-            "--cfg",
-            rig.cfg_path.to_str().unwrap(),
-            "--serial",
-            &serial,
-            "--firmware",
-            "studio-cli",
-            "--dca-ip",
-            "127.0.0.2",
-            "--host-ip",
-            "127.0.0.1",
-            "--config-port",
-            &ports[0],
-            "--data-port",
-            &ports[1],
-            "--reset-settle-ms",
-            "0",
-            "--record",
-            record.to_str().unwrap(),
-            "--out",
-            est.to_str().unwrap(),
-            "--no-dashboard",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while fs::read_to_string(&est).map_or(0, |s| s.lines().count()) < 6 {
-        assert!(Instant::now() < deadline, "run never wrote 5 estimates");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(child.id() as i32),
-        nix::sys::signal::Signal::SIGTERM,
-    )
-    .unwrap();
-    assert_eq!(child.wait().unwrap().code(), Some(130));
-    let estimates = fs::read_to_string(&est).unwrap();
-    assert!(estimates.ends_with('\n'), "the CSV ends on a whole line");
-    let rows = fs::read_to_string(record.join("frames.csv")).unwrap().lines().count() - 1;
-    assert_eq!(
-        fs::metadata(record.join("adc_data.bin")).unwrap().len(),
-        (rows * small_config().frame_bytes()) as u64
-    );
-    assert_eq!(cli.received().last().map(String::as_str), Some("sensorStop"), "radar stopped");
-    assert!(rig.emulator.shutdown().commands.contains(&0x06), "card stopped");
 }

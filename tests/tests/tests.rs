@@ -16,6 +16,7 @@ mod faults;
 mod fuzz_replay;
 mod info;
 mod interop;
+mod signals;
 mod simulate;
 mod soak;
 mod tidy;

@@ -1,9 +1,6 @@
 //! `radartrack capture`: record raw frames losslessly from the DCA1000.
 
-use std::{
-    sync::atomic::{AtomicBool, Ordering},
-    time::{Duration, Instant},
-};
+use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use dca1000::format::{CaptureInfo, CaptureWriter};
@@ -11,7 +8,7 @@ use radar_hal::ErrorKind;
 
 use crate::{
     args::CaptureArgs,
-    commands::{INTERRUPTED_EXIT, stop_flag},
+    commands::StopFlag,
     hardware::{self, Hardware},
 };
 
@@ -34,7 +31,7 @@ pub(crate) fn run(args: &CaptureArgs) -> anyhow::Result<Option<u8>> {
             "--duration must be a positive number of seconds, got {d}"
         )));
     }
-    let stop = stop_flag()?;
+    let stop = StopFlag::install()?;
     let mut hw = hardware::bring_up(&args.hardware)?;
     crate::commands::prepare_out_dir(&args.out)?;
     let mut info =
@@ -46,14 +43,14 @@ pub(crate) fn run(args: &CaptureArgs) -> anyhow::Result<Option<u8>> {
     let result = hw.start().and_then(|()| record(&mut hw, &mut writer, args, &stop));
     let stopped = hw.stop();
     let frames_written = writer.frames_written();
-    let interrupted = stop.load(Ordering::Relaxed);
+    let interrupted = stop.is_set();
     let summary = CaptureSummary { frames_written, interrupted, card: hw.capture.stats() };
     let finished = writer.finish(&summary);
     result?;
     stopped?;
     finished.with_context(|| format!("cannot finish {}", args.out.display()))?;
     report(&summary);
-    Ok(interrupted.then_some(INTERRUPTED_EXIT))
+    Ok(stop.exit_code())
 }
 
 /// Records until the frame count, the duration or a signal; returns the frames written.
@@ -61,13 +58,13 @@ pub(crate) fn record(
     hw: &mut Hardware,
     writer: &mut CaptureWriter,
     args: &CaptureArgs,
-    stop: &AtomicBool,
+    stop: &StopFlag,
 ) -> anyhow::Result<()> {
     let started = Instant::now();
     let deadline = args.duration.map(|s| started + Duration::from_secs_f64(s));
     let mut bytes = Vec::new();
     let mut silent = 0u32;
-    while !stop.load(Ordering::Relaxed)
+    while !stop.is_set()
         && args.frames.is_none_or(|n| writer.frames_written() < n)
         && deadline.is_none_or(|d| Instant::now() < d)
     {

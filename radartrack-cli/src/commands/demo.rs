@@ -3,7 +3,7 @@
 //! radar CLI emulator), and frames arrive over loopback UDP from the DCA1000 emulator into the real
 //! capture engine.
 
-use std::{net::SocketAddr, sync::atomic::Ordering, time::Duration};
+use std::{net::SocketAddr, time::Duration};
 
 use anyhow::Context as _;
 use dca1000::{
@@ -16,7 +16,7 @@ use radar_hal::{AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfi
 
 use crate::{
     args::DemoArgs,
-    commands::{simulate::scene_by_name, stop_flag},
+    commands::{StopFlag, simulate::scene_by_name},
     dashboard::DashboardInfo,
     live::{self, LiveOutputs},
     session::with_running_radar,
@@ -74,7 +74,7 @@ impl LoopingTruth {
 pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     let scene = scene_by_name(&args.scene)?;
     let config = RadarConfig::radartrack();
-    let stop = stop_flag()?;
+    let stop = StopFlag::install()?;
     let info = DashboardInfo {
         title: "radartrack demo".into(),
         source: format!("simulated radar, scene {}", args.scene),
@@ -129,7 +129,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     drop(emulator.shutdown());
     drop(cli);
     report(&stats);
-    Ok(if stop.load(Ordering::Relaxed) { Some(crate::commands::INTERRUPTED_EXIT) } else { None })
+    Ok(stop.exit_code())
 }
 
 #[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]

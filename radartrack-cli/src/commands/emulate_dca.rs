@@ -15,7 +15,6 @@ use std::{
     io::{BufWriter, Write as _},
     net::SocketAddr,
     path::{Path, PathBuf},
-    sync::atomic::Ordering,
     time::{Duration, Instant},
 };
 
@@ -62,7 +61,7 @@ pub(crate) fn run(args: &EmulateDcaArgs) -> anyhow::Result<()> {
         Some(path) => Box::new(Recording::create(source, config.iq_order, path)?),
         None => source,
     };
-    let stop = crate::commands::stop_flag()?;
+    let stop = crate::commands::StopFlag::install()?;
 
     let emu_config = EmulatorConfig {
         config_addr: SocketAddr::new(args.card_ip, args.config_port),
@@ -98,7 +97,7 @@ pub(crate) fn run(args: &EmulateDcaArgs) -> anyhow::Result<()> {
     tracing::info!("capture card emulator answering on {}", emulator.config_addr());
 
     let mut finished_at: Option<Instant> = None;
-    while !stop.load(Ordering::Relaxed) {
+    while !stop.is_set() {
         if let Some(limit) = args.frames {
             let report = emulator.report();
             if recording_done(&report, limit) {

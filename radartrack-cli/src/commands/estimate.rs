@@ -1,6 +1,6 @@
 //! `radartrack estimate`: offline estimation of a recorded capture.
 
-use std::{io::IsTerminal as _, sync::atomic::Ordering};
+use std::io::IsTerminal as _;
 
 use anyhow::Context as _;
 use radar_hal::{AdcFrame, ErrorKind};
@@ -8,7 +8,7 @@ use radartrack_core::{Estimators, Pipeline, PipelineOptions};
 
 use crate::{
     args::{EstimateArgs, Method},
-    commands::{INTERRUPTED_EXIT, input, stop_flag},
+    commands::{StopFlag, input},
     mcap_sink::McapWriter,
     sink::EstimateWriter,
 };
@@ -36,12 +36,12 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         Some(path) => Output::Text(EstimateWriter::file(args.format, path)?),
         None => Output::Text(EstimateWriter::stdout(args.format)?),
     };
-    let stop = stop_flag()?;
+    let stop = StopFlag::install()?;
     let progress = progress_bar(input.frames, args.out.is_some());
     let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
     let interrupted = loop {
-        if stop.load(Ordering::Relaxed) {
+        if stop.is_set() {
             break true;
         }
         let (frame, meta) = match reader.next() {
@@ -62,7 +62,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     progress.finish_and_clear();
     if interrupted {
         tracing::warn!("interrupted after {frames} frames: the output keeps its .partial name");
-        return Ok(Some(INTERRUPTED_EXIT));
+        return Ok(stop.exit_code());
     }
     match output {
         Output::Text(w) => w.finish()?,

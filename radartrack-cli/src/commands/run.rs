@@ -1,19 +1,17 @@
 //! `radartrack run`: capture, estimate and show live.
 
-use std::sync::atomic::Ordering;
-
 use dca1000::format::{CaptureInfo, CaptureWriter};
 
 use crate::{
     args::RunArgs,
-    commands::{INTERRUPTED_EXIT, stop_flag},
+    commands::{StopFlag, capture::CaptureSummary},
     dashboard::DashboardInfo,
     hardware,
     live::{self, LiveOutputs},
 };
 
 pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
-    let stop = stop_flag()?;
+    let stop = StopFlag::install()?;
     let mut hw = hardware::bring_up(&args.hardware)?;
     let recorder = match &args.record {
         Some(dir) => {
@@ -41,14 +39,24 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let started = hw.start();
     let result = started.and_then(|()| live::run(&mut hw.capture, &config, &mut outputs, &stop));
     let stopped = hw.stop();
-    if let Some(w) = outputs.recorder.take() {
-        w.finish(&hw.capture.stats())?;
+    // Finish both files before reporting any error, so neither is left without its end.
+    let recorded = outputs.recorder.take().map(|w| {
+        let summary = CaptureSummary {
+            frames_written: w.frames_written(),
+            interrupted: stop.is_set(),
+            card: hw.capture.stats(),
+        };
+        w.finish(&summary)
+    });
+    let estimated = outputs.writer.take().map(|w| w.finish());
+    if let Some(r) = recorded {
+        r?;
     }
-    if let Some(w) = outputs.writer.take() {
-        w.finish()?;
+    if let Some(r) = estimated {
+        r?;
     }
     let stats = result?;
     stopped?;
     tracing::info!("{} frames, {} incomplete", stats.frames, stats.incomplete_frames);
-    Ok(stop.load(Ordering::Relaxed).then_some(INTERRUPTED_EXIT))
+    Ok(stop.exit_code())
 }
