@@ -1,6 +1,7 @@
-//! A two-minute soak of `radartrack demo` (the CI version of issue 8's one-hour soak): the live pipeline
-//! at 10 frames/s behind the dashboard keeps its resident memory flat after the first minute, misses no
-//! frame, and the dashboard still serves at the end.
+//! A soak of `radartrack demo` (two minutes in CI, one hour for TESTING.md): the live pipeline at
+//! 10 frames/s behind the dashboard keeps its resident memory flat after the first minute, misses no frame,
+//! and the dashboard still serves at the end. The figures (frames, resident memory, CPU time) are printed on
+//! standard error; `--no-capture` shows them.
 
 use std::{
     io::{Read as _, Write as _},
@@ -26,6 +27,17 @@ fn rss_kib(pid: u32) -> u64 {
         .unwrap()
 }
 
+/// User + system CPU time of `pid` in seconds (fields 14 and 15 of `/proc/<pid>/stat`).
+fn cpu_s(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // The command name may hold spaces; the fields after its closing parenthesis start at field 3.
+    let after = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks: u64 = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+    // USER_HZ: Linux reports these fields in 1/100 s on every architecture.
+    ticks as f64 / 100.0
+}
+
 fn http_get(addr: &str, path: &str) -> String {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
@@ -36,13 +48,21 @@ fn http_get(addr: &str, path: &str) -> String {
 }
 
 #[test]
+#[expect(
+    clippy::print_stderr,
+    reason = "the soak's figures are its report, read with --no-capture"
+)]
 fn soak_demo_keeps_memory_flat_misses_no_frame_and_keeps_serving() {
     let total = soak_s();
+    // The first minute (or the first half of a shorter soak) is warm-up: buffers, the dashboard backlog and
+    // the allocator's arenas fill. After it, resident memory must not grow.
+    let warm_up = 60.min(total / 2);
     let mut child = radartrack()
         .args(["demo", "--scene", "corridor", "--dashboard", "127.0.0.1:0"])
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    let pid = child.id();
     let mut stderr = child.stderr.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel::<String>();
     std::thread::spawn(move || {
@@ -66,20 +86,36 @@ fn soak_demo_keeps_memory_flat_misses_no_frame_and_keeps_serving() {
         .trim_end_matches('/')
         .to_owned();
     let started = Instant::now();
-    std::thread::sleep(Duration::from_secs(total / 2));
-    let rss_half = rss_kib(child.id());
-    std::thread::sleep(
-        Duration::from_secs(total - total / 2)
-            .saturating_sub(started.elapsed().saturating_sub(Duration::from_secs(total / 2))),
-    );
-    let rss_end = rss_kib(child.id());
+    let rss_start = rss_kib(pid);
+    let sleep_until = |t_s: u64| {
+        let due = Duration::from_secs(t_s);
+        std::thread::sleep(due.saturating_sub(started.elapsed()));
+    };
+    sleep_until(warm_up);
+    let rss_warm = rss_kib(pid);
+    let cpu_warm = cpu_s(pid);
+    // Sample every 10 s after the warm-up, so a leak that a later free hides is still seen.
+    let mut rss_max_after = rss_warm;
+    let mut t = warm_up;
+    while t < total {
+        t = (t + 10).min(total);
+        sleep_until(t);
+        rss_max_after = rss_max_after.max(rss_kib(pid));
+        // Ask the dashboard now and then, as a browser would.
+        if t % 60 == 0 {
+            let status = http_get(&addr, "/status");
+            assert!(status.contains(" 200 "), "the dashboard serves at {t} s: {status}");
+        }
+    }
+    let rss_end = rss_kib(pid);
+    let cpu_end = cpu_s(pid);
     let status = http_get(&addr, "/status");
     assert!(
         status.starts_with("HTTP/1.") && status.contains("200"),
         "the dashboard still serves: {status}"
     );
     nix::sys::signal::kill(
-        nix::unistd::Pid::from_raw(child.id() as i32),
+        nix::unistd::Pid::from_raw(pid as i32),
         nix::sys::signal::Signal::SIGINT,
     )
     .unwrap();
@@ -94,17 +130,24 @@ fn soak_demo_keeps_memory_flat_misses_no_frame_and_keeps_serving() {
         .rev()
         .find(|l| l.contains(" frames ("))
         .unwrap_or_else(|| panic!("no summary in {log}"));
+    let frames: u64 =
+        summary.trim_start_matches("radartrack: ").split(' ').next().unwrap().parse().unwrap();
+    let measured_s = (total - warm_up) as f64;
+    eprintln!(
+        "soak figures: {total} s; {summary}; RSS {rss_start} KiB at start, {rss_warm} KiB after {warm_up} s, \
+         at most {rss_max_after} KiB after that, {rss_end} KiB at the end; CPU {cpu_end:.1} s in all, \
+         {:.1} % of one core after the warm-up",
+        100.0 * (cpu_end - cpu_warm) / measured_s
+    );
     assert!(
         summary.contains("(0 incomplete, 0 dropped, 0 packet gaps)"),
         "no missed frame: {summary}"
     );
-    let frames: u64 =
-        summary.trim_start_matches("radartrack: ").split(' ').next().unwrap().parse().unwrap();
     // How many frames the simulator manages depends on the machine's load (a timing figure, not asserted);
     // it must have run the whole time.
     assert!(frames >= 10, "only {frames} frames in {total} s");
     assert!(
-        rss_end <= rss_half + 4096,
-        "resident memory grew from {rss_half} KiB to {rss_end} KiB in the second half"
+        rss_max_after <= rss_warm + 4096,
+        "resident memory grew from {rss_warm} KiB after the first {warm_up} s to {rss_max_after} KiB"
     );
 }
