@@ -8,6 +8,7 @@
     reason = "test code: a failed unwrap, expect or panic is a failed test"
 )]
 
+mod bad_input;
 mod capture;
 mod configure;
 mod dashboard;

@@ -103,8 +103,8 @@ impl RawStreamReader {
         let trailing_bytes = total % frame_bytes as u64;
         if trailing_bytes != 0 {
             tracing::warn!(
-                path = %first.display(),
-                "{total} bytes are {frames_total} frames of {frame_bytes} bytes and {trailing_bytes} trailing bytes; the partial frame is ignored"
+                "{}: {total} bytes are {frames_total} whole frame(s) of {frame_bytes} bytes and a partial frame of {trailing_bytes} bytes, which is ignored",
+                first.display()
             );
         }
         Ok(Self {

@@ -21,7 +21,7 @@ pub(crate) fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         let meta = match input.source.read_frame(&mut frame) {
             Ok(meta) => meta,
             Err(e) if e.kind() == ErrorKind::EndOfStream => break,
-            Err(e) => return Err(e).with_context(|| format!("reading {}", args.input.display())),
+            Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
         };
         radar_hal::wire::encode(frame.samples(), input.config.iq_order, &mut bytes)?;
         writer.write_frame(&bytes, &meta).context("cannot write the capture")?;

@@ -2,7 +2,6 @@
 
 use std::io::IsTerminal as _;
 
-use anyhow::Context as _;
 use radar_hal::{AdcFrame, ErrorKind};
 use radartrack_core::{Estimators, Pipeline, PipelineOptions};
 
@@ -47,7 +46,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         let (frame, meta) = match reader.next() {
             Ok(x) => x,
             Err(e) if e.kind() == ErrorKind::EndOfStream => break false,
-            Err(e) => return Err(e).with_context(|| format!("reading {}", args.input.display())),
+            Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
         };
         let estimate = pipeline.process(&frame, &meta);
         reader.recycle(frame);
@@ -68,7 +67,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         Output::Text(w) => w.finish()?,
         Output::Mcap(w) => (*w).finish()?,
     }
-    summary(frames, incomplete, input.trailing_bytes, input.config.frame_bytes());
+    tracing::info!("{frames} frames estimated, {incomplete} incomplete");
     Ok(None)
 }
 
@@ -83,15 +82,6 @@ fn progress_bar(frames: Option<u64>, to_file: bool) -> indicatif::ProgressBar {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar
-}
-
-fn summary(frames: u64, incomplete: u64, trailing_bytes: u64, frame_bytes: usize) {
-    tracing::info!("{frames} frames estimated, {incomplete} incomplete");
-    if trailing_bytes > 0 {
-        tracing::warn!(
-            "a trailing partial frame of {trailing_bytes} bytes (frames are {frame_bytes} bytes) was not estimated"
-        );
-    }
 }
 
 /// Reads and decodes frames on a second thread while the pipeline estimates the previous one; two

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use dca1000::format::{CaptureDirReader, PcapFrameReader, RawStreamReader, StudioRawReader};
-use radar_hal::{FrameSource, RadarConfig};
+use radar_hal::{AdcFrame, ErrorKind, FrameLayout, FrameMeta, FrameSource, RadarConfig};
 
 use crate::{args::InputFormat, commands::load_cfg, exit::usage};
 
@@ -60,11 +60,18 @@ pub(crate) fn open(
     };
     let loaded = load_cfg(&cfg_path)?;
     let config = loaded.config;
-    let named = |e: dca1000::Error| usage(format!("{}: {e}", path.display()));
+    let named = |e: dca1000::Error| usage(naming(path, &e));
     let (source, frames, trailing_bytes): (Box<dyn FrameSource>, Option<u64>, u64) = match kind {
         InputFormat::Dir => {
             let r = CaptureDirReader::open(path, &config).map_err(named)?;
             let (n, t) = (r.records().len() as u64, r.trailing_bytes());
+            if n == 0 {
+                return Err(usage(format!(
+                    "{}: frames.csv lists no frame (frames it did not list are read with --input-format adc-data --cfg {})",
+                    path.display(),
+                    cfg_path.display()
+                )));
+            }
             (Box::new(r), Some(n), t)
         }
         InputFormat::AdcData | InputFormat::TiCli => {
@@ -76,20 +83,75 @@ pub(crate) fn open(
             let (n, t) = (r.frame_count(), r.trailing_bytes());
             (Box::new(r), Some(n), t)
         }
-        InputFormat::StudioRaw => {
-            (Box::new(StudioRawReader::open(path, &config).map_err(named)?), None, 0)
-        }
-        InputFormat::Pcap => {
-            (Box::new(PcapFrameReader::open(path, &config, data_port).map_err(named)?), None, 0)
-        }
+        // Packet formats do not tell their frame count up front: read the first frame now, so an input
+        // without one is an error before any output exists.
+        InputFormat::StudioRaw => (
+            peek(path, &config, Box::new(StudioRawReader::open(path, &config).map_err(named)?))?,
+            None,
+            0,
+        ),
+        InputFormat::Pcap => (
+            peek(
+                path,
+                &config,
+                Box::new(PcapFrameReader::open(path, &config, data_port).map_err(named)?),
+            )?,
+            None,
+            0,
+        ),
         InputFormat::Auto => unreachable!("detected above"),
     };
-    if trailing_bytes > 0 {
-        tracing::warn!(
-            "{}: {trailing_bytes} bytes after the last whole frame of {} bytes are ignored (a partial frame)",
-            path.display(),
-            config.frame_bytes()
-        );
-    }
+    // The readers warn of a trailing partial frame themselves.
     Ok(Input { config, cfg_text: loaded.cfg.to_string(), source, frames, trailing_bytes, kind })
+}
+
+/// `err` as a message that names `path` once (most reader errors name their file already).
+pub(crate) fn naming(path: &Path, err: &dyn std::fmt::Display) -> String {
+    let message = err.to_string();
+    let name = path.display().to_string();
+    if message.contains(&name) { message } else { format!("{name}: {message}") }
+}
+
+fn no_frame(path: &Path, config: &RadarConfig) -> anyhow::Error {
+    usage(format!(
+        "{}: holds no whole frame of {} bytes (the configuration's frame size)",
+        path.display(),
+        config.frame_bytes()
+    ))
+}
+
+/// Reads the first frame of `source`: an input without one is a usage error naming it.
+fn peek(
+    path: &Path,
+    config: &RadarConfig,
+    mut source: Box<dyn FrameSource>,
+) -> anyhow::Result<Box<dyn FrameSource>> {
+    let mut frame = AdcFrame::new(source.layout());
+    match source.read_frame(&mut frame) {
+        Ok(meta) => Ok(Box::new(Peeked { first: Some((frame, meta)), source })),
+        Err(e) if e.kind() == ErrorKind::EndOfStream => Err(no_frame(path, config)),
+        Err(e) => Err(usage(naming(path, &e))),
+    }
+}
+
+/// A source whose first frame was read ahead by [`peek`].
+struct Peeked {
+    first: Option<(AdcFrame, FrameMeta)>,
+    source: Box<dyn FrameSource>,
+}
+
+impl FrameSource for Peeked {
+    fn layout(&self) -> FrameLayout {
+        self.source.layout()
+    }
+
+    fn read_frame(&mut self, frame: &mut AdcFrame) -> Result<FrameMeta, radar_hal::Error> {
+        match self.first.take() {
+            Some((mut first, meta)) => {
+                std::mem::swap(frame, &mut first);
+                Ok(meta)
+            }
+            None => self.source.read_frame(frame),
+        }
+    }
 }
