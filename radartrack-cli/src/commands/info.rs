@@ -2,71 +2,36 @@
 
 use std::io::Write as _;
 
-use iwr1843_config::{Firmware, Violation, validate};
-use radar_hal::RadarConfig;
+use iwr1843_config::{Figures, Violation, validate};
 
 use crate::{args::InfoArgs, commands::load_cfg, exit::UsageError};
 
-/// The derived figures, with the JSON keys `--json` promises.
+/// What `--json` prints: the firmware, the configuration's figures and its violations.
 #[derive(Debug, serde::Serialize)]
-struct Figures<'a> {
+struct Report<'a> {
     firmware: &'static str,
-    range_resolution_m: f64,
-    max_range_m: f64,
-    velocity_resolution_mps: f64,
-    max_velocity_mps: f64,
-    nominal_velocity_resolution_mps: f64,
-    nominal_max_velocity_mps: f64,
-    wavelength_m: f64,
-    chirp_period_s: f64,
-    loop_period_s: f64,
-    frame_period_s: f64,
-    chirps_per_frame: usize,
-    frame_bytes: usize,
-    data_rate_bps: f64,
+    #[serde(flatten)]
+    figures: Figures,
     violations: &'a [Violation],
-}
-
-fn figures<'a>(
-    config: &RadarConfig,
-    firmware: Firmware,
-    violations: &'a [Violation],
-) -> Figures<'a> {
-    Figures {
-        firmware: firmware.name(),
-        range_resolution_m: config.range_resolution_m(),
-        max_range_m: config.max_range_m(),
-        velocity_resolution_mps: config.velocity_resolution_mps(),
-        max_velocity_mps: config.max_radial_velocity_mps(),
-        nominal_velocity_resolution_mps: config.nominal_velocity_resolution_mps(),
-        nominal_max_velocity_mps: config.nominal_max_radial_velocity_mps(),
-        wavelength_m: config.wavelength_m(),
-        chirp_period_s: config.chirp_period_s(),
-        loop_period_s: config.loop_period_s(),
-        frame_period_s: config.frame_period_s,
-        chirps_per_frame: config.chirps_per_frame(),
-        frame_bytes: config.frame_bytes(),
-        data_rate_bps: config.data_rate_bps(),
-        violations,
-    }
 }
 
 pub(crate) fn run(args: &InfoArgs) -> anyhow::Result<()> {
     let loaded = load_cfg(&args.cfg)?;
     let violations = validate(&loaded.cfg, args.firmware);
-    let f = figures(&loaded.config, args.firmware, &violations);
+    let f = Figures::of(&loaded.config);
     let mut out = std::io::stdout().lock();
     if args.json {
-        serde_json::to_writer_pretty(&mut out, &f)?;
+        let report = Report { firmware: args.firmware.name(), figures: f, violations: &violations };
+        serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
     } else {
         writeln!(out, "configuration      {}", args.cfg.display())?;
-        writeln!(out, "firmware           {}", f.firmware)?;
+        writeln!(out, "firmware           {}", args.firmware.name())?;
         writeln!(out, "range resolution   {:.4} m", f.range_resolution_m)?;
         writeln!(out, "maximum range      {:.2} m", f.max_range_m)?;
         writeln!(
             out,
-            "velocity resolution {:.4} m/s (at the sampled band centre, λ = {:.3} mm; {:.4} m/s at the start frequency)",
+            "speed resolution   {:.4} m/s (at the sampled band centre, λ = {:.3} mm; {:.4} m/s at the start frequency)",
             f.velocity_resolution_mps,
             f.wavelength_m * 1e3,
             f.nominal_velocity_resolution_mps
