@@ -79,7 +79,10 @@ pub struct SimRadar {
     next_frame: u64,
     frame_limit: Option<u64>,
     running: bool,
-    accumulator: Accumulator,
+    /// Threads that share the synthesis of one frame.
+    threads: usize,
+    /// The frame's noise, drawn before the paths are summed.
+    noise: Vec<f64>,
 }
 
 impl SimRadar {
@@ -91,7 +94,7 @@ impl SimRadar {
     pub fn new(config: RadarConfig, scene: Scene, seed: u64) -> Result<Self, Error> {
         check_antennas(&config)?;
         config.check()?;
-        let accumulator = Accumulator::new(config.samples_per_chirp);
+        let threads = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
         Ok(Self {
             config,
             scene,
@@ -99,7 +102,8 @@ impl SimRadar {
             next_frame: 0,
             frame_limit: None,
             running: true,
-            accumulator,
+            threads,
+            noise: Vec::new(),
         })
     }
 
@@ -107,6 +111,14 @@ impl SimRadar {
     #[must_use]
     pub fn with_frame_limit(mut self, frames: u64) -> Self {
         self.frame_limit = Some(frames);
+        self
+    }
+
+    /// Shares the synthesis of each frame among `threads` threads (at least 1; by default as many as the
+    /// machine has cores). The frames are the same whatever the number.
+    #[must_use]
+    pub fn with_threads(mut self, threads: usize) -> Self {
+        self.threads = threads.max(1);
         self
     }
 
@@ -144,19 +156,60 @@ impl SimRadar {
     pub fn synthesize(&mut self, frame: u64, out: &mut AdcFrame) {
         let layout = self.config.layout();
         assert_eq!(out.layout(), layout, "frame buffer does not match the simulated configuration");
-        let frame_start = self.frame_start_s(frame);
+        // The noise is drawn first, in sample order from the one generator, so the frame does not depend on
+        // how many threads share the paths below.
+        let sigma = self.scene.noise_std_counts;
+        self.noise.clear();
+        self.noise.extend((0..2 * layout.sample_count()).map(|_| sigma * self.rng.normal()));
+        let loop_samples = layout.slots * layout.rx * layout.samples;
+        let threads = self.threads.clamp(1, layout.loops.max(1));
+        let loops_per_thread = layout.loops.div_ceil(threads);
+        let (this, frame_start) = (&*self, self.frame_start_s(frame));
+        let work = out
+            .samples_mut()
+            .chunks_mut(loops_per_thread * loop_samples)
+            .zip(this.noise.chunks(2 * loops_per_thread * loop_samples))
+            .enumerate();
+        std::thread::scope(|scope| {
+            let mut work = work.map(|(i, (samples, noise))| {
+                move || this.synthesize_loops(frame_start, i * loops_per_thread, samples, noise)
+            });
+            // The first share runs on the calling thread.
+            let first = work.next();
+            for job in work {
+                scope.spawn(job);
+            }
+            if let Some(mut job) = first {
+                job();
+            }
+        });
+    }
+
+    /// Synthesises the loops from `first_loop` on into `out` (whole loops, in frame order), adding `noise`
+    /// (two values per sample).
+    fn synthesize_loops(
+        &self,
+        frame_start: f64,
+        first_loop: usize,
+        out: &mut [Complex<i16>],
+        noise: &[f64],
+    ) {
         let c = &self.config;
-        let n_samples = c.samples_per_chirp;
+        let layout = c.layout();
         let max_range = IF_PASSBAND_FRACTION * c.max_range_m();
-        for loop_idx in 0..layout.loops {
+        let mut acc = Accumulator::new(c.samples_per_chirp);
+        let mut chirps =
+            out.chunks_exact_mut(layout.samples).zip(noise.chunks_exact(2 * layout.samples));
+        for loop_idx in first_loop..layout.loops {
             for slot in 0..layout.slots {
                 let ramp_start = frame_start + c.chirp_start_s(loop_idx, slot) + c.idle_time_s;
                 let radar_p = self.scene.trajectory.position_at(ramp_start);
                 let radar_v = self.scene.trajectory.velocity_at(ramp_start);
                 let tx = antenna_m(tx_position_d(c.tx_of_slot[slot]));
-                for (rx_idx, &rx_id) in c.rx_channels.iter().enumerate() {
+                for &rx_id in &c.rx_channels {
+                    let Some((chirp, chirp_noise)) = chirps.next() else { return };
                     let rx = antenna_m(rx_position_d(rx_id));
-                    self.accumulator.clear();
+                    acc.clear();
                     for target in &self.scene.targets {
                         let w = target.position_at(ramp_start);
                         let rel = [w[0] - radar_p[0], w[1] - radar_p[1], w[2] - radar_p[2]];
@@ -170,29 +223,18 @@ impl SimRadar {
                             * 10f64.powf(target.rcs_dbsm / 20.0)
                             / (range * range)
                             * pattern(rel, range);
-                        add_path(&mut self.accumulator, c, amplitude, rel, rel_v, tx, rx);
+                        add_path(&mut acc, c, amplitude, rel, rel_v, tx, rx);
                     }
                     if self.scene.leakage {
                         let path = [0.0, LEAKAGE_RANGE_M, 0.0];
-                        add_path(
-                            &mut self.accumulator,
-                            c,
-                            LEAKAGE_AMPLITUDE_COUNTS,
-                            path,
-                            [0.0; 3],
-                            tx,
-                            rx,
-                        );
+                        add_path(&mut acc, c, LEAKAGE_AMPLITUDE_COUNTS, path, [0.0; 3], tx, rx);
                     }
-                    let sigma = self.scene.noise_std_counts;
-                    let chirp = out.chirp_mut(loop_idx, slot, rx_idx);
-                    let acc = &self.accumulator;
-                    for ((dst, &acc_re), &acc_im) in chirp.iter_mut().zip(&acc.re).zip(&acc.im) {
-                        let re = f64::from(acc_re) + sigma * self.rng.normal();
-                        let im = f64::from(acc_im) + sigma * self.rng.normal();
+                    let values = acc.re.iter().zip(&acc.im).zip(chirp_noise.chunks_exact(2));
+                    for (dst, ((&acc_re, &acc_im), n)) in chirp.iter_mut().zip(values) {
+                        let re = f64::from(acc_re) + n[0];
+                        let im = f64::from(acc_im) + n[1];
                         *dst = Complex::new(quantize(re), quantize(im));
                     }
-                    debug_assert_eq!(chirp.len(), n_samples);
                 }
             }
         }
@@ -352,7 +394,6 @@ impl RadarControl for SimRadar {
         check_antennas(config)?;
         config.check()?;
         self.config = config.clone();
-        self.accumulator = Accumulator::new(config.samples_per_chirp);
         self.next_frame = 0;
         Ok(config.layout())
     }

@@ -268,3 +268,25 @@ fn faulty_source_injects_what_it_counts() {
         "{counts:?}"
     );
 }
+
+#[test]
+fn frames_are_the_same_whatever_the_thread_count() {
+    // A small layout with an odd loop count, so the threads' shares are unequal.
+    let mut config = RadarConfig::radartrack();
+    config.loops_per_frame = 7;
+    config.samples_per_chirp = 64;
+    let frames: Vec<AdcFrame> = [1, 2, 3, 7, 16]
+        .into_iter()
+        .map(|threads| {
+            let scene = Scene::builtin("crowd").unwrap();
+            let mut sim = SimRadar::new(config.clone(), scene, SEED).unwrap().with_threads(threads);
+            let mut frame = AdcFrame::new(config.layout());
+            sim.synthesize(3, &mut frame);
+            frame
+        })
+        .collect();
+    assert!(frames[0].samples().iter().any(|s| s.re != 0), "the frame holds a signal");
+    for (i, f) in frames.iter().enumerate().skip(1) {
+        assert!(f.samples() == frames[0].samples(), "frame with thread count #{i} differs");
+    }
+}
