@@ -7,7 +7,15 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 /// Ego-speed of a robot, drone or hand-held stick from one TI IWR1843 radar: phase-based (RadarTrack)
 /// beside the classic Doppler-based estimate, live or from recordings.
 #[derive(Debug, Parser)]
-#[command(name = "radartrack", version, about, long_about = None, propagate_version = true)]
+#[command(
+    name = "radartrack",
+    version,
+    about,
+    long_about = None,
+    propagate_version = true,
+    after_help = "Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error, \
+                  130 interrupted by Ctrl-C (SIGINT), 143 stopped by SIGTERM."
+)]
 pub(crate) struct Cli {
     /// Log verbosity: error, warn, info, debug or trace (also RADARTRACK_LOG).
     #[arg(long, global = true, default_value = "warn", value_name = "LEVEL")]
