@@ -3,6 +3,7 @@
 use std::{
     fs,
     net::{SocketAddr, UdpSocket},
+    path::Path,
     time::{Duration, Instant},
 };
 
@@ -12,7 +13,7 @@ use dca1000::{
 };
 use radar_hal::{IqOrder, RadarConfig};
 
-use crate::util::{assert_one_line_error, fixture, run, stderr};
+use crate::util::{assert_one_line_error, fixture, radartrack, run, stderr};
 
 /// A small configuration the emulator streams quickly (studio_cli lines, 16 loops, 64 samples).
 pub(crate) const SMALL_CFG: &str = "\
@@ -82,6 +83,37 @@ pub(crate) fn capture_args<'a>(out: &'a str, cfg: &'a str, ports: &'a [String; 2
         "--reset-settle-ms",
         "0",
     ]
+}
+
+/// `radartrack run` against the rig's card and the CLI emulator at `serial`, recording into `record` and
+/// writing estimates to `est`.
+pub(crate) fn run_args(rig: &Rig, serial: &Path, record: &Path, est: &Path) -> Vec<String> {
+    let (config_port, data_port) = (rig.config_port.to_string(), rig.data_port.to_string());
+    [
+        "run",
+        "--cfg",
+        rig.cfg_path.to_str().unwrap(),
+        "--serial",
+        serial.to_str().unwrap(),
+        "--firmware",
+        "studio-cli",
+        "--dca-ip",
+        "127.0.0.2",
+        "--host-ip",
+        "127.0.0.1",
+        "--config-port",
+        &config_port,
+        "--data-port",
+        &data_port,
+        "--reset-settle-ms",
+        "0",
+        "--record",
+        record.to_str().unwrap(),
+        "--out",
+        est.to_str().unwrap(),
+    ]
+    .map(String::from)
+    .to_vec()
 }
 
 #[test]
@@ -275,35 +307,9 @@ fn run_estimates_live_records_raw_frames_and_stops_radar_and_card() {
     let dir = tempfile::tempdir().unwrap();
     let record = dir.path().join("raw");
     let est = dir.path().join("est.csv");
-    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
-    let serial = cli.path().to_str().unwrap().to_owned();
-    let res = run(&[
-        "run",
-        "--cfg",
-        rig.cfg_path.to_str().unwrap(),
-        "--serial",
-        &serial,
-        "--firmware",
-        "studio-cli",
-        "--dca-ip",
-        "127.0.0.2",
-        "--host-ip",
-        "127.0.0.1",
-        "--config-port",
-        &ports[0],
-        "--data-port",
-        &ports[1],
-        "--reset-settle-ms",
-        "0",
-        "--frames",
-        "10",
-        "--record",
-        record.to_str().unwrap(),
-        "--out",
-        est.to_str().unwrap(),
-        "--dashboard",
-        "127.0.0.1:0",
-    ]);
+    let mut args = run_args(&rig, cli.path(), &record, &est);
+    args.extend(["--frames", "10", "--dashboard", "127.0.0.1:0"].map(String::from));
+    let res = radartrack().args(&args).output().unwrap();
     assert!(res.status.success(), "{}", stderr(&res));
     assert!(stderr(&res).contains("dashboard at http://127.0.0.1:"), "{}", stderr(&res));
     let csv = fs::read_to_string(&est).unwrap();

@@ -14,7 +14,7 @@ use nix::{sys::signal::Signal, unistd::Pid};
 use radar_hal::IqOrder;
 
 use crate::{
-    capture::{capture_args, rig, small_config},
+    capture::{capture_args, rig, run_args, small_config},
     util::{radartrack, run, stderr},
 };
 
@@ -98,36 +98,9 @@ fn signal_during_run(signal: Signal) {
     let dir = tempfile::tempdir().unwrap();
     let record = dir.path().join("raw");
     let est = dir.path().join("est.csv");
-    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
-    let serial = cli.path().to_str().unwrap().to_owned();
-    let mut child = radartrack()
-        .args([
-            "run",
-            "--cfg",
-            rig.cfg_path.to_str().unwrap(),
-            "--serial",
-            &serial,
-            "--firmware",
-            "studio-cli",
-            "--dca-ip",
-            "127.0.0.2",
-            "--host-ip",
-            "127.0.0.1",
-            "--config-port",
-            &ports[0],
-            "--data-port",
-            &ports[1],
-            "--reset-settle-ms",
-            "0",
-            "--record",
-            record.to_str().unwrap(),
-            "--out",
-            est.to_str().unwrap(),
-            "--no-dashboard",
-        ])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut args = run_args(&rig, cli.path(), &record, &est);
+    args.push("--no-dashboard".into());
+    let mut child = radartrack().args(&args).stderr(std::process::Stdio::null()).spawn().unwrap();
     wait_for_lines(&est, 6, "run");
     send(&child, signal);
     assert_eq!(child.wait().unwrap().code(), Some(exit_code_of(signal)));
