@@ -2,7 +2,8 @@
 //!
 //! [`DspPlan`] is made once per [`RadarConfig`] (FFT plans, windows, steering vectors, scratch);
 //! [`DspPlan::process`] then turns each [`AdcFrame`] into a [`DspOutput`] the caller made once with
-//! [`DspOutput::new`], without allocating.
+//! [`DspOutput::new`], without allocating its buffers; [`DspParams::threads`] threads share the range
+//! FFT and the range–Doppler stage, with the same output to the bit whatever their number.
 
 mod angle;
 mod cfar;
@@ -83,10 +84,21 @@ pub struct DspParams {
     pub max_azimuth_rad: f64,
     /// Angles in the azimuth scan grid (uniform over ±`max_azimuth_rad`).
     pub azimuth_grid_len: usize,
+    /// Threads sharing the range FFT and the range–Doppler stage of each frame, at least 1.
+    ///
+    /// 1 runs the whole chain on the calling thread and starts no thread. With more, the calling
+    /// thread and `threads − 1` scoped threads (started per frame, twice: once per stage) share the
+    /// chirps of the range FFT by loops, then the Doppler FFTs by bands of range bins. The output is
+    /// bit-identical whatever the number: every cell of the power map and range profile gets the same
+    /// additions in the same order (virtual antenna outer, loops inner). CFAR and the per-point
+    /// refinement stay on the calling thread. More threads than there are blocks of
+    /// 8 range bins or loops are not used.
+    pub threads: usize,
 }
 
 impl Default for DspParams {
-    /// CFAR defaults, range bins from 1, 512 points, ±80° in 1° steps.
+    /// CFAR defaults, range bins from 1, 512 points, ±80° in 1° steps, as many threads as
+    /// [`std::thread::available_parallelism`] says, at most [`DspParams::DEFAULT_MAX_THREADS`].
     fn default() -> Self {
         Self {
             cfar: CfarParams::default(),
@@ -94,11 +106,17 @@ impl Default for DspParams {
             max_points: 512,
             max_azimuth_rad: 80f64.to_radians(),
             azimuth_grid_len: 161,
+            threads: std::thread::available_parallelism()
+                .map_or(1, std::num::NonZeroUsize::get)
+                .min(Self::DEFAULT_MAX_THREADS),
         }
     }
 }
 
 impl DspParams {
+    /// The most threads [`DspParams::default`] asks for (the 4 cores of the Jetson the product targets).
+    pub const DEFAULT_MAX_THREADS: usize = 4;
+
     fn check(&self) -> Result<(), DspError> {
         let bad =
             |name, value: f64, expected| Err(DspError::InvalidParam { name, value, expected });
@@ -117,6 +135,9 @@ impl DspParams {
         if self.cfar.training_cells == 0 {
             return bad("cfar.training_cells", 0.0, "at least 1");
         }
+        if self.threads == 0 {
+            return bad("threads", 0.0, "at least 1");
+        }
         Ok(())
     }
 }
@@ -124,6 +145,24 @@ impl DspParams {
 /// Range bins transformed along Doppler together, so each strided read of the range cube uses a
 /// whole cache line (8 × 8 bytes).
 const DOPPLER_BLOCK: usize = 8;
+
+/// The range and Doppler transforms of a plan, shared read-only by the threads of one frame.
+#[derive(Clone)]
+struct Transforms {
+    layout: FrameLayout,
+    range_fft: Arc<dyn Fft<f32>>,
+    doppler_fft: Arc<dyn Fft<f32>>,
+    range_window: Vec<f32>,
+    doppler_window: Vec<f32>,
+}
+
+/// The scratch of one thread of [`DspPlan::process`] (the calling thread's is the first), made once.
+#[derive(Clone)]
+struct Scratch {
+    fft: Vec<Complex<f32>>,
+    /// One block of Doppler columns, `DOPPLER_BLOCK × loops`.
+    columns: Vec<Complex<f32>>,
+}
 
 /// The plan of the DSP chain for one [`RadarConfig`]: FFT plans, windows, azimuth steering vectors
 /// and scratch, made once.
@@ -150,12 +189,9 @@ const DOPPLER_BLOCK: usize = 8;
 pub struct DspPlan {
     layout: FrameLayout,
     doppler_bins: usize,
-    range_fft: Arc<dyn Fft<f32>>,
-    doppler_fft: Arc<dyn Fft<f32>>,
-    range_window: Vec<f32>,
-    doppler_window: Vec<f32>,
-    fft_scratch: Vec<Complex<f32>>,
-    columns: Vec<Complex<f32>>,
+    transforms: Transforms,
+    /// One per thread, at least one.
+    scratch: Vec<Scratch>,
     elements: Vec<AzimuthElement>,
     element_values: Vec<Complex<f32>>,
     /// Windowed DFT kernel at one detection's refined Doppler frequency.
@@ -177,6 +213,7 @@ impl std::fmt::Debug for DspPlan {
             .field("range_bin_m", &self.range_bin_m)
             .field("velocity_bin_mps", &self.velocity_bin_mps)
             .field("params", &self.params)
+            .field("threads_used", &self.scratch.len())
             .finish_non_exhaustive()
     }
 }
@@ -221,15 +258,18 @@ impl DspPlan {
         let slot_delay_loops =
             (0..layout.slots).map(|s| config.chirp_start_s(0, s) / loop_period_s).collect();
         let wavelength_m = config.wavelength_m();
+        // Each thread owns a share of the loops (range FFT) and of the blocks of range bins (Doppler).
+        let threads =
+            params.threads.min(layout.loops).min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
+        let scratch = Scratch {
+            fft: vec![Complex::default(); scratch_len],
+            columns: vec![Complex::default(); DOPPLER_BLOCK * layout.loops],
+        };
         Ok(Self {
             layout,
             doppler_bins: layout.loops,
-            range_fft,
-            doppler_fft,
-            range_window,
-            doppler_window,
-            fft_scratch: vec![Complex::default(); scratch_len],
-            columns: vec![Complex::default(); DOPPLER_BLOCK * layout.loops],
+            transforms: Transforms { layout, range_fft, doppler_fft, range_window, doppler_window },
+            scratch: vec![scratch; threads],
             element_values: vec![Complex::default(); elements.len()],
             doppler_twiddles: vec![Complex::default(); layout.loops],
             beam: BeamScan::new(
@@ -284,7 +324,12 @@ impl DspPlan {
         &self.params
     }
 
-    /// Runs the whole chain on `frame`, overwriting `out`. Allocation-free.
+    /// Runs the whole chain on `frame`, overwriting `out`, sharing the range FFT and the
+    /// range–Doppler stage among [`DspParams::threads`] threads.
+    ///
+    /// Allocation-free with one thread. With more, the chain's buffers and every thread's scratch
+    /// are still made once in the plan; the only per-frame allocations are the standard library's own
+    /// for starting each scoped thread (its handle and stack).
     ///
     /// # Panics
     ///
@@ -293,13 +338,10 @@ impl DspPlan {
     pub fn process(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
         assert_eq!(frame.layout(), self.layout, "frame layout does not match the DSP plan");
         assert_eq!(out.layout, self.layout, "DspOutput was made for another plan");
-        // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
-        // when the Doppler pass reads them back across loops.
-        out.power_map.fill(0.0);
-        out.range_profile.fill(0.0);
-        for v in 0..self.layout.slots * self.layout.rx {
-            self.range_fft_into(frame, out, v);
-            self.range_doppler_into(out, v);
+        if let [scratch] = self.scratch.as_mut_slice() {
+            self.transforms.range_doppler_one_thread(frame, out, scratch);
+        } else {
+            self.transforms.range_doppler_shared(frame, out, &mut self.scratch);
         }
         let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
         out.range_profile.iter_mut().for_each(|p| *p /= chirps);
@@ -324,57 +366,6 @@ impl DspPlan {
         }
     }
 
-    /// Range FFT of every chirp of virtual antenna `v` (slot × RX) into the range cube.
-    fn range_fft_into(&mut self, frame: &AdcFrame, out: &mut DspOutput, v: usize) {
-        let n = self.layout.samples;
-        let virt = self.layout.slots * self.layout.rx;
-        for l in 0..self.layout.loops {
-            let start = (l * virt + v) * n;
-            let chirp_in = &frame.samples()[start..start + n];
-            let chirp_out = &mut out.range_cube[start..start + n];
-            for ((x, w), y) in chirp_in.iter().zip(&self.range_window).zip(chirp_out.iter_mut()) {
-                *y = Complex::new(f32::from(x.re) * w, f32::from(x.im) * w);
-            }
-            self.range_fft.process_with_scratch(chirp_out, &mut self.fft_scratch);
-        }
-    }
-
-    /// Doppler FFT of virtual antenna `v` per range bin, added non-coherently into the (fft-shifted)
-    /// power map; the range profile is accumulated from the same reads of the range cube.
-    fn range_doppler_into(&mut self, out: &mut DspOutput, v: usize) {
-        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
-        let m = self.doppler_bins;
-        let virt = slots * rx;
-        let half = m / 2;
-        for rb in (0..n).step_by(DOPPLER_BLOCK) {
-            let width = DOPPLER_BLOCK.min(n - rb);
-            let columns = &mut self.columns[..width * m];
-            let profile = &mut out.range_profile[rb..rb + width];
-            for l in 0..loops {
-                let base = (l * virt + v) * n + rb;
-                let w = self.doppler_window[l];
-                for (b, (x, p)) in
-                    out.range_cube[base..base + width].iter().zip(profile.iter_mut()).enumerate()
-                {
-                    *p += x.norm_sqr();
-                    columns[b * m + l] = x * w;
-                }
-            }
-            self.doppler_fft.process_with_scratch(columns, &mut self.fft_scratch);
-            for (b, spectrum) in columns.chunks_exact(m).enumerate() {
-                let row = &mut out.power_map[(rb + b) * m..(rb + b + 1) * m];
-                // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
-                // negative bins m − half … m − 1 to 0 … half − 1.
-                for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
-                    *p += x.norm_sqr();
-                }
-                for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
-                    *p += x.norm_sqr();
-                }
-            }
-        }
-    }
-
     /// Refines one detection and estimates its azimuth.
     fn point_of(&mut self, det: Detection, out: &DspOutput) -> Point {
         let (n, m) = (self.layout.samples, self.doppler_bins);
@@ -392,7 +383,7 @@ impl DspPlan {
         // removed at that frequency.
         let step = Complex::from_polar(1.0, -TAU * cycles_per_loop);
         let mut twiddle = Complex::new(1.0f64, 0.0);
-        for (t, &w) in self.doppler_twiddles.iter_mut().zip(&self.doppler_window) {
+        for (t, &w) in self.doppler_twiddles.iter_mut().zip(&self.transforms.doppler_window) {
             *t = Complex::new(
                 (twiddle.re * f64::from(w)) as f32,
                 (twiddle.im * f64::from(w)) as f32,
@@ -421,6 +412,161 @@ impl DspPlan {
             doppler_bin: d,
         }
     }
+}
+
+impl Transforms {
+    /// Range FFT and range–Doppler of a frame on the calling thread: the power map and the range
+    /// profile overwritten, the range cube filled.
+    fn range_doppler_one_thread(
+        &self,
+        frame: &AdcFrame,
+        out: &mut DspOutput,
+        scratch: &mut Scratch,
+    ) {
+        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
+        let virt = slots * rx;
+        out.power_map.fill(0.0);
+        out.range_profile.fill(0.0);
+        // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
+        // when the Doppler pass reads them back across loops.
+        for v in 0..virt {
+            for l in 0..loops {
+                let start = (l * virt + v) * n;
+                self.range_fft_chirp(
+                    &frame.samples()[start..start + n],
+                    &mut out.range_cube[start..start + n],
+                    &mut scratch.fft,
+                );
+            }
+            self.doppler_rows(
+                &out.range_cube,
+                v,
+                0,
+                &mut out.power_map,
+                &mut out.range_profile,
+                scratch,
+            );
+        }
+    }
+
+    /// As [`range_doppler_one_thread`](Self::range_doppler_one_thread), shared by `scratch.len()`
+    /// threads (the calling thread among them), with the same result to the bit.
+    ///
+    /// The range FFT is split by loops: the range cube is loop-major, so each thread's chirps are one
+    /// contiguous slice. The Doppler stage is split by bands of whole blocks of range bins: each thread
+    /// owns its rows of the power map and entries of the range profile, and adds into them in the
+    /// one-thread order (virtual antenna outer, loops inner), reading the finished range cube.
+    fn range_doppler_shared(&self, frame: &AdcFrame, out: &mut DspOutput, scratch: &mut [Scratch]) {
+        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
+        let (virt, m) = (slots * rx, loops);
+        let threads = scratch.len();
+        let loop_len = virt * n;
+        let loops_per_thread = loops.div_ceil(threads);
+        let chirps = frame
+            .samples()
+            .chunks(loops_per_thread * loop_len)
+            .zip(out.range_cube.chunks_mut(loops_per_thread * loop_len))
+            .zip(scratch.iter_mut());
+        run_shared(chirps, |((input, cube), scratch)| {
+            for (chirp_in, chirp_out) in input.chunks_exact(n).zip(cube.chunks_exact_mut(n)) {
+                self.range_fft_chirp(chirp_in, chirp_out, &mut scratch.fft);
+            }
+        });
+        let band = n.div_ceil(DOPPLER_BLOCK).div_ceil(threads) * DOPPLER_BLOCK;
+        let cube = &out.range_cube;
+        let bands = out
+            .power_map
+            .chunks_mut(band * m)
+            .zip(out.range_profile.chunks_mut(band))
+            .zip(scratch.iter_mut())
+            .enumerate();
+        run_shared(bands, |(i, ((power_rows, profile), scratch))| {
+            power_rows.fill(0.0);
+            profile.fill(0.0);
+            for v in 0..virt {
+                self.doppler_rows(cube, v, i * band, power_rows, profile, scratch);
+            }
+        });
+    }
+
+    /// Windowed range FFT of one chirp.
+    fn range_fft_chirp(
+        &self,
+        chirp_in: &[Complex<i16>],
+        chirp_out: &mut [Complex<f32>],
+        fft_scratch: &mut [Complex<f32>],
+    ) {
+        for ((x, w), y) in chirp_in.iter().zip(&self.range_window).zip(chirp_out.iter_mut()) {
+            *y = Complex::new(f32::from(x.re) * w, f32::from(x.im) * w);
+        }
+        self.range_fft.process_with_scratch(chirp_out, fft_scratch);
+    }
+
+    /// Doppler FFT of virtual antenna `v` for the range bins `first_bin …` of `profile` (whose rows of
+    /// the power map are `power_rows`), added non-coherently into the (fft-shifted) power map; the range
+    /// profile is accumulated from the same reads of the range cube. `first_bin` is a multiple of
+    /// `DOPPLER_BLOCK`.
+    fn doppler_rows(
+        &self,
+        cube: &[Complex<f32>],
+        v: usize,
+        first_bin: usize,
+        power_rows: &mut [f32],
+        profile: &mut [f32],
+        scratch: &mut Scratch,
+    ) {
+        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
+        let (virt, m) = (slots * rx, loops);
+        let half = m / 2;
+        let bins = profile.len();
+        for rb in (0..bins).step_by(DOPPLER_BLOCK) {
+            let width = DOPPLER_BLOCK.min(bins - rb);
+            let columns = &mut scratch.columns[..width * m];
+            let profile = &mut profile[rb..rb + width];
+            for l in 0..loops {
+                let base = (l * virt + v) * n + first_bin + rb;
+                let w = self.doppler_window[l];
+                for (b, (x, p)) in
+                    cube[base..base + width].iter().zip(profile.iter_mut()).enumerate()
+                {
+                    *p += x.norm_sqr();
+                    columns[b * m + l] = x * w;
+                }
+            }
+            self.doppler_fft.process_with_scratch(columns, &mut scratch.fft);
+            for (b, spectrum) in columns.chunks_exact(m).enumerate() {
+                let row = &mut power_rows[(rb + b) * m..(rb + b + 1) * m];
+                // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
+                // negative bins m − half … m − 1 to 0 … half − 1.
+                for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
+                    *p += x.norm_sqr();
+                }
+                for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
+                    *p += x.norm_sqr();
+                }
+            }
+        }
+    }
+}
+
+/// Runs `job` on every item, the first on the calling thread and each other on a scoped thread of its
+/// own, and returns when all are done.
+fn run_shared<I>(items: I, job: impl Fn(I::Item) + Sync)
+where
+    I: Iterator,
+    I::Item: Send,
+{
+    let job = &job;
+    let mut items = items;
+    std::thread::scope(|scope| {
+        let first = items.next();
+        for item in items {
+            scope.spawn(move || job(item));
+        }
+        if let Some(item) = first {
+            job(item);
+        }
+    });
 }
 
 /// Everything [`DspPlan::process`] produces for one frame, in buffers allocated once.

@@ -346,3 +346,106 @@ fn sim_static_scene_points_follow_the_cosine_profile() {
         .count();
     assert!(on_profile * 10 >= strong.len() * 9, "{on_profile} of {} on the profile", strong.len());
 }
+
+/// One frame of a built-in `radar_hal::sim` scene.
+fn sim_frame(config: &RadarConfig, scene: &str, frame_index: u64) -> AdcFrame {
+    use radar_hal::sim::{Scene, SimRadar};
+    let mut sim = SimRadar::new(config.clone(), Scene::builtin(scene).unwrap(), SEED).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    sim.synthesize(frame_index, &mut frame);
+    frame
+}
+
+/// The bits of a whole [`DspOutput`], so it is compared bit for bit (NaN = NaN, −0 ≠ +0).
+#[derive(PartialEq)]
+struct OutputBits {
+    power_map: Vec<u32>,
+    range_profile: Vec<u32>,
+    range_cube: Vec<[u32; 2]>,
+    /// Range, azimuth, radial velocity, SNR and power of each point.
+    point_values: Vec<[u64; 5]>,
+    point_bins: Vec<[usize; 2]>,
+}
+
+fn output_bits(out: &DspOutput) -> OutputBits {
+    OutputBits {
+        power_map: out.power_map().iter().map(|x| x.to_bits()).collect(),
+        range_profile: out.range_profile().iter().map(|x| x.to_bits()).collect(),
+        range_cube: out
+            .range_cube()
+            .as_slice()
+            .iter()
+            .map(|x| [x.re.to_bits(), x.im.to_bits()])
+            .collect(),
+        point_values: out
+            .points()
+            .iter()
+            .map(|p| {
+                [p.range_m, p.azimuth_rad, p.radial_velocity_mps, p.snr_db, p.power]
+                    .map(f64::to_bits)
+            })
+            .collect(),
+        point_bins: out.points().iter().map(|p| [p.range_bin, p.doppler_bin]).collect(),
+    }
+}
+
+/// Sharing the range FFT and the range–Doppler stage among threads changes no bit of the output, also
+/// with shares that are unequal (3 and 5 threads: 182 loops and 32 blocks of range bins do not divide)
+/// and over consecutive frames through the same plan and output buffers.
+#[test]
+fn output_is_the_same_to_the_bit_whatever_the_thread_count() {
+    let config = RadarConfig::radartrack();
+    let frames = [sim_frame(&config, "crowd", 4), sim_frame(&config, "corridor", 9)];
+    let outputs: Vec<Vec<_>> = [1, 2, 3, 5]
+        .iter()
+        .map(|&threads| {
+            let params = DspParams { threads, ..DspParams::default() };
+            let mut plan = DspPlan::with_params(&config, params).unwrap();
+            assert_eq!(plan.params().threads, threads);
+            let mut out = DspOutput::new(&plan);
+            frames
+                .iter()
+                .map(|frame| {
+                    plan.process(frame, &mut out);
+                    output_bits(&out)
+                })
+                .collect()
+        })
+        .collect();
+    for (frame, one_thread) in outputs[0].iter().enumerate() {
+        let points = one_thread.point_bins.len();
+        assert!(points >= 10, "frame {frame}: only {points} points");
+    }
+    for (i, threads) in [2, 3, 5].iter().enumerate() {
+        for (frame, (got, expect)) in outputs[i + 1].iter().zip(&outputs[0]).enumerate() {
+            assert!(
+                got.power_map == expect.power_map,
+                "{threads} threads, frame {frame}: power map differs"
+            );
+            assert!(
+                got.range_profile == expect.range_profile,
+                "{threads} threads, frame {frame}: range profile differs"
+            );
+            assert!(
+                got.range_cube == expect.range_cube,
+                "{threads} threads, frame {frame}: range cube differs"
+            );
+            assert!(
+                got.point_values == expect.point_values,
+                "{threads} threads, frame {frame}: points differ"
+            );
+            assert!(
+                got.point_bins == expect.point_bins,
+                "{threads} threads, frame {frame}: point bins differ"
+            );
+        }
+    }
+}
+
+#[test]
+fn zero_threads_is_rejected() {
+    let params = DspParams { threads: 0, ..DspParams::default() };
+    let err = DspPlan::with_params(&RadarConfig::radartrack(), params).unwrap_err();
+    assert!(err.to_string().contains("threads"), "{err}");
+    assert!((1..=DspParams::DEFAULT_MAX_THREADS).contains(&DspParams::default().threads));
+}
