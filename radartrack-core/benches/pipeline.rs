@@ -1,6 +1,7 @@
 //! Criterion bench of the whole per-frame pipeline (DSP → Doppler fit → phase estimate) on consecutive
-//! RadarTrack-profile frames of the simulated `corridor` scene, plus the thread's CPU time per frame
-//! (the build machine is shared, so wall-clock figures include waiting for a core).
+//! RadarTrack-profile frames of the simulated `corridor` scene, plus CPU time per frame on the calling
+//! thread and across all threads (the build machine is shared, so wall-clock figures include waiting for a
+//! core). `RADARTRACK_DSP_THREADS` sets the DSP's thread count (default: `DspParams::default`).
 
 #![allow(
     clippy::expect_used,
@@ -15,7 +16,7 @@ use radar_hal::{
     AdcFrame, FrameMeta, RadarConfig,
     sim::{Scene, SimRadar},
 };
-use radartrack_core::Pipeline;
+use radartrack_core::{Pipeline, PipelineOptions};
 
 /// 256 samples × 182 loops × 12 virtual antennas (3 TX × 4 RX): the RadarTrack profile.
 const FRAME_256X182X12: &str = "FRAME_256x182x12";
@@ -29,6 +30,17 @@ fn thread_cpu_ns() -> Option<u64> {
         .next()?
         .parse()
         .ok()
+}
+
+/// On-CPU time of the whole process (every thread, finished ones included), ns, from the utime and
+/// stime of `/proc/self/stat` (Linux, clock ticks of 10 ms); `None` elsewhere.
+fn process_cpu_ns() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name in parentheses: state is field 3, utime 14, stime 15.
+    let mut fields = stat.rsplit_once(')')?.1.split_whitespace().skip(11);
+    let utime: u64 = fields.next()?.parse().ok()?;
+    let stime: u64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) * 10_000_000)
 }
 
 fn bench_pipeline(c: &mut Criterion) {
@@ -49,25 +61,32 @@ fn bench_pipeline(c: &mut Criterion) {
             )
         })
         .collect();
-    let mut pipeline = Pipeline::new(&config).expect("valid");
+    let mut options = PipelineOptions::default();
+    if let Ok(threads) = std::env::var("RADARTRACK_DSP_THREADS") {
+        options.dsp.threads = threads.parse().expect("RADARTRACK_DSP_THREADS is a thread count");
+    }
+    let threads = options.dsp.threads;
+    let mut pipeline = Pipeline::with_options(&config, options).expect("valid");
     assert!(
         pipeline.process(&frames[0].0, &frames[0].1).phase_speed_mps.is_some(),
         "the bench scene gives a phase speed"
     );
     let mut i = 0usize;
-    if let Some(start) = thread_cpu_ns() {
-        let n = 100;
+    if let (Some(start), Some(process_start)) = (thread_cpu_ns(), process_cpu_ns()) {
+        let n = 200;
         for _ in 0..n {
             let (f, m) = &frames[i % frames.len()];
             black_box(pipeline.process(black_box(f), m));
             i += 1;
         }
         let cpu_ms = thread_cpu_ns().map_or(f64::NAN, |end| (end - start) as f64 / 1e6);
+        let all_ms = process_cpu_ns().map_or(f64::NAN, |end| (end - process_start) as f64 / 1e6);
         #[expect(clippy::print_stderr, reason = "a bench reports its CPU-time figure")]
         {
             eprintln!(
-                "pipeline/{FRAME_256X182X12}: {:.2} ms of CPU per frame over {n} frames",
-                cpu_ms / f64::from(n)
+                "pipeline/{FRAME_256X182X12}, {threads} DSP thread(s): {:.2} ms of CPU per frame on the calling thread, {:.2} ms across all threads, over {n} frames",
+                cpu_ms / f64::from(n),
+                all_ms / f64::from(n)
             );
         }
     }
