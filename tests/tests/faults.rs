@@ -214,3 +214,81 @@ fn a_full_disk_stops_the_capture_with_a_clear_error_and_a_consistent_directory()
         "the card is stopped after the failure"
     );
 }
+
+#[test]
+fn a_capture_frozen_for_three_seconds_catches_up_with_every_frame_aligned_and_byte_exact() {
+    // The card keeps streaming at 50 frames/s (1.6 MB/s) while the capture process is stopped (SIGSTOP), as
+    // a host busy elsewhere would be: whatever the socket buffer (net.core.rmem_max, 4 MiB here) could not
+    // hold is lost in the kernel, not by the emulator, so the check is against the card's pattern itself:
+    // frames stay aligned, complete frames are exact, lost bytes are zero and listed.
+    let rig = rig(100_000, |_| {});
+    let out_dir = tempfile::tempdir().unwrap();
+    let out = out_dir.path().join("cap");
+    let ports = [rig.config_port.to_string(), rig.data_port.to_string()];
+    let args = capture_args(out.to_str().unwrap(), rig.cfg_path.to_str().unwrap(), &ports);
+    let child = radartrack().args(&args).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    let rows = |dir: &std::path::Path| {
+        fs::read_to_string(dir.join("frames.csv"))
+            .map_or(0, |s| s.lines().count().saturating_sub(1))
+    };
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while rows(&out) < 5 {
+        assert!(Instant::now() < deadline, "capture never wrote 5 frames");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGSTOP).unwrap();
+    std::thread::sleep(Duration::from_secs(3));
+    let frozen_at = rows(&out);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGCONT).unwrap();
+    while rows(&out) < frozen_at + 40 {
+        assert!(Instant::now() < deadline, "capture did not go on after the freeze");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    let res = child.wait_with_output().unwrap();
+    assert_eq!(res.status.code(), Some(130), "{}", stderr(&res));
+
+    let config = small_config();
+    let fb = config.frame_bytes();
+    let frames = fs::read_to_string(out.join("frames.csv")).unwrap();
+    let gaps = fs::read_to_string(out.join("gaps.csv")).unwrap();
+    let bytes = fs::read(out.join("adc_data.bin")).unwrap();
+    let records: Vec<Vec<u64>> = frames
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|f| f.parse::<f64>().unwrap() as u64).collect())
+        .collect();
+    assert_eq!(bytes.len(), records.len() * fb, "frames.csv lists exactly the frames on disk");
+    assert!(records.len() as u64 >= frozen_at as u64 + 40);
+    let pattern = PatternSource::new(config.layout(), None, 11);
+    for (i, (record, frame)) in records.iter().zip(bytes.chunks_exact(fb)).enumerate() {
+        assert_eq!(record[0], i as u64, "frame indices run on without a jump: {frames}");
+        let expected = pattern.frame_bytes(i as u64, IqOrder::QFirst);
+        let filled: Vec<(usize, usize)> = gaps
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|f| f.parse::<usize>().unwrap()).collect::<Vec<_>>())
+            .filter(|g| g[0] == i)
+            .map(|g| (g[1], g[2]))
+            .collect();
+        let filled_bytes: usize = filled.iter().map(|(s, e)| e - s).sum();
+        assert_eq!(record[3], filled_bytes as u64, "frame {i}: frames.csv agrees with gaps.csv");
+        assert_eq!(
+            record[2] == 1,
+            filled.is_empty(),
+            "frame {i}: complete exactly when nothing is filled"
+        );
+        for (k, (&got, &want)) in frame.iter().zip(&expected).enumerate() {
+            let in_gap = filled.iter().any(|&(s, e)| (s..e).contains(&k));
+            assert_eq!(
+                got,
+                if in_gap { 0 } else { want },
+                "frame {i} byte {k} (in a gap: {in_gap})"
+            );
+        }
+    }
+    let toml = fs::read_to_string(out.join("capture.toml")).unwrap();
+    assert!(toml.contains("interrupted = true"), "{toml}");
+    assert!(rig.emulator.shutdown().commands.contains(&0x06), "the card is stopped");
+}
