@@ -68,13 +68,19 @@ fn soak_demo_keeps_memory_flat_misses_no_frame_and_keeps_serving() {
     std::thread::spawn(move || {
         let mut all = String::new();
         let mut buf = [0u8; 4096];
+        let mut sent = false;
         while let Ok(n) = stderr.read(&mut buf) {
             if n == 0 {
                 break;
             }
             all.push_str(&String::from_utf8_lossy(&buf[..n]));
-            if let Some(line) = all.lines().find(|l| l.starts_with("radartrack: dashboard at ")) {
-                let _ = tx.send(line.to_owned());
+            // Only a whole line: a read may end in the middle of the address.
+            let line = all
+                .split_inclusive('\n')
+                .find(|l| l.ends_with('\n') && l.starts_with("radartrack: dashboard at "));
+            if let (false, Some(line)) = (sent, line) {
+                let _ = tx.send(line.trim_end().to_owned());
+                sent = true;
             }
         }
         let _ = tx.send(all);
