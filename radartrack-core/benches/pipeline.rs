@@ -23,25 +23,10 @@ const FRAME_256X182X12: &str = "FRAME_256x182x12";
 /// Frames cycled through, so the phase estimator's tracking sees a moving scene.
 const FRAMES: u64 = 8;
 
-fn thread_cpu_ns() -> Option<u64> {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
-}
+#[path = "common/cpu_time.rs"]
+mod cpu_time;
 
-/// On-CPU time of the whole process (every thread, finished ones included), ns, from the utime and
-/// stime of `/proc/self/stat` (Linux, clock ticks of 10 ms); `None` elsewhere.
-fn process_cpu_ns() -> Option<u64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the command name in parentheses: state is field 3, utime 14, stime 15.
-    let mut fields = stat.rsplit_once(')')?.1.split_whitespace().skip(11);
-    let utime: u64 = fields.next()?.parse().ok()?;
-    let stime: u64 = fields.next()?.parse().ok()?;
-    Some((utime + stime) * 10_000_000)
-}
+use cpu_time::{process_cpu_ns, thread_cpu_ns};
 
 fn bench_pipeline(c: &mut Criterion) {
     let config = RadarConfig::radartrack();
