@@ -52,7 +52,7 @@ pub enum Error {
     #[error(transparent)]
     Transport(#[from] TransportError),
     /// The serial port cannot be opened (missing, busy, no permission).
-    #[error("cannot open the radar's CLI port ({source}): {path}")]
+    #[error("cannot open the radar's CLI port {path}: {source}")]
     Port {
         /// The port.
         path: String,

@@ -156,7 +156,9 @@ fn a_missing_or_busy_port_is_a_port_error_naming_it() {
     let err = Iwr1843::open("/dev/does-not-exist-iwr1843", Firmware::Demo).unwrap_err();
     assert!(
         matches!(err, Error::Port { .. })
-            && err.to_string().ends_with("/dev/does-not-exist-iwr1843"),
+            && err
+                .to_string()
+                .starts_with("cannot open the radar's CLI port /dev/does-not-exist-iwr1843: "),
         "{err}"
     );
     let emulator = CliEmulator::builder(Firmware::Demo).build().unwrap();

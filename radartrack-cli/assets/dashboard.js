@@ -200,11 +200,11 @@
 
   function renderReadouts() {
     const ev = state.lastEvent || {};
-    setText('phase-value', fmt(ev.phase_speed_mps, 2));
-    setText('phase-sigma', fmt(ev.phase_sigma_mps, 3));
-    setText('doppler-value', fmt(ev.doppler_speed_mps, 2));
-    setText('doppler-sigma', fmt(ev.doppler_sigma_mps, 3));
-    setText('truth-value', fmt(ev.truth_speed_mps, 2));
+    setText('phase-value', fmt(ev.phase_speed_mps, 3));
+    setText('phase-sigma', fmt(ev.phase_sigma_mps, 4));
+    setText('doppler-value', fmt(ev.doppler_speed_mps, 3));
+    setText('doppler-sigma', fmt(ev.doppler_sigma_mps, 4));
+    setText('truth-value', fmt(ev.truth_speed_mps, 3));
     setText('heading-value', fmt(ev.heading_deg, 1));
     setText('frame-value', num(ev.frame) === null ? '—' : String(ev.frame));
     $('complete-badge').hidden = ev.complete !== false;

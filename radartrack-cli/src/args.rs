@@ -4,6 +4,9 @@ use std::{net::SocketAddr, path::PathBuf};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+pub(crate) mod help;
+pub(crate) mod values;
+
 /// Ego-speed of a robot, drone or hand-held stick from one TI IWR1843 radar: phase-based (RadarTrack)
 /// beside the classic Doppler-based estimate, live or from recordings.
 #[derive(Debug, Parser)]
@@ -31,16 +34,19 @@ pub(crate) enum Command {
     /// Show the figures a .cfg gives (resolutions, limits, data rate) and every limit it breaks.
     Info(InfoArgs),
     /// The live pipeline on the simulated radar, through the emulated radar CLI and capture card, with the dashboard.
+    #[command(after_long_help = help::OUTPUTS)]
     Demo(DemoArgs),
     /// Validate a .cfg, then send it to the radar over its UART, printing each command's answer.
     Configure(ConfigureArgs),
     /// Bring up the DCA1000 (and the radar with --serial) and record raw frames losslessly.
     Capture(CaptureArgs),
     /// Capture, estimate and show live on the dashboard, recording the estimates (and raw frames with --record).
+    #[command(after_long_help = help::OUTPUTS)]
     Run(RunArgs),
     /// Convert any supported capture format into a capture directory.
     Convert(ConvertArgs),
     /// Estimate phase-based and Doppler-based speed for every frame of a recording.
+    #[command(after_long_help = help::OUTPUTS)]
     Estimate(EstimateArgs),
     /// Play the DCA1000EVM capture card on loopback UDP, streaming simulated or pattern frames.
     EmulateDca(EmulateDcaArgs),
@@ -55,8 +61,8 @@ pub(crate) struct SimulateArgs {
     /// Capture directory to create (must not exist, or be empty).
     #[arg(long, value_name = "DIR")]
     pub(crate) out: PathBuf,
-    /// Number of frames to write.
-    #[arg(long, default_value_t = 40, value_name = "N")]
+    /// Number of frames to write (≥ 1).
+    #[arg(long, default_value_t = 40, value_name = "N", allow_negative_numbers = true, value_parser = values::frame_count)]
     pub(crate) frames: u64,
     /// Seed of the receiver noise.
     #[arg(long, default_value_t = 1, value_name = "S")]
@@ -64,6 +70,9 @@ pub(crate) struct SimulateArgs {
     /// Radar configuration (.cfg); default: the RadarTrack profile.
     #[arg(long, value_name = "FILE")]
     pub(crate) cfg: Option<PathBuf>,
+    /// Replace the capture files in a non-empty --out directory.
+    #[arg(long)]
+    pub(crate) force: bool,
 }
 
 /// Output format of estimates.
@@ -89,8 +98,9 @@ pub(crate) enum Method {
 /// Where the dashboard listens.
 #[derive(Debug, Args, Clone)]
 pub(crate) struct DashboardArgs {
-    /// Address of the live dashboard (use 0.0.0.0:8080 to watch from another machine).
-    #[arg(long, default_value = "127.0.0.1:8080", value_name = "ADDR")]
+    /// Address of the live dashboard, HOST:PORT with an IP address or a host name (use 0.0.0.0:8080 to
+    /// watch from another machine).
+    #[arg(long, default_value = "127.0.0.1:8080", value_name = "ADDR", value_parser = values::host_port)]
     pub(crate) dashboard: SocketAddr,
     /// Do not serve the dashboard.
     #[arg(long)]
@@ -144,12 +154,20 @@ pub(crate) struct EstimateArgs {
     /// Radar configuration (.cfg); default for a capture directory: its capture.cfg. Required otherwise.
     #[arg(long, value_name = "FILE")]
     pub(crate) cfg: Option<PathBuf>,
-    /// Output file (.csv, .jsonl, or .mcap for Foxglove); default: standard output.
+    /// Output file: its extension decides the format (.csv, .jsonl, or .mcap for Foxglove); default:
+    /// standard output.
     #[arg(long, value_name = "FILE")]
     pub(crate) out: Option<PathBuf>,
-    /// Output format for text output.
-    #[arg(long, value_enum, default_value_t = Format::Csv)]
-    pub(crate) format: Format,
+    /// Format of standard output (default csv); with --out it must agree with the file's extension.
+    #[arg(long, value_enum)]
+    pub(crate) format: Option<Format>,
+    /// Replace an existing --out file.
+    #[arg(long)]
+    pub(crate) force: bool,
+    /// Estimate the whole frames of a raw file whose size is not a whole number of frames (the
+    /// leftover bytes are ignored); without it such a file is refused, as a sign of the wrong --cfg.
+    #[arg(long)]
+    pub(crate) allow_partial: bool,
     /// Which speeds to estimate.
     #[arg(long, value_enum, default_value_t = Method::Both)]
     pub(crate) method: Method,
@@ -167,17 +185,32 @@ pub(crate) struct DemoArgs {
     /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique.
     #[arg(long, default_value = "corridor", value_name = "NAME")]
     pub(crate) scene: String,
-    /// Stop after N frames (10 per second); default: run until Ctrl-C.
-    #[arg(long, value_name = "N")]
+    /// Stop after N frames (≥ 1, 10 per second); default: run until Ctrl-C.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = values::frame_count)]
     pub(crate) frames: Option<u64>,
     /// Seed of the receiver noise.
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub(crate) seed: u64,
-    /// Also write the estimates to this CSV file, flushed every frame.
-    #[arg(long, value_name = "FILE")]
-    pub(crate) out: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) output: LiveOutputArgs,
     #[command(flatten)]
     pub(crate) dashboard: DashboardArgs,
+}
+
+/// Where the estimates of a live run go, shared by `demo` and `run`.
+#[derive(Debug, Args, Clone)]
+pub(crate) struct LiveOutputArgs {
+    /// Write the estimates to this file, flushed every frame: its extension decides the format (.csv,
+    /// .jsonl, or .mcap, which is complete once the run ends). Without it the estimates go to standard
+    /// output when that is not a terminal; a terminal gets a live one-line readout on standard error.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) out: Option<PathBuf>,
+    /// Format of standard output (default csv); with --out it must agree with the file's extension.
+    #[arg(long, value_enum)]
+    pub(crate) format: Option<Format>,
+    /// Replace an existing --out file (and the capture files of a --record directory).
+    #[arg(long)]
+    pub(crate) force: bool,
 }
 
 /// The capture card and radar connection, shared by `capture` and `run`.
@@ -224,6 +257,9 @@ pub(crate) struct CaptureArgs {
     /// Stop after S seconds.
     #[arg(long, value_name = "S")]
     pub(crate) duration: Option<f64>,
+    /// Replace the capture files in a non-empty --out directory.
+    #[arg(long)]
+    pub(crate) force: bool,
     #[command(flatten)]
     pub(crate) hardware: HardwareArgs,
 }
@@ -231,14 +267,13 @@ pub(crate) struct CaptureArgs {
 /// Arguments of `radartrack run`.
 #[derive(Debug, Args)]
 pub(crate) struct RunArgs {
-    /// Write the estimates to this CSV file, flushed every frame.
-    #[arg(long, value_name = "FILE")]
-    pub(crate) out: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) output: LiveOutputArgs,
     /// Also record the raw frames into this capture directory.
     #[arg(long, value_name = "DIR")]
     pub(crate) record: Option<PathBuf>,
-    /// Stop after N frames; default: until Ctrl-C.
-    #[arg(long, value_name = "N")]
+    /// Stop after N frames (≥ 1); default: until Ctrl-C.
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = values::frame_count)]
     pub(crate) frames: Option<u64>,
     #[command(flatten)]
     pub(crate) hardware: HardwareArgs,
@@ -266,9 +301,16 @@ pub(crate) struct ConvertArgs {
     /// Capture directory, adc_data.bin, TI CLI raw file, Studio raw file or pcap.
     #[arg(value_name = "INPUT")]
     pub(crate) input: PathBuf,
-    /// Capture directory to create.
+    /// Capture directory to create (must not exist, or be empty).
     #[arg(long, value_name = "DIR")]
     pub(crate) out: PathBuf,
+    /// Replace the capture files in a non-empty --out directory.
+    #[arg(long)]
+    pub(crate) force: bool,
+    /// Convert the whole frames of a raw file whose size is not a whole number of frames; without it
+    /// such a file is refused, as a sign of the wrong --cfg.
+    #[arg(long)]
+    pub(crate) allow_partial: bool,
     /// Radar configuration (.cfg); required unless INPUT is a capture directory.
     #[arg(long, value_name = "FILE")]
     pub(crate) cfg: Option<PathBuf>,
@@ -291,7 +333,7 @@ pub(crate) struct EmulateDcaArgs {
     #[arg(long, default_value_t = 4096, value_name = "P")]
     pub(crate) config_port: u16,
     /// Where data packets go: the host's data address (TI: port 4098).
-    #[arg(long, default_value = "127.0.0.1:4098", value_name = "ADDR")]
+    #[arg(long, default_value = "127.0.0.1:4098", value_name = "ADDR", value_parser = values::host_port)]
     pub(crate) data_dest: SocketAddr,
     /// Stream frames of this built-in simulated scene: corridor, crawl, walk, stopgo, crowd or oblique.
     #[arg(long, value_name = "NAME", conflicts_with = "pattern")]
@@ -301,7 +343,7 @@ pub(crate) struct EmulateDcaArgs {
     pub(crate) pattern: bool,
     /// Frames per recording; with it the emulator exits after one recording of N frames once the host
     /// has sent RECORD_STOP (or 10 s later). Default: stream until Ctrl-C.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = values::frame_count)]
     pub(crate) frames: Option<u64>,
     /// Gap between data packets in µs (0: as fast as possible); default: the delay the host
     /// configures with CONFIG_PACKET_DATA.
@@ -325,4 +367,7 @@ pub(crate) struct EmulateDcaArgs {
     /// Also write the wire bytes of every streamed frame, back to back, to this file.
     #[arg(long, value_name = "FILE")]
     pub(crate) sent: Option<PathBuf>,
+    /// Replace an existing --sent file.
+    #[arg(long)]
+    pub(crate) force: bool,
 }

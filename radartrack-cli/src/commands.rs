@@ -50,13 +50,46 @@ pub(crate) fn cfg_text(config: &RadarConfig, firmware: Firmware) -> anyhow::Resu
     Ok(cfg.to_string())
 }
 
-/// Creates `dir`, or accepts it when it exists and is empty.
-pub(crate) fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
+/// The files a capture directory holds (a simulated one also `truth.csv`): what `--force` may replace.
+const CAPTURE_FILES: [&str; 7] = [
+    "adc_data.bin",
+    "frames.csv",
+    "gaps.csv",
+    "capture.toml",
+    "capture.toml.tmp",
+    "capture.cfg",
+    "truth.csv",
+];
+
+/// Creates `dir`, or accepts it when it exists and is empty. With `force`, an existing capture
+/// directory is emptied of its capture files first; any other file in it is still refused, so `--force`
+/// never deletes what radartrack did not write.
+pub(crate) fn prepare_out_dir(dir: &Path, force: bool) -> anyhow::Result<()> {
     match fs::read_dir(dir) {
-        Ok(mut entries) => {
-            if entries.next().is_some() {
-                return Err(usage(format!("output directory is not empty: {}", dir.display())));
+        Ok(entries) => {
+            let names: Vec<std::ffi::OsString> =
+                entries.filter_map(Result::ok).map(|e| e.file_name()).collect();
+            if !names.is_empty() && !force {
+                return Err(usage(format!(
+                    "output directory is not empty: {} (use --force to replace a capture in it)",
+                    dir.display()
+                )));
             }
+            if let Some(stray) = names.iter().find(|n| !CAPTURE_FILES.iter().any(|c| n == c)) {
+                return Err(usage(format!(
+                    "output directory {} holds {}, which is not a capture file: refusing to replace it even with --force",
+                    dir.display(),
+                    stray.to_string_lossy()
+                )));
+            }
+            for name in &names {
+                fs::remove_file(dir.join(name)).map_err(|e| {
+                    usage(format!("cannot replace {}: {e}", dir.join(name).display()))
+                })?;
+            }
+        }
+        Err(_) if dir.exists() => {
+            return Err(usage(format!("{} exists and is not a directory", dir.display())));
         }
         Err(_) => fs::create_dir_all(dir)
             .map_err(|e| usage(format!("cannot create output directory {}: {e}", dir.display())))?,

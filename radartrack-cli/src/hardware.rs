@@ -88,7 +88,12 @@ pub(crate) fn open_radar(
         Some(fw) => Iwr1843::open(port, fw),
         None => Iwr1843::open_detected(port),
     }
-    .with_context(|| format!("radar CLI on {port}"))?;
+    .map_err(|e| {
+        // Name the port once: most of these errors name it already.
+        let named = e.to_string().contains(port);
+        let e = anyhow::Error::new(e);
+        if named { e } else { e.context(format!("radar CLI on {port}")) }
+    })?;
     tracing::info!("radar CLI on {port}: {} firmware", radar.firmware().name());
     let violations = iwr1843_config::validate(cfg, radar.firmware());
     if let Some(first) = violations.first() {

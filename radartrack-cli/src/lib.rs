@@ -9,6 +9,8 @@ mod exit;
 mod hardware;
 mod live;
 mod mcap_sink;
+mod output;
+mod readout;
 mod session;
 mod sink;
 
@@ -48,7 +50,7 @@ pub fn main() -> ExitCode {
 /// Runs a command; `Some(code)` for a non-zero exit that is not an error (an interrupted run).
 fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
     match command {
-        Command::Simulate(args) => commands::simulate::run(&args).map(|()| None),
+        Command::Simulate(args) => commands::simulate::run(&args),
         Command::Info(args) => commands::info::run(&args).map(|()| None),
         Command::Estimate(args) => commands::estimate::run(&args),
         Command::Demo(args) => commands::demo::run(&args),
@@ -62,7 +64,7 @@ fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
 
 #[expect(clippy::print_stderr, reason = "the one place errors reach the user")]
 fn report(err: &anyhow::Error) {
-    eprintln!("radartrack: error: {err:#}");
+    eprintln!("radartrack: error: {}", exit::message(err));
 }
 
 fn init_logging(level: &str) {

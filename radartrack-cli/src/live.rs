@@ -11,7 +11,9 @@ use crate::commands::StopFlag;
 
 use crate::{
     dashboard::Dashboard,
-    sink::{EstimateWriter, json_record},
+    output::{Plan, Sink},
+    readout::Readout,
+    sink::json_record,
 };
 
 /// What the live loop saw.
@@ -34,7 +36,9 @@ pub(crate) struct LiveStats {
 
 /// Everything the loop writes to.
 pub(crate) struct LiveOutputs {
-    pub(crate) writer: Option<EstimateWriter>,
+    pub(crate) writer: Option<Sink>,
+    /// The one-line readout on a terminal.
+    pub(crate) readout: Option<Readout>,
     pub(crate) dashboard: Option<Dashboard>,
     /// The simulated radar whose ground truth is shown (demo only).
     pub(crate) truth: Option<crate::commands::demo::LoopingTruth>,
@@ -96,6 +100,9 @@ pub(crate) fn run(
         if let Some(w) = out.writer.as_mut() {
             w.write(&estimate)?;
         }
+        if let Some(r) = out.readout.as_mut() {
+            r.update(&estimate);
+        }
         let latency_ms = arrived.elapsed().as_secs_f64() * 1e3;
         if let Some(dashboard) = &out.dashboard {
             let capture_stats = Some(capture.stats());
@@ -117,6 +124,9 @@ pub(crate) fn run(
             stats.first_estimate_s = started.elapsed().as_secs_f64();
         }
         latencies_ms.push(latency_ms);
+    }
+    if let Some(r) = out.readout.take() {
+        r.finish();
     }
     let capture_stats = capture.stats();
     stats.frames_dropped = capture_stats.frames_dropped_overflow;
@@ -185,9 +195,9 @@ pub(crate) fn start_dashboard(
     if args.no_dashboard {
         return Ok(None);
     }
-    let d = Dashboard::start(args.dashboard, info).map_err(|e| {
-        crate::exit::usage(format!("cannot serve the dashboard on {}: {e:#}", args.dashboard))
-    })?;
+    // The error names the address already.
+    let d = Dashboard::start(args.dashboard, info)
+        .map_err(|e| crate::exit::usage(crate::exit::message(&e)))?;
     announce(&d);
     Ok(Some(d))
 }
@@ -197,13 +207,25 @@ fn announce(d: &Dashboard) {
     eprintln!("radartrack: dashboard at {}", d.url());
 }
 
-/// A live CSV of estimates, flushed every frame, when `path` is given.
+/// Where a live run's estimates go, checked before the run starts: the `--out` file (its extension
+/// decides the format), else standard output when it is not a terminal (a terminal gets the readout).
+///
+/// # Errors
+///
+/// As [`Plan::new`].
+pub(crate) fn plan_estimates(args: &crate::args::LiveOutputArgs) -> anyhow::Result<Option<Plan>> {
+    let plan = Plan::new(args.out.as_deref(), args.format, args.force)?;
+    if !plan.is_file() && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        return Ok(None);
+    }
+    Ok(Some(plan))
+}
+
+/// Opens the planned output, flushed every frame.
 ///
 /// # Errors
 ///
 /// When the file cannot be created.
-pub(crate) fn estimate_file(
-    path: Option<&std::path::Path>,
-) -> anyhow::Result<Option<EstimateWriter>> {
-    path.map(|p| EstimateWriter::live_file(crate::args::Format::Csv, p)).transpose()
+pub(crate) fn open_estimates(plan: Option<&Plan>) -> anyhow::Result<Option<Sink>> {
+    plan.map(|p| p.open(true)).transpose()
 }

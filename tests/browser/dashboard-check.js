@@ -159,8 +159,10 @@ async function main() {
   say({ step: 'loading the page in browser a' });
   await a.page.goto(url, { waitUntil: 'load' });
   const a1 = await waitFor(a, 'the plots hold points', hasData);
-  check(/^-?\d+\.\d\d$/.test(a1.shown.phase), `phase speed shown as ${JSON.stringify(a1.shown.phase)}`);
-  check(/^-?\d+\.\d\d$/.test(a1.shown.doppler), `Doppler speed shown as ${JSON.stringify(a1.shown.doppler)}`);
+  // Speeds with mm/s resolution (three decimals of m/s): the phase method's sub-cm/s advantage shows.
+  check(/^-?\d+\.\d{3}$/.test(a1.shown.phase), `phase speed shown as ${JSON.stringify(a1.shown.phase)}`);
+  check(/^-?\d+\.\d{3}$/.test(a1.shown.doppler), `Doppler speed shown as ${JSON.stringify(a1.shown.doppler)}`);
+  check(/^-?\d+\.\d{3}$/.test(a1.shown.truth), `true speed shown as ${JSON.stringify(a1.shown.truth)}`);
   check(/^\d+$/.test(a1.shown.frame), `frame shown as ${JSON.stringify(a1.shown.frame)}`);
   check(a1.truthVisible && a1.speedTruth >= 2, 'ground truth is neither shown nor plotted');
   check(a1.title === 'radartrack demo', `title shown as ${JSON.stringify(a1.title)}`);

@@ -26,14 +26,20 @@ fn noise(len: usize, seed: u64) -> Vec<u8> {
 }
 
 /// Runs `command` (estimate or convert) on `input` read as `format`, with the output in `dir`.
-fn process(command: &str, input: &Path, format: &str, dir: &Path) -> (Output, std::path::PathBuf) {
+fn process(
+    command: &str,
+    input: &Path,
+    format: &str,
+    dir: &Path,
+    extra: &[&str],
+) -> (Output, std::path::PathBuf) {
     let cfg = dir.join("small.cfg");
     fs::write(&cfg, SMALL_CFG).unwrap();
     let out = dir.join(match command {
         "estimate" => format!("{format}.csv"),
         _ => format!("{format}.out"),
     });
-    let res = run(&[
+    let mut args = vec![
         command,
         input.to_str().unwrap(),
         "--cfg",
@@ -42,7 +48,9 @@ fn process(command: &str, input: &Path, format: &str, dir: &Path) -> (Output, st
         format,
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend(extra);
+    let res = run(&args);
     (res, out)
 }
 
@@ -68,7 +76,7 @@ fn an_empty_file_is_refused_in_every_format_by_both_commands() {
     fs::write(&input, b"").unwrap();
     for command in ["estimate", "convert"] {
         for format in FORMATS {
-            let (res, out) = process(command, &input, format, dir.path());
+            let (res, out) = process(command, &input, format, dir.path(), &[]);
             assert_refused(&res, &input, &out, &format!("{command} of an empty {format}"));
         }
     }
@@ -81,7 +89,7 @@ fn a_file_shorter_than_one_frame_is_refused_in_every_format_by_both_commands() {
     fs::write(&input, vec![0u8; 1000]).unwrap();
     for command in ["estimate", "convert"] {
         for format in FORMATS {
-            let (res, out) = process(command, &input, format, dir.path());
+            let (res, out) = process(command, &input, format, dir.path(), &[]);
             assert_refused(&res, &input, &out, &format!("{command} of a 1000-byte {format}"));
         }
     }
@@ -94,36 +102,51 @@ fn random_bytes_are_refused_as_packet_formats_in_both_commands() {
     fs::write(&input, noise(50_000, 0x1234_5678)).unwrap();
     for command in ["estimate", "convert"] {
         for format in ["studio-raw", "pcap"] {
-            let (res, out) = process(command, &input, format, dir.path());
+            let (res, out) = process(command, &input, format, dir.path(), &[]);
             assert_refused(&res, &input, &out, &format!("{command} of noise as {format}"));
         }
     }
 }
 
 #[test]
-fn a_file_of_one_and_a_half_frames_gives_one_frame_and_a_warning_with_the_numbers() {
+fn a_file_of_one_and_a_half_frames_is_refused_with_the_frame_size_unless_allowed() {
     let frame_bytes = small_config().frame_bytes();
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("odd.bin");
     // Noise is valid raw data for the plain formats: samples are any 16-bit values.
     fs::write(&input, noise(frame_bytes * 3 / 2, 99)).unwrap();
+    let numbers = [frame_bytes * 3 / 2, frame_bytes, frame_bytes / 2].map(|n| n.to_string());
     for format in ["adc-data", "ti-cli"] {
-        let (res, out) = process("estimate", &input, format, dir.path());
+        for command in ["estimate", "convert"] {
+            // The failing case of issue 17: a wrong --cfg gave garbage speeds with only a warning.
+            let (res, out) = process(command, &input, format, dir.path(), &[]);
+            let what = format!("{command} of {format} without --allow-partial");
+            assert_refused(&res, &input, &out, &what);
+            let err = stderr(&res);
+            for number in &numbers {
+                assert!(err.contains(number.as_str()), "{what}: {number} in the error: {err}");
+            }
+            assert!(err.contains("--allow-partial"), "{what}: the error names the flag: {err}");
+        }
+
+        let (res, out) = process("estimate", &input, format, dir.path(), &["--allow-partial"]);
         let err = stderr(&res);
         assert_eq!(res.status.code(), Some(0), "estimate of {format}: {err}");
         let warning = err.lines().find(|l| l.contains("WARN")).unwrap_or_else(|| panic!("{err}"));
-        for number in [frame_bytes * 3 / 2, frame_bytes, frame_bytes / 2] {
-            assert!(warning.contains(&number.to_string()), "{number} in the warning: {warning}");
+        for number in &numbers {
+            assert!(warning.contains(number.as_str()), "{number} in the warning: {warning}");
         }
         let rows = fs::read_to_string(&out).unwrap().lines().count();
         assert_eq!(rows, 2, "estimate of {format}: a header and the one whole frame");
+        fs::remove_file(&out).unwrap();
 
-        let (res, out) = process("convert", &input, format, dir.path());
+        let (res, out) = process("convert", &input, format, dir.path(), &["--allow-partial"]);
         assert_eq!(res.status.code(), Some(0), "convert of {format}: {}", stderr(&res));
         let bytes = fs::read(out.join("adc_data.bin")).unwrap();
         assert_eq!(bytes.len(), frame_bytes, "convert of {format}: the one whole frame");
         let toml = fs::read_to_string(out.join("capture.toml")).unwrap();
         assert!(toml.contains(&format!("trailing_bytes = {}", frame_bytes / 2)), "{toml}");
+        fs::remove_dir_all(&out).unwrap();
     }
 }
 
@@ -132,7 +155,7 @@ fn three_frame_dir(dir: &Path) -> std::path::PathBuf {
     let frame_bytes = small_config().frame_bytes();
     let raw = dir.join("three.bin");
     fs::write(&raw, noise(frame_bytes * 3, 7)).unwrap();
-    let (res, out) = process("convert", &raw, "adc-data", dir);
+    let (res, out) = process("convert", &raw, "adc-data", dir, &[]);
     assert_eq!(res.status.code(), Some(0), "{}", stderr(&res));
     out
 }

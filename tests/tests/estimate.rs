@@ -91,18 +91,25 @@ fn estimate_of_a_file_smaller_than_a_frame_gives_both_sizes() {
 }
 
 #[test]
-fn estimate_reports_a_trailing_partial_frame_and_goes_on() {
+fn estimate_refuses_a_trailing_partial_frame_unless_allowed() {
     let (_d, cap) = simulated("crawl", "2");
     let adc = cap.join("adc_data.bin");
     let mut bytes = fs::read(&adc).unwrap();
     bytes.truncate(bytes.len() - 1000);
     let path = cap.with_file_name("partial.bin");
     fs::write(&path, &bytes).unwrap();
+    let cfg = cap.join("capture.cfg");
+    // Issue 17: only a warning and garbage speeds before; now an error with the cfg's frame size.
+    let res = run(&["estimate", path.to_str().unwrap(), "--cfg", cfg.to_str().unwrap()]);
+    assert_one_line_error(&res, 2, "frames of 2236416 bytes");
+    assert!(stderr(&res).contains("--allow-partial"), "{}", stderr(&res));
+    assert!(res.stdout.is_empty(), "no estimates for a refused input");
     let res = run(&[
         "estimate",
         path.to_str().unwrap(),
         "--cfg",
-        cap.join("capture.cfg").to_str().unwrap(),
+        cfg.to_str().unwrap(),
+        "--allow-partial",
     ]);
     assert!(res.status.success(), "{}", stderr(&res));
     assert_eq!(

@@ -33,7 +33,7 @@ pub(crate) fn run(args: &CaptureArgs) -> anyhow::Result<Option<u8>> {
     }
     let stop = StopFlag::install()?;
     let mut hw = hardware::bring_up(&args.hardware)?;
-    crate::commands::prepare_out_dir(&args.out)?;
+    crate::commands::prepare_out_dir(&args.out, args.force)?;
     let mut info =
         CaptureInfo::for_config(&hw.config, concat!("radartrack ", env!("CARGO_PKG_VERSION")));
     info.card_firmware = Some(hw.version.to_string());

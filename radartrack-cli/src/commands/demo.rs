@@ -73,6 +73,7 @@ impl LoopingTruth {
 
 pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     let scene = scene_by_name(&args.scene)?;
+    let plan = live::plan_estimates(&args.output)?;
     let config = RadarConfig::radartrack();
     let stop = StopFlag::install()?;
     let info = DashboardInfo {
@@ -81,7 +82,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
         truth_available: true,
     };
     let dashboard = live::start_dashboard(&args.dashboard, info)?;
-    let writer = live::estimate_file(args.out.as_deref())?;
+    let writer = live::open_estimates(plan.as_ref())?;
     let truth = LoopingTruth {
         sim: SimRadar::new(config.clone(), scene.clone(), args.seed)?,
         period: SCENE_LOOP_FRAMES,
@@ -111,6 +112,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
 
     let mut outputs = LiveOutputs {
         writer,
+        readout: crate::readout::Readout::on_terminal(),
         dashboard,
         truth: Some(truth),
         frame_limit: args.frames,

@@ -43,8 +43,8 @@ pub(crate) fn run(args: &EmulateDcaArgs) -> anyhow::Result<()> {
             return Err(usage(format!("{name} must be a probability between 0 and 1, got {p}")));
         }
     }
-    if args.frames == Some(0) {
-        return Err(usage("--frames must be at least 1"));
+    if let Some(path) = &args.sent {
+        crate::output::check_file(path, args.force)?;
     }
     if !args.card_ip.is_loopback() || !args.data_dest.ip().is_loopback() {
         return Err(usage(format!(

@@ -8,18 +8,19 @@ use radartrack_core::{Estimators, Pipeline, PipelineOptions};
 use crate::{
     args::{EstimateArgs, Method},
     commands::{StopFlag, input},
-    mcap_sink::McapWriter,
-    sink::EstimateWriter,
+    output::Plan,
 };
 
-/// Where estimates go.
-enum Output {
-    Text(EstimateWriter),
-    Mcap(Box<McapWriter>),
-}
-
 pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
-    let input = input::open(&args.input, args.cfg.as_deref(), args.input_format, args.data_port)?;
+    // Every output is checked before the work starts, so a wrong --out fails at once.
+    let plan = Plan::new(args.out.as_deref(), args.format, args.force)?;
+    let input = input::open(
+        &args.input,
+        args.cfg.as_deref(),
+        args.input_format,
+        args.data_port,
+        args.allow_partial,
+    )?;
     let estimators = match args.method {
         Method::Phase => Estimators::Phase,
         Method::Doppler => Estimators::Doppler,
@@ -28,15 +29,9 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     let options = PipelineOptions { estimators, ..PipelineOptions::default() };
     let mut pipeline = Pipeline::with_options(&input.config, options)
         .map_err(|e| crate::exit::usage(format!("cannot process this configuration: {e}")))?;
-    let mut output = match &args.out {
-        Some(path) if path.extension().is_some_and(|e| e == "mcap") => {
-            Output::Mcap(Box::new(McapWriter::create(path)?))
-        }
-        Some(path) => Output::Text(EstimateWriter::file(args.format, path)?),
-        None => Output::Text(EstimateWriter::stdout(args.format)?),
-    };
+    let mut output = plan.open(false)?;
     let stop = StopFlag::install()?;
-    let progress = progress_bar(input.frames, args.out.is_some());
+    let progress = progress_bar(input.frames, plan.is_file());
     let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
     let interrupted = loop {
@@ -51,10 +46,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         let estimate = pipeline.process(&frame, &meta);
         reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
-        match &mut output {
-            Output::Text(w) => w.write(&estimate)?,
-            Output::Mcap(w) => w.write(&estimate)?,
-        }
+        output.write(&estimate)?;
         frames += 1;
         progress.inc(1);
     };
@@ -63,10 +55,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         tracing::warn!("interrupted after {frames} frames: the output keeps its .partial name");
         return Ok(stop.exit_code());
     }
-    match output {
-        Output::Text(w) => w.finish()?,
-        Output::Mcap(w) => (*w).finish()?,
-    }
+    output.finish()?;
     tracing::info!("{frames} frames estimated, {incomplete} incomplete");
     Ok(None)
 }

@@ -37,12 +37,15 @@ pub(crate) fn detect(path: &Path) -> InputFormat {
 }
 
 /// Opens `path` (format `kind`, or detected) with the configuration from `cfg` or, for a capture
-/// directory, its `capture.cfg`. Every failure is a usage error naming the path.
+/// directory, its `capture.cfg`. Every failure is a usage error naming the path; so is a raw file
+/// (`adc_data.bin`, TI CLI) that is not a whole number of the configuration's frames, unless
+/// `allow_partial` (then the leftover bytes are ignored with a warning).
 pub(crate) fn open(
     path: &Path,
     cfg: Option<&Path>,
     kind: InputFormat,
     data_port: u16,
+    allow_partial: bool,
 ) -> anyhow::Result<Input> {
     if !path.exists() {
         return Err(usage(format!("input not found: {}", path.display())));
@@ -75,12 +78,21 @@ pub(crate) fn open(
             (Box::new(r), Some(n), t)
         }
         InputFormat::AdcData | InputFormat::TiCli => {
+            if kind == InputFormat::AdcData && !allow_partial {
+                let size = std::fs::metadata(path)
+                    .map_err(|e| usage(format!("cannot read {}: {e}", path.display())))?
+                    .len();
+                refuse_partial(path, &config, &cfg_path, size)?;
+            }
             let r = if kind == InputFormat::TiCli {
                 RawStreamReader::ti_cli(path, &config, true).map_err(named)?
             } else {
                 RawStreamReader::open(vec![path.to_path_buf()], &config, false).map_err(named)?
             };
             let (n, t) = (r.frame_count(), r.trailing_bytes());
+            if !allow_partial {
+                refuse_partial(path, &config, &cfg_path, n * config.frame_bytes() as u64 + t)?;
+            }
             (Box::new(r), Some(n), t)
         }
         // Packet formats do not tell their frame count up front: read the first frame now, so an input
@@ -110,6 +122,27 @@ pub(crate) fn naming(path: &Path, err: &dyn std::fmt::Display) -> String {
     let message = err.to_string();
     let name = path.display().to_string();
     if message.contains(&name) { message } else { format!("{name}: {message}") }
+}
+
+/// A raw file of `size` bytes that is not a whole number of frames: a usage error saying the frame size
+/// the configuration expects (a wrong `--cfg` is the usual cause).
+fn refuse_partial(
+    path: &Path,
+    config: &RadarConfig,
+    cfg_path: &Path,
+    size: u64,
+) -> anyhow::Result<()> {
+    let frame_bytes = config.frame_bytes() as u64;
+    let trailing = size % frame_bytes.max(1);
+    if trailing == 0 {
+        return Ok(());
+    }
+    Err(usage(format!(
+        "{}: {size} bytes are not a whole number of frames: {} gives frames of {frame_bytes} bytes, so {} whole frames and {trailing} bytes left over (check --cfg, or pass --allow-partial to use the whole frames)",
+        path.display(),
+        cfg_path.display(),
+        size / frame_bytes.max(1)
+    )))
 }
 
 fn no_frame(path: &Path, config: &RadarConfig) -> anyhow::Error {

@@ -12,10 +12,14 @@ use crate::{
 
 pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let stop = StopFlag::install()?;
+    // Outputs are checked before the radar is touched.
+    let plan = live::plan_estimates(&args.output)?;
+    if let Some(dir) = &args.record {
+        crate::commands::prepare_out_dir(dir, args.output.force)?;
+    }
     let mut hw = hardware::bring_up(&args.hardware)?;
     let recorder = match &args.record {
         Some(dir) => {
-            crate::commands::prepare_out_dir(dir)?;
             let mut info = CaptureInfo::for_config(
                 &hw.config,
                 concat!("radartrack ", env!("CARGO_PKG_VERSION")),
@@ -32,10 +36,16 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         truth_available: false,
     };
     let dashboard = live::start_dashboard(&args.dashboard, info)?;
-    let writer = live::estimate_file(args.out.as_deref())?;
+    let writer = live::open_estimates(plan.as_ref())?;
     let config = hw.config.clone();
-    let mut outputs =
-        LiveOutputs { writer, dashboard, truth: None, frame_limit: args.frames, recorder };
+    let mut outputs = LiveOutputs {
+        writer,
+        readout: crate::readout::Readout::on_terminal(),
+        dashboard,
+        truth: None,
+        frame_limit: args.frames,
+        recorder,
+    };
     let started = hw.start();
     let result = started.and_then(|()| live::run(&mut hw.capture, &config, &mut outputs, &stop));
     let stopped = hw.stop();

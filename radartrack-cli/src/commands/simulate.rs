@@ -1,4 +1,9 @@
 //! `radartrack simulate`: a capture directory from the simulated radar.
+//!
+//! Frames are stamped with the wall-clock time they were made (`capture.toml`'s `started_unix_s` plus
+//! the frame's time in the scene), as a real capture's are, so an MCAP made from it starts today. A
+//! SIGINT or SIGTERM ends the capture after the frame being written: `frames.csv`, `truth.csv` and
+//! `capture.toml` then agree on the frames written, and `capture.toml` says `interrupted = true`.
 
 use std::{
     fs,
@@ -13,9 +18,9 @@ use radar_hal::{
     sim::{BUILTIN_SCENES, Scene, SimRadar},
 };
 
-use crate::{args::SimulateArgs, exit::usage};
+use crate::{args::SimulateArgs, commands::StopFlag, exit::usage};
 
-pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<Option<u8>> {
     let scene = scene_by_name(&args.scene)?;
     let (config, cfg_text) = match &args.cfg {
         Some(path) => {
@@ -28,14 +33,17 @@ pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             (config, text)
         }
     };
-    if args.frames == 0 {
-        return Err(usage("--frames must be at least 1"));
-    }
     let sim = SimRadar::new(config.clone(), scene, args.seed)
         .map_err(|e| usage(format!("cannot simulate this configuration: {e}")))?;
-    crate::commands::prepare_out_dir(&args.out)?;
+    crate::commands::prepare_out_dir(&args.out, args.force)?;
+    let stop = StopFlag::install()?;
     let mut sim = sim.with_frame_limit(args.frames);
-    write_capture(&mut sim, args.seed, &config, &cfg_text, &args.out)
+    write_capture(&mut sim, args.seed, &config, &cfg_text, &args.out, &stop)?;
+    if let Some(code) = stop.exit_code() {
+        tracing::warn!("interrupted: {} holds the frames written so far", args.out.display());
+        return Ok(Some(code));
+    }
+    Ok(None)
 }
 
 /// The built-in scene `name`, or a usage error listing the names.
@@ -52,9 +60,11 @@ fn write_capture(
     config: &RadarConfig,
     cfg_text: &str,
     dir: &Path,
+    stop: &StopFlag,
 ) -> anyhow::Result<()> {
     let mut info =
         CaptureInfo::for_config(config, concat!("radartrack ", env!("CARGO_PKG_VERSION")));
+    let started_unix_s = info.started_unix_s;
     info.card_firmware = Some(format!("simulated radar, scene {}", sim.scene().name));
     let mut writer = CaptureWriter::create(dir, cfg_text, info)?;
     let truth_path = dir.join("truth.csv");
@@ -65,26 +75,34 @@ fn write_capture(
     writeln!(truth_csv, "frame,timestamp_s,speed_mps,heading_deg")?;
     let mut frame = AdcFrame::new(config.layout());
     let mut bytes = vec![0u8; config.frame_bytes()];
-    loop {
-        let meta = match sim.read_frame(&mut frame) {
+    while !stop.is_set() {
+        let mut meta = match sim.read_frame(&mut frame) {
             Ok(meta) => meta,
             Err(e) if e.kind() == radar_hal::ErrorKind::EndOfStream => break,
             Err(e) => return Err(e).context("simulated radar"),
         };
         radar_hal::wire::encode(frame.samples(), config.iq_order, &mut bytes)?;
+        meta.timestamp_s += started_unix_s;
         writer.write_frame(&bytes, &meta)?;
         let truth = sim.truth(meta.index);
         writeln!(
             truth_csv,
             "{},{:.6},{:.6},{:.3}",
             truth.frame,
-            truth.timestamp_s,
+            truth.timestamp_s + started_unix_s,
             truth.speed_mps,
             truth.heading_rad.to_degrees()
         )?;
     }
     truth_csv.flush().with_context(|| format!("cannot write {}", truth_path.display()))?;
-    writer.finish(&SimStats { scene: sim.scene().name.clone(), seed })?;
+    let frames_written = writer.frames_written();
+    let stats = SimStats {
+        scene: sim.scene().name.clone(),
+        seed,
+        frames_written,
+        interrupted: stop.is_set(),
+    };
+    writer.finish(&stats)?;
     Ok(())
 }
 
@@ -93,4 +111,6 @@ fn write_capture(
 struct SimStats {
     scene: String,
     seed: u64,
+    frames_written: u64,
+    interrupted: bool,
 }
