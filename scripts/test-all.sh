@@ -27,6 +27,15 @@ cargo test --workspace --doc --all-features --locked
 step "rustdoc"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --document-private-items --all-features --locked
 
+step "package the library crates (nothing is uploaded)"
+# The five library crates packaged together, path dependencies resolved among them, exactly as the
+# registry would receive them; this reads the registry's index but uploads nothing. --no-verify: the
+# verification build compiles every package and all its dependencies again from scratch in a target
+# directory of its own (minutes on a small CI machine); the workspace builds above already compile the
+# same sources, and the packaging step still checks manifests, file lists, licences and the lock file.
+cargo package --workspace --exclude radartrack-tests --locked --no-verify
+# Nothing from a dirty tree: --allow-dirty is not passed, so uncommitted changes fail this step.
+
 if [ -f fuzz/Cargo.toml ]; then
   step "fuzz targets build"
   (cd fuzz && cargo check --locked)

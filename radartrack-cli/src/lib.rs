@@ -1,7 +1,4 @@
-//! The `radartrack` command as a library, so that end-to-end tests build and run exactly the same binary.
-//!
-//! Commands: `simulate` (and, as the workspace grows, `demo`, `estimate`, `info`, `configure`, `capture`,
-//! `run`, `convert`). Exit codes: 0 success, 1 runtime failure, 2 usage or configuration error.
+#![doc = include_str!("../README.md")]
 
 mod args;
 mod commands;
@@ -11,6 +8,7 @@ mod live;
 mod mcap_sink;
 mod output;
 mod readout;
+mod repair;
 mod session;
 mod sink;
 

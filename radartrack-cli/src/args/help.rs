@@ -17,4 +17,5 @@ Outputs (the --out file's extension decides: .csv, .jsonl, .mcap; --format only 
     /radartrack/doppler/twist.
   complete=false: some of the frame's bytes were lost and zero-filled. Such a frame gets no Doppler
     speed (a zero chirp smears every Doppler bin); the phase speed is estimated from the frame's
-    longest run of whole chirp loops when that run holds at least half the loops.";
+    longest run of whole chirp loops when that run holds at least half the loops. estimate
+    --allow-incomplete rebuilds the lost loops from their neighbours first, so both methods run.";

@@ -11,6 +11,10 @@ use crate::{
     output::Plan,
 };
 
+/// With `--allow-incomplete`, an incomplete frame whose lost bytes hit at most this fraction of its loops
+/// has them rebuilt from their neighbours (`repair`); beyond it the frame is estimated as it is.
+const MAX_REBUILT_LOOPS_FRACTION: f64 = 0.1;
+
 pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     // Every output is checked before the work starts, so a wrong --out fails at once.
     let plan = Plan::new(args.out.as_deref(), args.format, args.force)?;
@@ -27,6 +31,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         Method::Both => Estimators::Both,
     };
     let options = PipelineOptions { estimators, ..PipelineOptions::default() };
+
     let mut pipeline = Pipeline::with_options(&input.config, options)
         .map_err(|e| crate::exit::usage(format!("cannot process this configuration: {e}")))?;
     let mut output = plan.open(false)?;
@@ -43,7 +48,19 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
             Err(e) if e.kind() == ErrorKind::EndOfStream => break false,
             Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
         };
-        let estimate = pipeline.process(&frame, &meta);
+        let (mut frame, meta) = (frame, meta);
+        let estimate = if args.allow_incomplete
+            && !meta.is_complete()
+            && crate::repair::fill_lost_loops(&mut frame, &meta, MAX_REBUILT_LOOPS_FRACTION)
+                .is_some()
+        {
+            let whole = radar_hal::FrameMeta { zero_filled: Vec::new(), ..meta };
+            let mut e = pipeline.process(&frame, &whole);
+            e.complete = false;
+            e
+        } else {
+            pipeline.process(&frame, &meta)
+        };
         reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
         output.write(&estimate)?;
