@@ -59,6 +59,8 @@ fn soak_demo_keeps_memory_flat_misses_no_frame_and_keeps_serving() {
     let warm_up = 60.min(total / 2);
     let mut child = radartrack()
         .args(["demo", "--scene", "corridor", "--dashboard", "127.0.0.1:0"])
+        // demo writes its estimates to a standard output that is not a terminal; the soak needs none.
+        .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
