@@ -44,6 +44,12 @@ pub(crate) enum Command {
     Estimate(EstimateArgs),
     /// Play the DCA1000EVM capture card on loopback UDP, streaming simulated or pattern frames.
     EmulateDca(EmulateDcaArgs),
+    /// Convert a .cfg for a firmware, generate one from a profile TOML, or show the built-in RadarTrack one.
+    Cfg(crate::commands::cfg::CfgArgs),
+    /// List the serial ports with their USB description, and which one is the radar's CLI port.
+    Ports(crate::commands::ports::PortsArgs),
+    /// Play the radar's UART CLI on a pseudo-terminal (prints its path), to try configure without hardware.
+    EmulateRadar(crate::commands::emulate_radar::EmulateRadarArgs),
 }
 
 /// Arguments of `radartrack simulate`.
@@ -100,12 +106,13 @@ pub(crate) struct DashboardArgs {
 /// Arguments of `radartrack info`.
 #[derive(Debug, Args)]
 pub(crate) struct InfoArgs {
-    /// Radar configuration (.cfg, mmWave SDK CLI commands).
+    /// Radar configuration (.cfg, mmWave SDK CLI commands), or a profile (.toml) to generate one from.
     #[arg(long, value_name = "FILE")]
     pub(crate) cfg: PathBuf,
-    /// Radar firmware whose limits apply: demo (SDK out-of-box demo) or studio-cli (alias raw).
-    #[arg(long, default_value = "demo", value_name = "NAME", value_parser = parse_firmware)]
-    pub(crate) firmware: iwr1843_config::Firmware,
+    /// Radar firmware whose limits apply: demo (SDK out-of-box demo) or studio-cli (alias raw);
+    /// default: demo, or a profile's `firmware`.
+    #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
+    pub(crate) firmware: Option<iwr1843_config::Firmware>,
     /// Print JSON instead of text.
     #[arg(long)]
     pub(crate) json: bool,
@@ -192,6 +199,9 @@ pub(crate) struct HardwareArgs {
     /// Radar firmware: demo or studio-cli (alias raw); default: detected from the port's baud rate and answers.
     #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
     pub(crate) firmware: Option<iwr1843_config::Firmware>,
+    /// Refuse a .cfg with commands the firmware does not implement, instead of leaving them out.
+    #[arg(long)]
+    pub(crate) strict: bool,
     /// The DCA1000's IP address.
     #[arg(long, default_value = "192.168.33.180", value_name = "ADDR")]
     pub(crate) dca_ip: std::net::IpAddr,
@@ -258,6 +268,9 @@ pub(crate) struct ConfigureArgs {
     /// Radar firmware: demo or studio-cli (alias raw); default: detected.
     #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
     pub(crate) firmware: Option<iwr1843_config::Firmware>,
+    /// Refuse a .cfg with commands the firmware does not implement, instead of leaving them out.
+    #[arg(long)]
+    pub(crate) strict: bool,
 }
 
 /// Arguments of `radartrack convert`.

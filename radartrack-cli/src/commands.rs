@@ -1,13 +1,16 @@
 //! One module per subcommand.
 
 pub(crate) mod capture;
+pub(crate) mod cfg;
 pub(crate) mod configure;
 pub(crate) mod convert;
 pub(crate) mod demo;
 pub(crate) mod emulate_dca;
+pub(crate) mod emulate_radar;
 pub(crate) mod estimate;
 pub(crate) mod info;
 pub(crate) mod input;
+pub(crate) mod ports;
 pub(crate) mod run;
 pub(crate) mod simulate;
 
@@ -32,8 +35,15 @@ pub(crate) struct LoadedCfg {
     pub(crate) config: RadarConfig,
 }
 
-/// Reads, parses and converts the `.cfg` at `path`; every failure is a usage error naming the file.
+/// Reads, parses and converts the `.cfg` at `path` (or generates it from a profile `.toml`, in the
+/// profile's firmware dialect); every failure is a usage error naming the file.
 pub(crate) fn load_cfg(path: &Path) -> anyhow::Result<LoadedCfg> {
+    if cfg::is_profile(path) {
+        let (cfg, _) = cfg::profile_cfg(path, None)?;
+        let config = iwr1843_config::to_radar_config(&cfg)
+            .map_err(|e| usage(format!("{}: {e}", path.display())))?;
+        return Ok(LoadedCfg { cfg, config });
+    }
     let bytes = std::fs::read(path)
         .map_err(|e| usage(format!("cannot read configuration {}: {e}", path.display())))?;
     let cfg =

@@ -44,9 +44,12 @@ pub(crate) fn bring_up(args: &HardwareArgs) -> anyhow::Result<Hardware> {
         }
         None => default_cfg()?,
     };
-    let radar = match &args.serial {
-        Some(port) => Some(open_radar(port, args.firmware, &cfg)?),
-        None => None,
+    let (radar, cfg) = match &args.serial {
+        Some(port) => {
+            let (radar, sent) = open_radar(port, args.firmware, &cfg, args.strict)?;
+            (Some(radar), sent)
+        }
+        None => (None, cfg),
     };
     let host_ip: IpAddr = args.host_ip;
     let card_config = Dca1000Config {
@@ -79,18 +82,22 @@ pub(crate) fn bring_up(args: &HardwareArgs) -> anyhow::Result<Hardware> {
 }
 
 /// Opens the radar CLI at `port`, detecting the firmware when none is given, and checks `cfg` against it.
+/// Returns the radar and the configuration to send: `cfg` without the commands the firmware does not
+/// implement (with one warning listing them), or with `strict` `cfg` itself, refused if it has any.
 pub(crate) fn open_radar(
     port: &str,
     firmware: Option<Firmware>,
     cfg: &CfgFile,
-) -> anyhow::Result<Iwr1843> {
+    strict: bool,
+) -> anyhow::Result<(Iwr1843, CfgFile)> {
     let radar = match firmware {
         Some(fw) => Iwr1843::open(port, fw),
         None => Iwr1843::open_detected(port),
     }
     .with_context(|| format!("radar CLI on {port}"))?;
     tracing::info!("radar CLI on {port}: {} firmware", radar.firmware().name());
-    let violations = iwr1843_config::validate(cfg, radar.firmware());
+    let cfg = crate::commands::cfg::lenient_for(cfg, radar.firmware(), strict);
+    let violations = iwr1843_config::validate(&cfg, radar.firmware());
     if let Some(first) = violations.first() {
         return Err(usage(format!(
             "the configuration breaks {} limit(s) of the {} firmware on {port}, nothing was sent; the first: {}",
@@ -99,7 +106,7 @@ pub(crate) fn open_radar(
             crate::commands::info::describe(first)
         )));
     }
-    Ok(radar)
+    Ok((radar, cfg))
 }
 
 impl Hardware {

@@ -57,6 +57,9 @@ fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
         Command::Run(args) => commands::run::run(&args),
         Command::Convert(args) => commands::convert::run(&args).map(|()| None),
         Command::EmulateDca(args) => commands::emulate_dca::run(&args).map(|()| None),
+        Command::Cfg(args) => commands::cfg::run(&args).map(|()| None),
+        Command::Ports(args) => commands::ports::run(&args).map(|()| None),
+        Command::EmulateRadar(args) => commands::emulate_radar::run(&args).map(|()| None),
     }
 }
 

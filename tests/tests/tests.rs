@@ -21,4 +21,5 @@ mod signals;
 mod simulate;
 mod soak;
 mod tidy;
+mod tools;
 mod util;

@@ -2,31 +2,61 @@
 
 use std::io::Write as _;
 
-use iwr1843_config::{Figures, Violation, validate};
+use iwr1843_config::{Figures, Firmware, Violation, validate};
 
-use crate::{args::InfoArgs, commands::load_cfg, exit::UsageError};
+use crate::{
+    args::InfoArgs,
+    commands::{LoadedCfg, cfg, load_cfg},
+    exit::{UsageError, usage},
+};
 
-/// What `--json` prints: the firmware, the configuration's figures and its violations.
+/// What `--json` prints: the firmware, the configuration's figures, its violations, and the notes
+/// (commands the firmware does not implement, which `configure`, `capture` and `run` leave out).
 #[derive(Debug, serde::Serialize)]
 struct Report<'a> {
     firmware: &'static str,
     #[serde(flatten)]
     figures: Figures,
     violations: &'a [Violation],
+    notes: &'a [Violation],
 }
 
 pub(crate) fn run(args: &InfoArgs) -> anyhow::Result<()> {
-    let loaded = load_cfg(&args.cfg)?;
-    let violations = validate(&loaded.cfg, args.firmware);
+    let (loaded, firmware) = if cfg::is_profile(&args.cfg) {
+        let (cfg, firmware) = cfg::profile_cfg(&args.cfg, args.firmware)?;
+        let config = iwr1843_config::to_radar_config(&cfg)
+            .map_err(|e| usage(format!("{}: {e}", args.cfg.display())))?;
+        (LoadedCfg { cfg, config }, firmware)
+    } else {
+        (load_cfg(&args.cfg)?, args.firmware.unwrap_or(Firmware::Demo))
+    };
+    let (kept, dropped) = loaded.cfg.for_firmware(firmware);
+    let violations = validate(&kept, firmware);
+    let notes: Vec<Violation> = dropped
+        .iter()
+        .map(|d| Violation {
+            line_no: Some(d.line_no),
+            command: d.value.name(),
+            message: format!(
+                "not implemented by the {} firmware: configure, capture and run leave it out (--strict refuses)",
+                firmware.name()
+            ),
+        })
+        .collect();
     let f = Figures::of(&loaded.config);
     let mut out = std::io::stdout().lock();
     if args.json {
-        let report = Report { firmware: args.firmware.name(), figures: f, violations: &violations };
+        let report = Report {
+            firmware: firmware.name(),
+            figures: f,
+            violations: &violations,
+            notes: &notes,
+        };
         serde_json::to_writer_pretty(&mut out, &report)?;
         writeln!(out)?;
     } else {
         writeln!(out, "configuration      {}", args.cfg.display())?;
-        writeln!(out, "firmware           {}", args.firmware.name())?;
+        writeln!(out, "firmware           {}", firmware.name())?;
         writeln!(out, "range resolution   {:.4} m", f.range_resolution_m)?;
         writeln!(out, "maximum range      {:.2} m", f.max_range_m)?;
         writeln!(
@@ -60,6 +90,13 @@ pub(crate) fn run(args: &InfoArgs) -> anyhow::Result<()> {
                 writeln!(out, "  line {line:>3}  {}: {}", v.command, v.message)?;
             }
         }
+        if !notes.is_empty() {
+            writeln!(out, "notes              {}", notes.len())?;
+            for v in &notes {
+                let line = v.line_no.map_or_else(|| "-".to_owned(), |l| l.to_string());
+                writeln!(out, "  line {line:>3}  {}: {}", v.command, v.message)?;
+            }
+        }
     }
     out.flush()?;
     drop(out);
@@ -69,7 +106,7 @@ pub(crate) fn run(args: &InfoArgs) -> anyhow::Result<()> {
         Err(anyhow::Error::new(UsageError(format!(
             "{} is not valid for the {} firmware: {} violation(s), the first: {}",
             args.cfg.display(),
-            args.firmware.name(),
+            firmware.name(),
             violations.len(),
             describe(&violations[0])
         ))))
