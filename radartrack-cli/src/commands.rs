@@ -10,6 +10,7 @@ pub(crate) mod emulate_radar;
 pub(crate) mod estimate;
 pub(crate) mod info;
 pub(crate) mod input;
+pub(crate) mod plot;
 pub(crate) mod ports;
 pub(crate) mod run;
 pub(crate) mod simulate;

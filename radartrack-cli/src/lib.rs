@@ -60,6 +60,7 @@ fn dispatch(command: Command) -> anyhow::Result<Option<u8>> {
         Command::Cfg(args) => commands::cfg::run(&args).map(|()| None),
         Command::Ports(args) => commands::ports::run(&args).map(|()| None),
         Command::EmulateRadar(args) => commands::emulate_radar::run(&args).map(|()| None),
+        Command::Plot(args) => commands::plot::run(&args).map(|()| None),
     }
 }
 

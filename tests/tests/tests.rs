@@ -17,6 +17,7 @@ mod faults;
 mod fuzz_replay;
 mod info;
 mod interop;
+mod plot;
 mod signals;
 mod simulate;
 mod soak;
