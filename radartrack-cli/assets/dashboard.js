@@ -38,6 +38,8 @@
     phase: [],
     doppler: [],
     truth: [],
+    errPhase: [], // mm/s, against the truth
+    errDoppler: [],
     latencies: [],
     range: [[], []],
     cloud: [[], [], []],
@@ -66,6 +68,19 @@
       { label: 'truth', stroke: css('--truth'), width: 1.5, dash: [6, 4], show: false, value: valueFmt(3) },
     ],
   }, [[], [], [], []], speedEl);
+
+  const errorEl = $('error-plot');
+  const errorPlot = new uPlot({
+    width: widthOf(errorEl),
+    height: PLOT_HEIGHT,
+    scales: { x: { time: false } },
+    axes: [{ label: 'time (s)' }, { label: 'error (mm/s)' }],
+    series: [
+      { label: 'time (s)', value: valueFmt(1) },
+      { label: 'phase − truth', stroke: css('--phase'), width: 2, value: valueFmt(1) },
+      { label: 'Doppler − truth', stroke: css('--doppler'), width: 2, value: valueFmt(1) },
+    ],
+  }, [[], [], []], errorEl);
 
   const rangePlot = new uPlot({
     width: widthOf(rangeEl),
@@ -104,6 +119,7 @@
     speedPlot.setSize({ width: widthOf(speedEl), height: PLOT_HEIGHT });
     rangePlot.setSize({ width: widthOf(rangeEl), height: PLOT_HEIGHT });
     cloudPlot.setSize({ width: widthOf(cloudEl), height: PLOT_HEIGHT });
+    errorPlot.setSize({ width: widthOf(errorEl), height: PLOT_HEIGHT });
   });
 
   /* ---- data ---- */
@@ -113,6 +129,8 @@
     state.phase = [];
     state.doppler = [];
     state.truth = [];
+    state.errPhase = [];
+    state.errDoppler = [];
     state.latencies = [];
     state.range = [[], []];
     state.cloud = [[], [], []];
@@ -135,12 +153,19 @@
         state.phase = [];
         state.doppler = [];
         state.truth = [];
+        state.errPhase = [];
+        state.errDoppler = [];
       }
       state.time.push(t);
       state.phase.push(num(ev.phase_speed_mps));
       state.doppler.push(num(ev.doppler_speed_mps));
       state.truth.push(num(ev.truth_speed_mps));
+      const errMm = (v) => (num(v) === null || num(ev.truth_speed_mps) === null ? null : (v - ev.truth_speed_mps) * 1000);
+      state.errPhase.push(errMm(ev.phase_speed_mps));
+      state.errDoppler.push(errMm(ev.doppler_speed_mps));
       if (state.time.length > HISTORY_LEN) {
+        state.errPhase.shift();
+        state.errDoppler.shift();
         state.time.shift();
         state.phase.shift();
         state.doppler.shift();
@@ -181,6 +206,8 @@
     state.truthShown = true;
     speedPlot.setSeries(3, { show: true });
     $('truth-readout').hidden = false;
+    $('error-card').hidden = false;
+    errorPlot.setSize({ width: widthOf(errorEl), height: PLOT_HEIGHT });
   }
 
   /* ---- rendering ---- */
@@ -195,6 +222,7 @@
     speedPlot.setData([state.time, state.phase, state.doppler, state.truth]);
     rangePlot.setData(state.range);
     cloudPlot.setData(state.cloud);
+    errorPlot.setData([state.time, state.errPhase, state.errDoppler]);
     renderReadouts();
   }
 
@@ -207,6 +235,15 @@
     setText('truth-value', fmt(ev.truth_speed_mps, 2));
     setText('heading-value', fmt(ev.heading_deg, 1));
     setText('frame-value', num(ev.frame) === null ? '—' : String(ev.frame));
+    setText('doppler-bin-value', num(ev.doppler_bin_mps) === null ? '—' : (ev.doppler_bin_mps * 1000).toFixed(1));
+    const lastOf = (a) => (a.length ? a[a.length - 1] : null);
+    setText('phase-error-value', fmt(lastOf(state.errPhase), 1));
+    setText('doppler-error-value', fmt(lastOf(state.errDoppler), 1));
+    $('scene-banner').hidden = typeof ev.scene !== 'string';
+    if (typeof ev.scene === 'string') {
+      setText('scene-name', ev.scene);
+      setText('scene-note', typeof ev.scene_note === 'string' ? ev.scene_note : '');
+    }
     $('complete-badge').hidden = ev.complete !== false;
     const stats = ev.stats || {};
     setText('stat-frames', fmt(stats.frames, 0));
@@ -304,7 +341,7 @@
     });
   }
 
-  window.radartrack = { state, plots: { speed: speedPlot, range: rangePlot, cloud: cloudPlot } };
+  window.radartrack = { state, plots: { speed: speedPlot, range: rangePlot, cloud: cloudPlot, error: errorPlot } };
   loadInfo();
   connect();
 })();

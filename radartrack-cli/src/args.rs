@@ -168,14 +168,22 @@ pub(crate) struct EstimateArgs {
     /// UDP port of the DCA1000 data packets in a pcap.
     #[arg(long, default_value_t = 4098, value_name = "PORT")]
     pub(crate) data_port: u16,
+    /// Also replay the recording into the live dashboard at this address (HOST:PORT), one frame per
+    /// frame period of its configuration; the page stays up after the last frame until Ctrl-C.
+    #[arg(long, value_name = "ADDR")]
+    pub(crate) dashboard: Option<String>,
 }
 
 /// Arguments of `radartrack demo`.
 #[derive(Debug, Args)]
 pub(crate) struct DemoArgs {
-    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique.
-    #[arg(long, default_value = "corridor", value_name = "NAME")]
-    pub(crate) scene: String,
+    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique; default: the story, crawl,
+    /// stopgo and walk in turn, each announced, showing where each method wins.
+    #[arg(long, value_name = "NAME")]
+    pub(crate) scene: Option<String>,
+    /// Frames of each scene before it restarts or the story moves on (80: 8 s).
+    #[arg(long, default_value_t = crate::commands::demo::SCENE_LOOP_FRAMES, value_name = "N")]
+    pub(crate) scene_frames: u64,
     /// Stop after N frames (10 per second); default: run until Ctrl-C.
     #[arg(long, value_name = "N")]
     pub(crate) frames: Option<u64>,

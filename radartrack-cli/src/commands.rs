@@ -12,6 +12,7 @@ pub(crate) mod info;
 pub(crate) mod input;
 pub(crate) mod plot;
 pub(crate) mod ports;
+pub(crate) mod replay;
 pub(crate) mod run;
 pub(crate) mod simulate;
 

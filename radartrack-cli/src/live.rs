@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use dca1000::DcaCapture;
-use radar_hal::{AdcFrame, ErrorKind, FrameMeta, RadarConfig};
+use radar_hal::{AdcFrame, ErrorKind, RadarConfig};
 use radartrack_core::{Pipeline, PointClass, SpeedEstimate};
 
 use crate::commands::StopFlag;
@@ -89,6 +89,9 @@ pub(crate) fn run(
             Err(e) => return Err(e).context("the frame source failed"),
         };
         let estimate = pipeline.process(&frame, &meta);
+        if let Some(truth) = &out.truth {
+            truth.observe(meta.index);
+        }
         stats.frames += 1;
         stats.incomplete_frames += u64::from(!estimate.complete);
         stats.phase_estimates += u64::from(estimate.phase_speed_mps.is_some());
@@ -100,17 +103,22 @@ pub(crate) fn run(
         if let Some(dashboard) = &out.dashboard {
             let capture_stats = Some(capture.stats());
             let t0 = *first_timestamp_s.get_or_insert(meta.timestamp_s);
+            let truth = out.truth.as_ref();
             let mut event = dashboard_event(
                 &estimate,
-                &meta,
                 &pipeline,
-                out.truth.as_ref(),
+                truth.map(|t| t.speed_mps(meta.index)),
                 &stats,
                 latency_ms,
                 capture_stats,
             );
             // The page plots against time since the run started; files keep the source's clock.
             event["timestamp_s"] = (meta.timestamp_s - t0).into();
+            event["doppler_bin_mps"] = config.velocity_resolution_mps().into();
+            if let Some((name, note)) = truth.and_then(|t| t.scene(meta.index)) {
+                event["scene"] = name.into();
+                event["scene_note"] = note.into();
+            }
             dashboard.publish(&event.to_string());
         }
         if stats.frames == 1 {
@@ -128,11 +136,10 @@ pub(crate) fn run(
 }
 
 /// One dashboard event: the JSON-lines fields plus what the page draws.
-fn dashboard_event(
+pub(crate) fn dashboard_event(
     e: &SpeedEstimate,
-    meta: &FrameMeta,
     pipeline: &Pipeline,
-    truth: Option<&crate::commands::demo::LoopingTruth>,
+    truth_speed_mps: Option<f64>,
     stats: &LiveStats,
     latency_ms: f64,
     capture: Option<dca1000::CaptureStats>,
@@ -158,8 +165,7 @@ fn dashboard_event(
         .collect();
     let (packets_lost, frames_dropped) =
         capture.map_or((0, 0), |c| (c.assembler.gaps, c.frames_dropped_overflow));
-    v["truth_speed_mps"] =
-        truth.map_or(serde_json::Value::Null, |s| s.speed_mps(meta.index).into());
+    v["truth_speed_mps"] = truth_speed_mps.map_or(serde_json::Value::Null, Into::into);
     v["latency_ms"] = latency_ms.into();
     v["range_profile_db"] = profile_db.into();
     v["range_bin_m"] = pipeline.range_bin_m().into();

@@ -114,6 +114,16 @@ function snapshot(page) {
       cloudDynamic: count(r.plots.cloud.data[2]),
       lastFrame: r.state.lastEvent ? r.state.lastEvent.frame : null,
       truthVisible: !document.getElementById('truth-readout').hidden,
+      errorPhase: count(r.plots.error.data[1]),
+      errorDoppler: count(r.plots.error.data[2]),
+      errorVisible: !document.getElementById('error-card').hidden,
+      lastErrorPhase: r.state.errPhase.length ? r.state.errPhase[r.state.errPhase.length - 1] : null,
+      lastEventErrorPhase: r.state.lastEvent && r.state.lastEvent.phase_speed_mps !== null && r.state.lastEvent.truth_speed_mps !== null
+        ? (r.state.lastEvent.phase_speed_mps - r.state.lastEvent.truth_speed_mps) * 1000
+        : null,
+      binShown: text('doppler-bin-value'),
+      sceneShown: text('scene-name'),
+      sceneVisible: !document.getElementById('scene-banner').hidden,
       title: text('title'),
       shown: {
         frame: text('frame-value'),
@@ -164,6 +174,16 @@ async function main() {
   check(/^\d+$/.test(a1.shown.frame), `frame shown as ${JSON.stringify(a1.shown.frame)}`);
   check(a1.truthVisible && a1.speedTruth >= 2, 'ground truth is neither shown nor plotted');
   check(a1.title === 'radartrack demo', `title shown as ${JSON.stringify(a1.title)}`);
+
+  // The story (issue 17): each method's error against the truth in mm/s, the Doppler bin, the scene.
+  say({ step: 'finding the error plot, the Doppler bin and the scene' });
+  const ae = await waitFor(a, 'the error plot holds points', (s) => s.errorPhase >= 2 && s.errorDoppler >= 2);
+  check(ae.errorVisible, 'the error plot is hidden although the truth is known');
+  check(/^\d+\.\d$/.test(ae.binShown), `Doppler bin shown as ${JSON.stringify(ae.binShown)}`);
+  check(ae.sceneVisible && ae.sceneShown === 'walk', `scene shown as ${JSON.stringify(ae.sceneShown)}`);
+  const ae2 = await waitFor(a, 'the error plot is up to date', (s) => s.lastEventErrorPhase !== null && s.lastErrorPhase !== null);
+  check(Math.abs(ae2.lastErrorPhase - ae2.lastEventErrorPhase) < 1e-9,
+    `the error plot's last phase point ${ae2.lastErrorPhase} mm/s is not phase − truth ${ae2.lastEventErrorPhase} mm/s`);
 
   say({ step: 'waiting for the displayed values to update' });
   const a2 = await waitFor(a, 'the shown frame changes', (s) => s.shown.frame !== a1.shown.frame && s.received > a1.received);

@@ -256,10 +256,13 @@ fn dashboard_in_headless_chromium_plots_updates_and_reconnects() {
         }
     }
     let status = driver.child.wait().expect("the driver ends");
-    match outcome {
-        Some(outcome) if outcome["ok"] == true && status.success() => {}
+    let outcome = match outcome {
+        Some(outcome) if outcome["ok"] == true && status.success() => outcome,
         _ => driver.fail(&format!("driver exited with {status}")),
-    }
+    };
+    // The Doppler bin the page shows is the demo configuration's, in mm/s.
+    let bin_mm_s = radar_hal::RadarConfig::radartrack().velocity_resolution_mps() * 1e3;
+    assert_eq!(outcome["final"]["binShown"], format!("{bin_mm_s:.1}"), "{outcome}");
     drop(server);
 
     let png = std::fs::read(&screenshot).expect("the screenshot was written");

@@ -21,6 +21,7 @@ mod plot;
 mod signals;
 mod simulate;
 mod soak;
+mod story;
 mod tidy;
 mod tools;
 mod util;

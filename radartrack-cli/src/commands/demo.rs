@@ -12,7 +12,10 @@ use dca1000::{
     wire::{FpgaConfig, PacketConfig},
 };
 use iwr1843_config::{Firmware, Iwr1843, emulator::CliEmulator};
-use radar_hal::{AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfig, sim::SimRadar};
+use radar_hal::{
+    AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfig,
+    sim::{Scene, SimRadar},
+};
 
 use crate::{
     args::DemoArgs,
@@ -22,36 +25,63 @@ use crate::{
     session::with_running_radar,
 };
 
-/// The scene restarts every this many frames, so an endless demo never drives out of its room.
+/// The scene restarts (or, in the story, the next scene begins) every this many frames, so an endless
+/// demo never drives out of its room.
 pub(crate) const SCENE_LOOP_FRAMES: u64 = 80;
 
-/// A simulated radar that replays its scene every `period` frames with ever-increasing frame indices.
+/// The scenes `demo` cycles through without `--scene`, each where one method shows what it can do,
+/// with what the viewer should look for.
+pub(crate) const STORY: &[(&str, &str)] = &[
+    (
+        "crawl",
+        "a crawl from 5 to 40 mm/s, below one Doppler bin: the phase method follows it within a fraction of a mm/s, Doppler is off by several %",
+    ),
+    (
+        "stopgo",
+        "0.5 m/s, a full stop of 1.5 s, then on again: both see the stop; phase holds zero and starts again without a bin's jitter",
+    ),
+    (
+        "walk",
+        "hand-held walking, 0.2 to 1.5 m/s, two people nearby: fast and changing speed, moving people rejected by both methods",
+    ),
+];
+
+/// A simulated radar that plays its scenes one after the other, `period` frames each, round and
+/// round, with ever-increasing frame indices.
 pub(crate) struct LoopingSim {
-    sim: SimRadar,
+    sims: Vec<SimRadar>,
     period: u64,
     next: u64,
 }
 
 impl LoopingSim {
-    pub(crate) fn new(sim: SimRadar, period: u64) -> Self {
-        Self { sim, period, next: 0 }
+    pub(crate) fn new(sims: Vec<SimRadar>, period: u64) -> Self {
+        Self { sims, period: period.max(1), next: 0 }
     }
+}
+
+/// Which of `n` scenes, and which frame of it, global frame `frame` is.
+fn slot(frame: u64, period: u64, n: usize) -> (usize, u64) {
+    let period = period.max(1);
+    let scene = usize::try_from((frame / period) % (n.max(1) as u64)).unwrap_or(0);
+    (scene, frame % period)
 }
 
 impl FrameSource for LoopingSim {
     fn layout(&self) -> FrameLayout {
-        self.sim.layout()
+        self.sims.first().map_or_else(|| RadarConfig::radartrack().layout(), SimRadar::layout)
     }
 
     fn read_frame(&mut self, frame: &mut AdcFrame) -> Result<FrameMeta, Error> {
-        let local = self.next % self.period;
-        if frame.layout() != self.sim.layout() {
-            frame.reshape(self.sim.layout());
+        let (scene, local) = slot(self.next, self.period, self.sims.len());
+        let Some(sim) = self.sims.get_mut(scene) else { return Err(Error::end_of_stream()) };
+        if frame.layout() != sim.layout() {
+            frame.reshape(sim.layout());
         }
-        self.sim.synthesize(local, frame);
+        sim.synthesize(local, frame);
         let meta = FrameMeta {
             index: self.next,
-            timestamp_s: self.next as f64 * self.sim.config().frame_period_s,
+            timestamp_s: self.next as f64 * sim.config().frame_period_s,
             zero_filled: Vec::new(),
         };
         self.next += 1;
@@ -59,34 +89,96 @@ impl FrameSource for LoopingSim {
     }
 }
 
-/// Ground truth of a looping demo for any frame index.
+/// Ground truth of a looping demo for any frame index, and which scene it is in.
 pub(crate) struct LoopingTruth {
-    pub(crate) sim: SimRadar,
+    /// Each scene's name, what to look for, and its simulated radar.
+    pub(crate) scenes: Vec<(String, String, SimRadar)>,
     pub(crate) period: u64,
+    /// The scene last announced, plus one (0: none yet).
+    announced: std::sync::atomic::AtomicUsize,
 }
 
 impl LoopingTruth {
+    pub(crate) fn new(scenes: Vec<(String, String, SimRadar)>, period: u64) -> Self {
+        Self { scenes, period, announced: std::sync::atomic::AtomicUsize::new(0) }
+    }
+
+    fn at(&self, frame: u64) -> Option<(&(String, String, SimRadar), u64)> {
+        let (scene, local) = slot(frame, self.period, self.scenes.len());
+        self.scenes.get(scene).map(|s| (s, local))
+    }
+
     pub(crate) fn speed_mps(&self, frame: u64) -> f64 {
-        self.sim.truth(frame % self.period).speed_mps
+        self.at(frame).map_or(f64::NAN, |((_, _, sim), local)| sim.truth(local).speed_mps)
+    }
+
+    /// The scene's name and what to look for in it.
+    pub(crate) fn scene(&self, frame: u64) -> Option<(&str, &str)> {
+        self.at(frame).map(|((name, note, _), _)| (name.as_str(), note.as_str()))
+    }
+
+    /// Announces the scene on standard error when `frame` begins a new one.
+    pub(crate) fn observe(&self, frame: u64) {
+        use std::sync::atomic::Ordering;
+        let (scene, _) = slot(frame, self.period, self.scenes.len());
+        if self.announced.swap(scene + 1, Ordering::Relaxed) != scene + 1
+            && let Some((name, note, _)) = self.scenes.get(scene)
+        {
+            announce_scene(frame, name, note);
+        }
+    }
+}
+
+#[expect(clippy::print_stderr, reason = "the story is told to the person at the terminal")]
+fn announce_scene(frame: u64, name: &str, note: &str) {
+    eprintln!("radartrack: frame {frame}: scene {name}: {note}");
+}
+
+/// The scenes of the run: `--scene NAME` alone (looped), or the story.
+fn scenes_of(args: &DemoArgs) -> anyhow::Result<Vec<(String, String, Scene)>> {
+    match &args.scene {
+        Some(name) => {
+            let scene = scene_by_name(name)?;
+            let note = radar_hal::sim::BUILTIN_SCENES
+                .iter()
+                .find(|(n, _)| n == name)
+                .map_or_else(String::new, |(_, d)| (*d).to_owned());
+            Ok(vec![(name.clone(), note, scene)])
+        }
+        None => STORY
+            .iter()
+            .map(|(name, note)| Ok(((*name).to_owned(), (*note).to_owned(), scene_by_name(name)?)))
+            .collect(),
     }
 }
 
 pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
-    let scene = scene_by_name(&args.scene)?;
+    let scenes = scenes_of(args)?;
+    if args.scene_frames == 0 {
+        return Err(crate::exit::usage("--scene-frames must be at least 1"));
+    }
     let config = RadarConfig::radartrack();
     let stop = StopFlag::install()?;
+    let names: Vec<&str> = scenes.iter().map(|(n, _, _)| n.as_str()).collect();
     let info = DashboardInfo {
         title: "radartrack demo".into(),
-        source: format!("simulated radar, scene {}", args.scene),
+        source: if names.len() == 1 {
+            format!("simulated radar, scene {}", names[0])
+        } else {
+            format!("simulated radar, scenes {} in turn", names.join(" → "))
+        },
         truth_available: true,
     };
     let dashboard = live::start_dashboard(&args.dashboard, info)?;
     let writer = live::estimate_file(args.out.as_deref())?;
-    let truth = LoopingTruth {
-        sim: SimRadar::new(config.clone(), scene.clone(), args.seed)?,
-        period: SCENE_LOOP_FRAMES,
-    };
-    let sim = LoopingSim::new(SimRadar::new(config.clone(), scene, args.seed)?, SCENE_LOOP_FRAMES);
+    let mut truth_scenes = Vec::new();
+    let mut sims = Vec::new();
+    for (name, note, scene) in scenes {
+        truth_scenes.push((name, note, SimRadar::new(config.clone(), scene.clone(), args.seed)?));
+        sims.push(SimRadar::new(config.clone(), scene, args.seed)?);
+    }
+    let truth = LoopingTruth::new(truth_scenes, args.scene_frames);
+    let sim = LoopingSim::new(sims, args.scene_frames);
 
     // The radar CLI emulator on a pseudo-terminal, configured by the real UART transport.
     let cli = CliEmulator::builder(Firmware::StudioCli)

@@ -7,7 +7,7 @@ use radartrack_core::{Estimators, Pipeline, PipelineOptions};
 
 use crate::{
     args::{EstimateArgs, Method},
-    commands::{StopFlag, input},
+    commands::{StopFlag, input, replay::Replay},
     mcap_sink::McapWriter,
     sink::EstimateWriter,
 };
@@ -36,7 +36,11 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         None => Output::Text(EstimateWriter::stdout(args.format)?),
     };
     let stop = StopFlag::install()?;
-    let progress = progress_bar(input.frames, args.out.is_some());
+    let mut replay = match &args.dashboard {
+        Some(addr) => Some(Replay::start(addr, &args.input, &input.config)?),
+        None => None,
+    };
+    let progress = progress_bar(input.frames, args.out.is_some() && replay.is_none());
     let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
     let interrupted = loop {
@@ -49,6 +53,9 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
             Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
         };
         let estimate = pipeline.process(&frame, &meta);
+        if let Some(r) = replay.as_mut() {
+            r.publish(&estimate, &meta, &pipeline, &stop);
+        }
         reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
         match &mut output {
@@ -68,6 +75,9 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         Output::Mcap(w) => (*w).finish()?,
     }
     tracing::info!("{frames} frames estimated, {incomplete} incomplete");
+    if let Some(r) = replay {
+        r.linger(&stop);
+    }
     Ok(None)
 }
 
