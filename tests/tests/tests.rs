@@ -15,6 +15,7 @@ mod dashboard;
 mod estimate;
 mod faults;
 mod fuzz_replay;
+mod hardware_guide;
 mod info;
 mod interop;
 mod plot;

@@ -260,9 +260,9 @@ fn capture_and_run_leave_out_demo_commands_on_studio_cli() {
     drop(rig_r.emulator.shutdown());
 }
 
-/// A fake sysfs with an IWR1843BOOST's XDS110 (CLI and data ACM ports), a DCA1000's FTDI and a
-/// platform UART.
-fn fake_sysfs(root: &Path) {
+/// A fake sysfs with an IWR1843BOOST's XDS110 (CLI and data ACM ports), `ftdi_ports` ttys of a
+/// DCA1000's FTDI and a platform UART.
+pub(crate) fn fake_sysfs(root: &Path, ftdi_ports: usize) {
     let write = |dir: &Path, name: &str, text: &str| {
         fs::create_dir_all(dir).unwrap();
         fs::write(dir.join(name), format!("{text}\n")).unwrap();
@@ -284,21 +284,25 @@ fn fake_sysfs(root: &Path) {
     write(&ftdi, "idVendor", "0451");
     write(&ftdi, "idProduct", "fd03");
     write(&ftdi, "product", "AR-DevPack-EVM-012");
-    let ftdi_intf = ftdi.join("1-4:1.0");
-    write(&ftdi_intf, "bInterfaceNumber", "00");
-    fs::create_dir_all(ftdi_intf.join("ttyUSB0")).unwrap();
     let uart = root.join("devices/platform/serial8250");
     fs::create_dir_all(&uart).unwrap();
     let class = root.join("class/tty");
     // The data port first in directory order: the choice must not depend on it.
-    for (tty, target) in [
-        ("ttyACM1", usb.join("1-3:1.3")),
-        ("ttyACM0", usb.join("1-3:1.0")),
-        ("ttyUSB0", ftdi_intf.join("ttyUSB0")),
-        ("ttyS0", uart),
-    ] {
-        fs::create_dir_all(class.join(tty)).unwrap();
-        symlink(target, class.join(tty).join("device")).unwrap();
+    let mut ttys = vec![
+        ("ttyACM1".to_owned(), usb.join("1-3:1.3")),
+        ("ttyACM0".to_owned(), usb.join("1-3:1.0")),
+        ("ttyS0".to_owned(), uart),
+    ];
+    for n in 0..ftdi_ports {
+        let intf = ftdi.join(format!("1-4:1.{n}"));
+        write(&intf, "bInterfaceNumber", &format!("0{n}"));
+        let tty = format!("ttyUSB{n}");
+        fs::create_dir_all(intf.join(&tty)).unwrap();
+        ttys.push((tty.clone(), intf.join(tty)));
+    }
+    for (tty, target) in ttys {
+        fs::create_dir_all(class.join(&tty)).unwrap();
+        symlink(target, class.join(&tty).join("device")).unwrap();
     }
     fs::create_dir_all(class.join("tty0")).unwrap();
 }
@@ -306,7 +310,7 @@ fn fake_sysfs(root: &Path) {
 #[test]
 fn ports_lists_usb_serial_ports_and_names_the_radar_cli_port() {
     let dir = tempfile::tempdir().unwrap();
-    fake_sysfs(dir.path());
+    fake_sysfs(dir.path(), 1);
     let root = dir.path().to_str().unwrap();
     let res = run(&["ports", "--sysfs-root", root]);
     assert!(res.status.success(), "{}", stderr(&res));

@@ -79,9 +79,14 @@ pub(crate) fn run(args: &PortsArgs) -> anyhow::Result<()> {
         for p in &ports {
             let serial =
                 if p.serial.is_empty() { String::new() } else { format!(" #{}", p.serial) };
+            let interface = if p.interface.is_empty() {
+                "-".to_owned()
+            } else {
+                format!("\"{}\"", p.interface)
+            };
             writeln!(
                 out,
-                "{}  {}  {}{serial}  \"{}\"  {}",
+                "{}  {}  {}{serial}  {interface}  {}",
                 p.path,
                 p.usb_id,
                 [p.manufacturer.as_str(), p.product.as_str()]
@@ -89,7 +94,6 @@ pub(crate) fn run(args: &PortsArgs) -> anyhow::Result<()> {
                     .filter(|s| !s.is_empty())
                     .collect::<Vec<_>>()
                     .join(" "),
-                p.interface,
                 p.role
             )?;
         }
