@@ -50,6 +50,14 @@ pub(crate) enum Command {
     Estimate(EstimateArgs),
     /// Play the DCA1000EVM capture card on loopback UDP, streaming simulated or pattern frames.
     EmulateDca(EmulateDcaArgs),
+    /// Convert a .cfg for a firmware, generate one from a profile TOML, or show the built-in RadarTrack one.
+    Cfg(crate::commands::cfg::CfgArgs),
+    /// List the serial ports with their USB description, and which one is the radar's CLI port.
+    Ports(crate::commands::ports::PortsArgs),
+    /// Play the radar's UART CLI on a pseudo-terminal (prints its path), to try configure without hardware.
+    EmulateRadar(crate::commands::emulate_radar::EmulateRadarArgs),
+    /// Draw an estimates file as SVG: phase and Doppler speed with their σ bands (and the truth), point counts.
+    Plot(crate::commands::plot::PlotArgs),
 }
 
 /// Arguments of `radartrack simulate`.
@@ -110,12 +118,13 @@ pub(crate) struct DashboardArgs {
 /// Arguments of `radartrack info`.
 #[derive(Debug, Args)]
 pub(crate) struct InfoArgs {
-    /// Radar configuration (.cfg, mmWave SDK CLI commands).
+    /// Radar configuration (.cfg, mmWave SDK CLI commands), or a profile (.toml) to generate one from.
     #[arg(long, value_name = "FILE")]
     pub(crate) cfg: PathBuf,
-    /// Radar firmware whose limits apply: demo (SDK out-of-box demo) or studio-cli (alias raw).
-    #[arg(long, default_value = "demo", value_name = "NAME", value_parser = parse_firmware)]
-    pub(crate) firmware: iwr1843_config::Firmware,
+    /// Radar firmware whose limits apply: demo (SDK out-of-box demo) or studio-cli (alias raw);
+    /// default: demo, or a profile's `firmware`.
+    #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
+    pub(crate) firmware: Option<iwr1843_config::Firmware>,
     /// Print JSON instead of text.
     #[arg(long)]
     pub(crate) json: bool,
@@ -184,14 +193,23 @@ pub(crate) struct EstimateArgs {
     /// UDP port of the DCA1000 data packets in a pcap.
     #[arg(long, default_value_t = 4098, value_name = "PORT")]
     pub(crate) data_port: u16,
+    /// Also replay the recording into the live dashboard at this address (HOST:PORT), one frame per
+    /// frame period of its configuration; the page stays up after the last frame until Ctrl-C.
+    #[arg(long, value_name = "ADDR")]
+    pub(crate) dashboard: Option<String>,
 }
 
 /// Arguments of `radartrack demo`.
 #[derive(Debug, Args)]
 pub(crate) struct DemoArgs {
-    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique.
-    #[arg(long, default_value = "corridor", value_name = "NAME")]
-    pub(crate) scene: String,
+    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique; default: the story, crawl,
+    /// stopgo and walk in turn, each announced, showing where each method wins.
+    #[arg(long, value_name = "NAME")]
+    pub(crate) scene: Option<String>,
+    /// Frames of each scene before it restarts or the story moves on (≥ 1; 80: 8 s).
+    #[arg(long, default_value_t = crate::commands::demo::SCENE_LOOP_FRAMES, value_name = "N",
+          allow_negative_numbers = true, value_parser = values::frame_count)]
+    pub(crate) scene_frames: u64,
     /// Stop after N frames (≥ 1, 10 per second); default: run until Ctrl-C.
     #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = values::frame_count)]
     pub(crate) frames: Option<u64>,
@@ -232,6 +250,9 @@ pub(crate) struct HardwareArgs {
     /// Radar firmware: demo or studio-cli (alias raw); default: detected from the port's baud rate and answers.
     #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
     pub(crate) firmware: Option<iwr1843_config::Firmware>,
+    /// Refuse a .cfg with commands the firmware does not implement, instead of leaving them out.
+    #[arg(long)]
+    pub(crate) strict: bool,
     /// The DCA1000's IP address.
     #[arg(long, default_value = "192.168.33.180", value_name = "ADDR")]
     pub(crate) dca_ip: std::net::IpAddr,
@@ -300,6 +321,9 @@ pub(crate) struct ConfigureArgs {
     /// Radar firmware: demo or studio-cli (alias raw); default: detected.
     #[arg(long, value_name = "NAME", value_parser = parse_firmware)]
     pub(crate) firmware: Option<iwr1843_config::Firmware>,
+    /// Refuse a .cfg with commands the firmware does not implement, instead of leaving them out.
+    #[arg(long)]
+    pub(crate) strict: bool,
 }
 
 /// Arguments of `radartrack convert`.

@@ -7,7 +7,7 @@ use radartrack_core::{Estimators, Pipeline, PipelineOptions};
 
 use crate::{
     args::{EstimateArgs, Method},
-    commands::{StopFlag, input},
+    commands::{StopFlag, input, replay::Replay},
     output::Plan,
 };
 
@@ -36,7 +36,11 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         .map_err(|e| crate::exit::usage(format!("cannot process this configuration: {e}")))?;
     let mut output = plan.open(false)?;
     let stop = StopFlag::install()?;
-    let progress = progress_bar(input.frames, plan.is_file());
+    let mut replay = match &args.dashboard {
+        Some(addr) => Some(Replay::start(addr, &args.input, &input.config)?),
+        None => None,
+    };
+    let progress = progress_bar(input.frames, plan.is_file() && replay.is_none());
     let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
     let interrupted = loop {
@@ -61,6 +65,9 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         } else {
             pipeline.process(&frame, &meta)
         };
+        if let Some(r) = replay.as_mut() {
+            r.publish(&estimate, &meta, &pipeline, &stop);
+        }
         reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
         output.write(&estimate)?;
@@ -74,6 +81,9 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     }
     output.finish()?;
     tracing::info!("{frames} frames estimated, {incomplete} incomplete");
+    if let Some(r) = replay {
+        r.linger(&stop);
+    }
     Ok(None)
 }
 
