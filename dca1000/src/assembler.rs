@@ -17,6 +17,26 @@
 //! several packets rather than one survives a reordered first packet; a lost first packet cannot be
 //! detected by any rule, which is why [`StreamOrigin::ByteCount`]`(0)` is the better choice right after
 //! RESET_FPGA, which zeroes the counters.
+//!
+//! # Implausible packets and resynchronisation
+//!
+//! A datagram on the data port is not trusted just because it parses: one packet whose byte count says
+//! 10¹² would otherwise move the stream ~447,000 frames ahead and make every real packet after it late.
+//! A packet that starts more than [`AssemblerConfig::max_ahead_bytes`] past the end of the stream so far,
+//! or ends further behind it than the reorder window and the open frames reach, does not move the stream:
+//! it is held, and dropped and counted ([`AssemblerStats::implausible_packets`]) as soon as a plausible
+//! packet brings new data. Only when [`AssemblerConfig::resync_packets`] consecutive held packets agree
+//! with each other (each within [`RESYNC_AGREE_BYTES`] of the others) does the stream move there, and the
+//! held packets are placed:
+//! - ahead: the bytes in between were lost (a burst the kernel dropped): the origin stays, and the jump is
+//!   a gap like any other (wholly missing frames zero-filled, or skipped beyond `max_missing_frames`);
+//! - behind, to a byte count inside the first [`AssemblerConfig::max_ahead_bytes`] of the counter: the card
+//!   restarted its counters (RESET_FPGA, a power cycle). The frame in progress is closed with its missing
+//!   part zero-filled, and the new count starts the next frame.
+//!
+//! Each accepted move is counted in [`AssemblerStats::resyncs`] and listed (the first
+//! [`MAX_RESYNC_EVENTS`]) with its gap. During the first [`ORIGIN_SETTLE_PACKETS`] packets the origin is
+//! taken from the largest group of agreeing packets, so a stray first packet cannot place it either.
 
 use std::{collections::VecDeque, ops::Range};
 
@@ -24,6 +44,13 @@ use serde::{Deserialize, Serialize};
 
 /// Packets looked at before [`StreamOrigin::FirstPacket`] fixes the origin.
 pub const ORIGIN_SETTLE_PACKETS: usize = 8;
+
+/// Held (implausible) packets agree with each other when each starts within this many bytes of the
+/// range the others cover: four full packets, so reordering inside the new stream still agrees.
+pub const RESYNC_AGREE_BYTES: u64 = 4 * crate::wire::MAX_DATA_PAYLOAD_BYTES as u64;
+
+/// Resynchronisations listed in [`AssemblerStats::resync_events`] (all are counted).
+pub const MAX_RESYNC_EVENTS: usize = 16;
 
 /// Where frame 0 starts in the card's byte count.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -55,17 +82,26 @@ pub struct AssemblerConfig {
     pub max_missing_frames: u64,
     /// Where frame 0 starts.
     pub origin: StreamOrigin,
+    /// A packet starting further than this past the end of the stream so far is implausible.
+    pub max_ahead_bytes: u64,
+    /// Consecutive agreeing implausible packets that move the stream (a resynchronisation); at least 1.
+    pub resync_packets: usize,
 }
 
 impl AssemblerConfig {
-    /// Defaults for frames of `frame_bytes`: 3 open frames, 64 packets of reordering, 64 missing frames.
+    /// Defaults for frames of `frame_bytes`: 3 open frames, 64 packets of reordering, 64 missing frames,
+    /// a packet more than 4 frames (at least 64 full packets) ahead implausible, 8 agreeing packets to
+    /// resynchronise.
     pub fn new(frame_bytes: usize) -> Self {
+        let packets_64 = 64 * crate::wire::MAX_DATA_PAYLOAD_BYTES as u64;
         Self {
             frame_bytes,
             open_frames: 3,
-            reorder_window_bytes: 64 * crate::wire::MAX_DATA_PAYLOAD_BYTES as u64,
+            reorder_window_bytes: packets_64,
             max_missing_frames: 64,
             origin: StreamOrigin::FirstPacket,
+            max_ahead_bytes: (4 * frame_bytes as u64).max(packets_64),
+            resync_packets: ORIGIN_SETTLE_PACKETS,
         }
     }
 
@@ -81,6 +117,8 @@ impl AssemblerConfig {
 pub struct AssembledFrame {
     /// Frame number since the stream origin.
     pub index: u64,
+    /// The card's byte count of the frame's first byte (48-bit counter, not wrapped).
+    pub first_byte_count: u64,
     /// The frame's wire bytes (exactly `frame_bytes`), zero where nothing arrived.
     pub bytes: Vec<u8>,
     /// Byte ranges of `bytes` that were zero-filled, sorted; empty for a complete frame.
@@ -94,10 +132,25 @@ impl AssembledFrame {
     }
 }
 
+/// One accepted resynchronisation of the stream.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ResyncEvent {
+    /// The first frame index at the new position.
+    pub frame: u64,
+    /// The end of the stream before the move, in the card's byte count.
+    pub from_byte_count: u64,
+    /// The byte count the agreeing packets started at.
+    pub to_byte_count: u64,
+    /// Whether the card restarted its counter (the count went back), rather than skipping ahead.
+    pub restart: bool,
+    /// Stream bytes lost by the move: the jump ahead, or the rest of the frame a restart cut.
+    pub gap_bytes: u64,
+}
+
 /// Counters of everything the assembler saw.
 ///
 /// After [`FrameAssembler::finish`] the accounts balance:
-/// `bytes = placed_bytes + duplicate_bytes + late_bytes` and
+/// `bytes = placed_bytes + duplicate_bytes + late_bytes + implausible_bytes` and
 /// `(frames_complete + frames_incomplete) × F = placed_bytes − trailing_partial_bytes + zero_filled_bytes`.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct AssemblerStats {
@@ -115,6 +168,18 @@ pub struct AssemblerStats {
     pub late_packets: u64,
     /// Bytes dropped as late.
     pub late_bytes: u64,
+    /// Packets whose byte count jumped implausibly far ahead or behind and that no resynchronisation
+    /// confirmed; dropped.
+    pub implausible_packets: u64,
+    /// Bytes of those packets.
+    pub implausible_bytes: u64,
+    /// Accepted resynchronisations (the stream moved after agreeing packets).
+    pub resyncs: u64,
+    /// Stream bytes lost by resynchronisations.
+    pub resync_gap_bytes: u64,
+    /// The first [`MAX_RESYNC_EVENTS`] resynchronisations.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resync_events: Vec<ResyncEvent>,
     /// Packets placed behind data that had already arrived (reordered but in time).
     pub out_of_order_packets: u64,
     /// Zero-filled ranges in emitted frames.
@@ -140,6 +205,7 @@ pub struct AssemblerStats {
 #[derive(Debug)]
 struct OpenFrame {
     index: u64,
+    first_byte_count: u64,
     buf: Vec<u8>,
     /// Received ranges, sorted, disjoint and not touching.
     covered: Vec<Range<usize>>,
@@ -172,8 +238,13 @@ struct Outcome {
 #[derive(Debug)]
 pub struct FrameAssembler {
     config: AssemblerConfig,
+    /// The byte count at stream offset `origin_offset`.
     origin: Option<u64>,
+    /// Stream offset of `origin` (non-zero after a counter restart).
+    origin_offset: u64,
     settle: Vec<(u64, Vec<u8>)>,
+    /// Implausible packets held until they are confirmed or refuted.
+    held: Vec<(u64, Vec<u8>)>,
     open: VecDeque<OpenFrame>,
     /// Index of `open.front()`, or of the next frame to open when none is.
     next_index: u64,
@@ -186,10 +257,12 @@ pub struct FrameAssembler {
 }
 
 impl FrameAssembler {
-    /// An assembler for `config`. A zero `frame_bytes` is treated as 1 and `open_frames` as at least 1.
+    /// An assembler for `config`. A zero `frame_bytes` is treated as 1, `open_frames` and
+    /// `resync_packets` as at least 1.
     pub fn new(mut config: AssemblerConfig) -> Self {
         config.frame_bytes = config.frame_bytes.max(1);
         config.open_frames = config.open_frames.max(1);
+        config.resync_packets = config.resync_packets.max(1);
         let origin = match config.origin {
             StreamOrigin::ByteCount(bc) => Some(bc),
             StreamOrigin::FirstPacket | StreamOrigin::AfterReset => None,
@@ -198,7 +271,9 @@ impl FrameAssembler {
         Self {
             config,
             origin,
+            origin_offset: 0,
             settle: Vec::new(),
+            held: Vec::new(),
             open: VecDeque::new(),
             next_index: 0,
             highest_end: 0,
@@ -227,7 +302,7 @@ impl FrameAssembler {
         self.stats.packets += 1;
         self.stats.bytes += payload.len() as u64;
         match self.origin {
-            Some(origin) => self.place(origin, byte_count, payload),
+            Some(_) => self.accept(byte_count, payload),
             None => {
                 self.settle.push((byte_count, payload.to_vec()));
                 if self.settle.len() >= ORIGIN_SETTLE_PACKETS {
@@ -243,6 +318,7 @@ impl FrameAssembler {
         if self.origin.is_none() {
             self.fix_origin();
         }
+        self.refute_held();
         while let Some(back) = self.open.back() {
             let f = self.config.frame_bytes;
             let reaches_end = back.covered.last().is_some_and(|r| r.end == f);
@@ -279,7 +355,21 @@ impl FrameAssembler {
 
     fn fix_origin(&mut self) {
         let settle = std::mem::take(&mut self.settle);
-        let Some(mut origin) = settle.iter().map(|(bc, _)| *bc).min() else {
+        // The smallest byte count of the largest group of packets that lie within `max_ahead_bytes` of
+        // each other: a stray packet among the first ones can neither place the origin nor hide it.
+        let mut counts: Vec<u64> = settle.iter().map(|(bc, _)| *bc).collect();
+        counts.sort_unstable();
+        let mut best: Option<(usize, u64)> = None;
+        for (i, &low) in counts.iter().enumerate() {
+            let members = counts[i..]
+                .iter()
+                .take_while(|&&bc| bc - low <= self.config.max_ahead_bytes)
+                .count();
+            if best.is_none_or(|(n, _)| members > n) {
+                best = Some((members, low));
+            }
+        }
+        let Some((_, mut origin)) = best else {
             return;
         };
         if self.config.origin == StreamOrigin::AfterReset && origin < self.config.frame_bytes as u64
@@ -288,26 +378,148 @@ impl FrameAssembler {
         }
         self.origin = Some(origin);
         self.stats.origin_byte_count = Some(origin);
-        for (bc, payload) in &settle {
-            self.place(origin, *bc, payload);
+        for (bc, payload) in settle {
+            self.accept(bc, &payload);
         }
     }
 
-    fn place(&mut self, origin: u64, byte_count: u64, payload: &[u8]) {
+    /// The stream offset of byte count `bc` under the current mapping (negative before the origin).
+    fn position(&self, bc: u64) -> i128 {
+        let origin = self.origin.unwrap_or(0);
+        i128::from(bc) - i128::from(origin) + i128::from(self.origin_offset)
+    }
+
+    /// How far behind the end of the stream a packet may end and still be late rather than implausible.
+    fn behind_limit(&self) -> u64 {
+        let open = (self.config.open_frames as u64).saturating_mul(self.config.frame_bytes as u64);
+        self.config.reorder_window_bytes.saturating_add(open)
+    }
+
+    /// Places a plausible packet, or holds an implausible one.
+    fn accept(&mut self, byte_count: u64, payload: &[u8]) {
         if payload.is_empty() {
             return;
         }
+        let pos = self.position(byte_count);
+        let end = pos + payload.len() as i128;
+        let highest = i128::from(self.highest_end);
+        let ahead = pos > highest + i128::from(self.config.max_ahead_bytes);
+        let behind = end + i128::from(self.behind_limit()) < highest;
+        if ahead || behind {
+            self.hold(byte_count, payload);
+            return;
+        }
+        let new = self.place(byte_count, payload);
+        if new > 0 {
+            // The stream goes on where it was: whatever was held disagreed with it.
+            self.refute_held();
+        }
+    }
+
+    /// Drops the held packets as implausible.
+    fn refute_held(&mut self) {
+        for (_, payload) in self.held.drain(..) {
+            self.stats.implausible_packets += 1;
+            self.stats.implausible_bytes += payload.len() as u64;
+        }
+    }
+
+    fn hold(&mut self, byte_count: u64, payload: &[u8]) {
+        let agrees = {
+            let low = self.held.iter().map(|(bc, _)| *bc).min();
+            let high = self.held.iter().map(|(bc, p)| bc + p.len() as u64).max();
+            match (low, high) {
+                (Some(low), Some(high)) => {
+                    byte_count.saturating_add(RESYNC_AGREE_BYTES) >= low
+                        && byte_count <= high.saturating_add(RESYNC_AGREE_BYTES)
+                }
+                _ => true,
+            }
+        };
+        if !agrees {
+            self.refute_held();
+        }
+        self.held.push((byte_count, payload.to_vec()));
+        if self.held.len() >= self.config.resync_packets {
+            self.resync();
+        }
+    }
+
+    /// Moves the stream to where the held packets agree it is, then places them.
+    fn resync(&mut self) {
+        let Some(low) = self.held.iter().map(|(bc, _)| *bc).min() else {
+            return;
+        };
+        let f = self.config.frame_bytes as u64;
+        let from_byte_count = self.byte_count_at(self.highest_end);
+        let pos = self.position(low);
+        let event = if pos > i128::from(self.highest_end) {
+            // Ahead: the same counter, the bytes in between lost.
+            let gap = u64::try_from(pos - i128::from(self.highest_end)).unwrap_or(u64::MAX);
+            ResyncEvent {
+                frame: u64::try_from(pos).unwrap_or(u64::MAX) / f,
+                from_byte_count,
+                to_byte_count: low,
+                restart: false,
+                gap_bytes: gap,
+            }
+        } else if low < self.config.max_ahead_bytes {
+            // Back near zero: the card restarted its counter. Close the frames in progress (their missing
+            // parts zero-filled) and start the next frame at the new count.
+            let cut_before = self.stats.zero_filled_bytes;
+            while !self.open.is_empty() {
+                self.close_front();
+            }
+            let cut = self.stats.zero_filled_bytes - cut_before;
+            let origin = if low < f { 0 } else { low };
+            self.origin = Some(origin);
+            self.origin_offset = self.next_index.saturating_mul(f);
+            self.highest_end = self.origin_offset + low.saturating_sub(origin);
+            ResyncEvent {
+                frame: self.next_index,
+                from_byte_count,
+                to_byte_count: low,
+                restart: true,
+                gap_bytes: cut,
+            }
+        } else {
+            // Back into the middle of the stream: old data replayed, not a restart.
+            self.refute_held();
+            return;
+        };
+        tracing::debug!(?event, "the stream resynchronised");
+        self.stats.resyncs += 1;
+        self.stats.resync_gap_bytes = self.stats.resync_gap_bytes.saturating_add(event.gap_bytes);
+        if self.stats.resync_events.len() < MAX_RESYNC_EVENTS {
+            self.stats.resync_events.push(event);
+        }
+        let mut held = std::mem::take(&mut self.held);
+        held.sort_by_key(|(bc, _)| *bc);
+        for (bc, payload) in held {
+            self.place(bc, &payload);
+        }
+    }
+
+    /// The card's byte count at stream offset `offset` under the current mapping.
+    fn byte_count_at(&self, offset: u64) -> u64 {
+        self.origin.unwrap_or(0).wrapping_add(offset).wrapping_sub(self.origin_offset)
+    }
+
+    /// Places a packet at its position under the current mapping; returns the new bytes it brought.
+    fn place(&mut self, byte_count: u64, payload: &[u8]) -> u64 {
+        if payload.is_empty() {
+            return 0;
+        }
         let mut outcome = Outcome::default();
         let mut data = payload;
-        let mut start = byte_count;
-        if start < origin {
-            let before = usize::try_from(origin - start).unwrap_or(usize::MAX).min(data.len());
+        let pos = self.position(byte_count);
+        if pos < 0 {
+            let before = usize::try_from(-pos).unwrap_or(usize::MAX).min(data.len());
             outcome.late += before as u64;
             data = &data[before..];
-            start = origin;
         }
         let f = self.config.frame_bytes as u64;
-        let mut s = start - origin;
+        let mut s = u64::try_from(pos.max(0)).unwrap_or(u64::MAX);
         let behind = s < self.highest_end;
         let end = s + data.len() as u64;
         while !data.is_empty() {
@@ -334,6 +546,7 @@ impl FrameAssembler {
             self.stats.out_of_order_packets += 1;
         }
         self.close_due();
+        outcome.new
     }
 
     fn place_chunk(&mut self, frame_idx: u64, local: usize, data: &[u8]) -> Outcome {
@@ -386,8 +599,11 @@ impl FrameAssembler {
                 break;
             }
             let buf = self.pool.pop().unwrap_or_else(|| vec![0; self.config.frame_bytes]);
+            let first_byte_count =
+                self.byte_count_at(next.saturating_mul(self.config.frame_bytes as u64));
             self.open.push_back(OpenFrame {
                 index: next,
+                first_byte_count,
                 buf,
                 covered: Vec::new(),
                 covered_bytes: 0,
@@ -436,6 +652,7 @@ impl FrameAssembler {
         }
         self.ready.push_back(AssembledFrame {
             index: frame.index,
+            first_byte_count: frame.first_byte_count,
             bytes: frame.buf,
             zero_filled: gaps,
         });

@@ -7,11 +7,17 @@
 //! ([`CaptureStats::frames_dropped_overflow`]); the consumer sees the gap in
 //! [`FrameMeta::index`](radar_hal::FrameMeta::index) and in the statistics, rather than being
 //! silently starved while the kernel drops packets.
+//!
+//! Only the card's datagrams are data: the receive thread takes packets from
+//! [`CaptureConfig::card_ip`] and the one source port it learns from the card's first data packet
+//! (or [`CaptureConfig::card_data_port`]); anything else on the port is counted
+//! ([`CaptureStats::foreign_datagrams`]), dropped and reported in a warning naming the sender at most
+//! every [`FOREIGN_WARNING_INTERVAL`].
 
 use std::{
     collections::VecDeque,
     io::IoSliceMut,
-    net::{SocketAddr, UdpSocket},
+    net::{IpAddr, SocketAddr, UdpSocket},
     os::fd::AsRawFd as _,
     sync::{
         Arc, Condvar, Mutex, MutexGuard, PoisonError,
@@ -40,6 +46,8 @@ const BATCH: usize = 64;
 const DATAGRAM_BYTES: usize = 1536;
 /// How often the receive thread looks at its stop flag when no data comes.
 const POLL_INTERVAL: Duration = Duration::from_millis(50);
+/// The shortest time between two warnings about datagrams from other senders.
+pub const FOREIGN_WARNING_INTERVAL: Duration = Duration::from_secs(10);
 
 /// How a capture listens.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -60,6 +68,11 @@ pub struct CaptureConfig {
     pub emit_partial_last_frame: bool,
     /// Assembler settings.
     pub assembler: AssemblerConfig,
+    /// The card's address: datagrams from any other are foreign. `None` takes the sender of the first
+    /// data packet as the card (and says so in the log).
+    pub card_ip: Option<IpAddr>,
+    /// The card's data source port; `None` learns it from the card's first data packet.
+    pub card_data_port: Option<u16>,
 }
 
 impl CaptureConfig {
@@ -79,7 +92,15 @@ impl CaptureConfig {
             read_timeout: Duration::from_secs(2),
             emit_partial_last_frame: false,
             assembler: AssemblerConfig::new(layout.frame_bytes()),
+            card_ip: None,
+            card_data_port: None,
         }
+    }
+
+    /// The same, taking data only from the card at `card_ip`.
+    pub fn from_card(mut self, card_ip: IpAddr) -> Self {
+        self.card_ip = Some(card_ip);
+        self
     }
 
     /// The same with the assembler's stream origin set to `origin`.
@@ -96,8 +117,12 @@ pub struct CaptureStats {
     pub assembler: AssemblerStats,
     /// Datagrams received.
     pub datagrams: u64,
-    /// Datagrams that were not data packets (too short or too long).
+    /// Datagrams from the card that were not data packets (too short or too long).
     pub malformed_datagrams: u64,
+    /// Datagrams from another address or port than the card's data source; dropped.
+    pub foreign_datagrams: u64,
+    /// The card's data source address, once known.
+    pub card_source: Option<SocketAddr>,
     /// `recvmmsg` calls that returned data.
     pub receive_calls: u64,
     /// Frames handed to the consumer.
@@ -319,13 +344,87 @@ fn unix_now_s() -> f64 {
     SystemTime::now().duration_since(UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
 }
 
+/// Which datagrams are the card's, and what came from elsewhere.
+struct SourceFilter {
+    card_ip: Option<IpAddr>,
+    card_port: Option<u16>,
+    last_warning: Option<Instant>,
+    foreign_since_warning: u64,
+}
+
+impl SourceFilter {
+    fn new(config: &CaptureConfig) -> Self {
+        Self {
+            card_ip: config.card_ip,
+            card_port: config.card_data_port,
+            last_warning: None,
+            foreign_since_warning: 0,
+        }
+    }
+
+    /// Whether a datagram from `from` that parses as a data packet (`is_data`) is the card's; learns the
+    /// card's address and port from its first data packet.
+    fn is_card(
+        &mut self,
+        from: Option<SocketAddr>,
+        is_data: bool,
+        local: &mut CaptureStats,
+    ) -> bool {
+        let Some(from) = from else { return false };
+        let ip_ok = self.card_ip.is_none_or(|ip| ip == from.ip());
+        let port_ok = self.card_port.is_none_or(|port| port == from.port());
+        if ip_ok && port_ok && self.card_ip.is_some() && self.card_port.is_some() {
+            return true;
+        }
+        if ip_ok && port_ok && is_data {
+            if self.card_ip.is_none() {
+                tracing::info!(%from, "taking data packets from {from} (the first sender) as the card's");
+            }
+            self.card_ip = Some(from.ip());
+            self.card_port = Some(from.port());
+            local.card_source = Some(from);
+            return true;
+        }
+        local.foreign_datagrams += 1;
+        self.foreign_since_warning += 1;
+        let now = Instant::now();
+        if self.last_warning.is_none_or(|t| now.duration_since(t) >= FOREIGN_WARNING_INTERVAL) {
+            self.last_warning = Some(now);
+            let card = match (self.card_ip, self.card_port) {
+                (Some(ip), Some(port)) => SocketAddr::new(ip, port).to_string(),
+                (Some(ip), None) => ip.to_string(),
+                _ => "unknown".into(),
+            };
+            tracing::warn!(
+                %from,
+                foreign = local.foreign_datagrams,
+                "ignoring {} datagram(s) on the data port from {from}, which is not the capture card ({card})",
+                std::mem::take(&mut self.foreign_since_warning)
+            );
+        }
+        false
+    }
+}
+
+fn socket_addr(addr: Option<&SockaddrStorage>) -> Option<SocketAddr> {
+    let addr = addr?;
+    if let Some(v4) = addr.as_sockaddr_in() {
+        return Some(SocketAddr::V4((*v4).into()));
+    }
+    addr.as_sockaddr_in6().map(|v6| SocketAddr::V6((*v6).into()))
+}
+
 fn receive_loop(socket: &UdpSocket, shared: &Shared, config: &CaptureConfig) {
     let mut assembler = FrameAssembler::new(config.assembler.clone());
     let mut bufs: Box<[[u8; DATAGRAM_BYTES]; BATCH]> = Box::new([[0u8; DATAGRAM_BYTES]; BATCH]);
     let mut headers =
         MultiHeaders::<SockaddrStorage>::preallocate(BATCH, Some(nix::cmsg_space!(u32)));
     let fd = socket.as_raw_fd();
-    let mut local = CaptureStats::default();
+    let mut local = CaptureStats { card_source: None, ..CaptureStats::default() };
+    let mut filter = SourceFilter::new(config);
+    if let (Some(ip), Some(port)) = (config.card_ip, config.card_data_port) {
+        local.card_source = Some(SocketAddr::new(ip, port));
+    }
     let mut last_overflow_warning: Option<Instant> = None;
     let mut published_datagrams = 0;
     while !shared.stop.load(Ordering::SeqCst) {
@@ -342,10 +441,15 @@ fn receive_loop(socket: &UdpSocket, shared: &Shared, config: &CaptureConfig) {
                             }
                         }
                     }
+                    let from = socket_addr(message.address.as_ref());
                     let data = message.iovs().next().unwrap_or(&[]);
                     let data = &data[..message.bytes.min(data.len())];
                     local.datagrams += 1;
-                    match DataPacket::new_checked(data) {
+                    let packet = DataPacket::new_checked(data);
+                    if !filter.is_card(from, packet.is_ok(), &mut local) {
+                        continue;
+                    }
+                    match packet {
                         Ok(packet) => {
                             assembler.push(packet.seq(), packet.byte_count(), packet.payload())
                         }
@@ -366,7 +470,7 @@ fn receive_loop(socket: &UdpSocket, shared: &Shared, config: &CaptureConfig) {
         // Statistics are published with every frame, every 64 calls when frames are rare, and when
         // the stream goes quiet, so a reader of `stats()` sees every datagram once data stops.
         let quiet_news = idle && local.datagrams != published_datagrams;
-        if assembler.ready_frames() > 0 || local.receive_calls % 64 == 0 || quiet_news {
+        if assembler.ready_frames() > 0 || local.receive_calls.is_multiple_of(64) || quiet_news {
             published_datagrams = local.datagrams;
             publish(
                 shared,

@@ -30,6 +30,10 @@ pub struct Dca1000Config {
     pub host_config_port: u16,
     /// The card's config port.
     pub card_config_port: u16,
+    /// The port the card's replies come from: the real FPGA answers from port 1024 (reference note §A.1),
+    /// the emulator from its config port. `None` learns it from the first reply from the card's address
+    /// that answers the command sent; after that, replies from any other port are ignored.
+    pub card_reply_port: Option<u16>,
     /// The host's data port, where the card streams.
     pub host_data_port: u16,
     /// How long to wait for each reply.
@@ -53,6 +57,7 @@ impl Default for Dca1000Config {
             card_ip: IpAddr::V4(Ipv4Addr::new(192, 168, 33, 180)),
             host_config_port: 4096,
             card_config_port: 4096,
+            card_reply_port: None,
             host_data_port: 4098,
             command_timeout: Duration::from_secs(1),
             command_attempts: 3,
@@ -71,6 +76,7 @@ impl Dca1000Config {
             card_ip: card.ip(),
             host_config_port: 0,
             card_config_port: card.port(),
+            card_reply_port: Some(card.port()),
             host_data_port: 0,
             reset_settle: Duration::ZERO,
             ..Self::default()
@@ -99,11 +105,28 @@ impl Dca1000Config {
 /// [`Dca1000Config::command_attempts`] times; the errors name the card's address and the command.
 /// Unsolicited status packets (SYSTEM_ERROR, 0x0A) that arrive meanwhile are kept for
 /// [`take_async_statuses`](Self::take_async_statuses).
+///
+/// Only a reply from the card's address (and reply port) whose command code is the request's completes
+/// a command: datagrams from anywhere else, and stale replies to other commands, are counted
+/// ([`ignored_replies`](Self::ignored_replies)) and ignored.
 #[derive(Debug)]
 pub struct Dca1000 {
     socket: UdpSocket,
     config: Dca1000Config,
     async_statuses: VecDeque<AsyncStatus>,
+    ignored: IgnoredReplies,
+    reply_port: Option<u16>,
+}
+
+/// Datagrams the control client ignored while waiting for replies.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct IgnoredReplies {
+    /// From another address or port than the card's.
+    pub foreign: u64,
+    /// From the card, but not a response packet.
+    pub malformed: u64,
+    /// From the card, answering another command than the one waited for (stale or spoofed).
+    pub mismatched: u64,
 }
 
 impl Dca1000 {
@@ -119,7 +142,19 @@ impl Dca1000 {
             .map_err(bind_err)?;
         socket.bind(&addr.into()).map_err(bind_err)?;
         let socket: UdpSocket = socket.into();
-        Ok(Self { socket, config, async_statuses: VecDeque::new() })
+        let reply_port = config.card_reply_port;
+        Ok(Self {
+            socket,
+            config,
+            async_statuses: VecDeque::new(),
+            ignored: IgnoredReplies::default(),
+            reply_port,
+        })
+    }
+
+    /// The datagrams ignored so far.
+    pub fn ignored_replies(&self) -> IgnoredReplies {
+        self.ignored
     }
 
     /// The configuration.
@@ -201,11 +236,18 @@ impl Dca1000 {
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
                 Err(source) => return Err(self.io("receive", source)),
             };
-            if from.ip() != self.config.card_ip {
-                tracing::debug!(%from, "ignoring a datagram that is not from the card");
+            if from.ip() != self.config.card_ip || self.reply_port.is_some_and(|p| p != from.port())
+            {
+                self.ignored.foreign += 1;
+                if self.ignored.foreign == 1 {
+                    tracing::warn!(%from, card = %self.config.card_addr(), "ignoring datagrams on the config port from {from}, which is not the capture card");
+                } else {
+                    tracing::debug!(%from, "ignoring a datagram that is not from the card");
+                }
                 continue;
             }
             let Ok(packet) = ResponsePacket::new_checked(&buf[..n]) else {
+                self.ignored.malformed += 1;
                 tracing::debug!(%from, len = n, "ignoring a malformed response");
                 continue;
             };
@@ -217,8 +259,13 @@ impl Dca1000 {
                 continue;
             }
             if got != u16::from(code) {
+                self.ignored.mismatched += 1;
                 tracing::debug!(expected = %code, got, "ignoring a reply to another command");
                 continue;
+            }
+            if self.reply_port.is_none() {
+                tracing::debug!(%from, "the card replies from port {}", from.port());
+                self.reply_port = Some(from.port());
             }
             return Ok(Some(packet.status()));
         }

@@ -4,7 +4,8 @@
 //! in READ_FPGA_VERSION's status), and after RECORD_START streams the frames of any
 //! [`FrameSource`] as data packets: 1456-byte payloads cut from one continuous byte stream across
 //! frames (so frame boundaries fall inside packets, as on the card), the last packet of the stream
-//! short, then the unsolicited SYSTEM_ERROR (0x0A) with REC_COMPLETED. Replies go to the address the
+//! short, then the unsolicited SYSTEM_ERROR (0x0A) with REC_COMPLETED. Data packets come from its data
+//! socket ([`EmulatorConfig::data_bind_addr`]); bind it to the card's address, as on the real card. Replies go to the address the
 //! command came from; the real card sends them to its configured host port, which is the same port
 //! because the client binds it.
 
@@ -27,7 +28,8 @@ use crate::{
     Error,
     wire::{
         AsyncStatus, CommandCode, CommandPacket, DATA_HEADER_BYTES, DataRepr, EepromConfig,
-        FpgaConfig, FpgaVersion, MAX_DATA_PAYLOAD_BYTES, PacketConfig, ResponseRepr,
+        FpgaConfig, FpgaVersion, MAX_BYTE_COUNT, MAX_DATA_PAYLOAD_BYTES, PacketConfig,
+        ResponseRepr,
     },
 };
 
@@ -54,6 +56,28 @@ pub struct Stall {
     pub duration: Duration,
 }
 
+/// Bogus data packets the card itself sends, from its data socket, between real ones: what a confused
+/// FPGA or a sender spoofing the card's address would put on the wire.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Injection {
+    /// Real packets sent before the burst.
+    pub after_packets: u64,
+    /// Each bogus packet's byte count, relative to the real stream's next byte count (so negative
+    /// values point back into the stream); each carries 1456 bytes of 0xEE.
+    pub offsets: Vec<i64>,
+}
+
+/// The card restarts its counters mid-stream (a RESET_FPGA or a power glitch while the radar streams):
+/// the rest of frame `in_frame` after its first `after_bytes` bytes is lost, and the next frame starts
+/// at byte count 0, sequence number 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Restart {
+    /// The frame (of the recording) the restart cuts.
+    pub in_frame: u64,
+    /// Bytes of that frame sent before the restart.
+    pub after_bytes: usize,
+}
+
 /// Faults to inject, each drawn from one seeded generator so a run can be repeated exactly.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Faults {
@@ -71,6 +95,10 @@ pub struct Faults {
     pub stall: Option<Stall>,
     /// Stop answering commands after this many.
     pub deaf_after_commands: Option<u64>,
+    /// Bogus data packets sent from the card's own data socket.
+    pub injections: Vec<Injection>,
+    /// A counter restart mid-stream.
+    pub restart: Option<Restart>,
 }
 
 /// How the emulator is set up.
@@ -150,6 +178,10 @@ pub struct EmulatorReport {
     pub duplicated_packets: u64,
     /// Stalls performed.
     pub stalls: u64,
+    /// Bogus packets injected ([`Faults::injections`]).
+    pub injected_packets: u64,
+    /// Counter restarts performed ([`Faults::restart`]).
+    pub restarts: u64,
     /// REC_COMPLETED status packets sent.
     pub completions_sent: u64,
     /// Whether a recording is streaming now.
@@ -426,8 +458,10 @@ struct Streamer<'a> {
     held: Option<(usize, [u8; DATA_HEADER_BYTES + MAX_DATA_PAYLOAD_BYTES])>,
     byte_count: u64,
     seq: u32,
-    stream_start: u64,
+    /// Offset in the recording's stream of the next packet (it runs on across a counter restart).
+    stream_pos: u64,
     packets_generated: u64,
+    injections_done: usize,
     stalled: bool,
     delay: Option<Duration>,
     next_send: Instant,
@@ -456,7 +490,41 @@ impl Streamer<'_> {
         self.unpublished_packets += 1;
     }
 
+    /// Sends the injections due before the next real packet.
+    fn inject(&mut self) {
+        let injections = &self.shared.config.faults.injections;
+        while let Some(injection) = injections.get(self.injections_done) {
+            if injection.after_packets > self.packets_generated {
+                break;
+            }
+            self.injections_done += 1;
+            let payload = [0xEEu8; MAX_DATA_PAYLOAD_BYTES];
+            for &offset in &injection.offsets {
+                let byte_count = self.byte_count.wrapping_add_signed(offset) & MAX_BYTE_COUNT;
+                let mut buf = [0u8; DATA_HEADER_BYTES + MAX_DATA_PAYLOAD_BYTES];
+                let repr = DataRepr { seq: self.seq, byte_count };
+                if let Ok(len) = repr.emit(&payload, &mut buf) {
+                    self.send_raw(&buf[..len]);
+                    self.shared.report().injected_packets += 1;
+                }
+            }
+        }
+    }
+
+    /// Loses `lost` stream bytes and restarts the counters at 0.
+    fn restart(&mut self, lost: u64) {
+        if lost > 0 {
+            let rel = self.stream_pos;
+            self.shared.report().dropped.push(rel..rel + lost);
+        }
+        self.stream_pos += lost;
+        self.byte_count = 0;
+        self.seq = 1;
+        self.shared.report().restarts += 1;
+    }
+
     fn packet(&mut self, payload: &[u8]) {
+        self.inject();
         let faults = &self.shared.config.faults;
         if let Some(stall) = faults.stall
             && !self.stalled
@@ -471,9 +539,10 @@ impl Streamer<'_> {
         let mut buf = [0u8; DATA_HEADER_BYTES + MAX_DATA_PAYLOAD_BYTES];
         let repr = DataRepr { seq: self.seq, byte_count: self.byte_count };
         let Ok(len) = repr.emit(payload, &mut buf) else { return };
-        let rel = self.byte_count - self.stream_start;
+        let rel = self.stream_pos;
         self.seq = self.seq.wrapping_add(1);
         self.byte_count += payload.len() as u64;
+        self.stream_pos += payload.len() as u64;
         let (loss, reorder, duplicate) = (faults.loss, faults.reorder, faults.duplicate);
         if self.rng.chance(loss) {
             let mut report = self.shared.report();
@@ -539,8 +608,9 @@ fn stream_frames(shared: &Shared, socket: &UdpSocket, source: &mut dyn FrameSour
         held: None,
         byte_count,
         seq,
-        stream_start: byte_count,
+        stream_pos: 0,
         packets_generated: 0,
+        injections_done: 0,
         stalled: false,
         delay,
         next_send: Instant::now(),
@@ -586,6 +656,22 @@ fn stream_frames(shared: &Shared, socket: &UdpSocket, source: &mut dyn FrameSour
             let mut report = shared.report();
             report.frames_sent += 1;
             report.stream_bytes += frame.layout().frame_bytes() as u64;
+        }
+        let restart = config.faults.restart.filter(|r| r.in_frame + 1 == frames);
+        if let Some(restart) = restart {
+            // Send what precedes the cut (a short last packet), lose the rest of the frame, restart.
+            let frame_bytes = frame.layout().frame_bytes();
+            let keep = stream.len() - frame_bytes + restart.after_bytes.min(frame_bytes);
+            let lost = (stream.len() - keep) as u64;
+            stream.truncate(keep);
+            for chunk in stream.chunks(MAX_DATA_PAYLOAD_BYTES) {
+                s.packet(chunk);
+            }
+            s.flush_held();
+            stream.clear();
+            s.restart(lost);
+            s.publish();
+            continue;
         }
         let full = stream.len() / MAX_DATA_PAYLOAD_BYTES * MAX_DATA_PAYLOAD_BYTES;
         for chunk in stream[..full].chunks_exact(MAX_DATA_PAYLOAD_BYTES) {

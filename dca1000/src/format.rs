@@ -19,7 +19,9 @@ mod raw_stream;
 use radar_hal::{AdcFrame, FrameLayout, FrameMeta, IqOrder};
 
 pub use self::{
-    capture_dir::{CaptureDirReader, CaptureInfo, CaptureWriter, FrameRecord},
+    capture_dir::{
+        CaptureDirReader, CaptureInfo, CaptureStatus, CaptureWriter, FrameRecord, WrittenCounts,
+    },
     packets::{PcapFrameReader, StudioRawReader},
     pcap::{PcapUdpReader, UdpDatagram},
     raw_stream::RawStreamReader,

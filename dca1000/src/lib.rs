@@ -10,11 +10,11 @@ pub mod wire;
 
 pub use crate::{
     assembler::{
-        AssembledFrame, AssemblerConfig, AssemblerStats, FrameAssembler, ORIGIN_SETTLE_PACKETS,
-        StreamOrigin,
+        AssembledFrame, AssemblerConfig, AssemblerStats, FrameAssembler, MAX_RESYNC_EVENTS,
+        ORIGIN_SETTLE_PACKETS, RESYNC_AGREE_BYTES, ResyncEvent, StreamOrigin,
     },
-    capture::{CaptureConfig, CaptureStats, DcaCapture},
-    client::{Dca1000, Dca1000Config},
+    capture::{CaptureConfig, CaptureStats, DcaCapture, FOREIGN_WARNING_INTERVAL},
+    client::{Dca1000, Dca1000Config, IgnoredReplies},
     emulator::Dca1000Emulator,
     error::{Error, WireError},
 };

@@ -25,6 +25,7 @@ pub(crate) fn client_config(card: SocketAddr) -> Dca1000Config {
         card_ip: card.ip(),
         host_config_port: 0,
         card_config_port: card.port(),
+        card_reply_port: Some(card.port()),
         host_data_port: 0,
         command_timeout: Duration::from_millis(500),
         command_attempts: 3,

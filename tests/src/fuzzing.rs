@@ -197,10 +197,14 @@ impl Cursor<'_> {
 
 /// The frame assembler fed an arbitrary packet sequence: every frame has exactly the frame size,
 /// frame indices only grow, zero-filled ranges are sorted, disjoint and inside the frame, every other
-/// byte is the stream byte of its position, and the byte accounts balance.
+/// byte is the stream byte of its card byte count (`first_byte_count` + offset, which a counter restart
+/// moves), and the byte accounts balance.
 ///
 /// Input: a header (frame size, window, reorder depth, missing-frame limit, origin, byte-count base,
-/// flags), then 5-byte records: sequence number, 24-bit byte count (plus the base), payload length.
+/// flags; then the implausibility bound and the resynchronisation count), then records: a sequence
+/// byte, a byte count and a payload length. The byte count is 24 bits added to the base, or, when the
+/// sequence byte's top bit is set, any 48-bit value: byte counts are not bounded, so one record can
+/// jump anywhere in the counter, as a stray datagram can.
 pub fn frame_assembler(data: &[u8]) {
     let mut input = Cursor(data);
     let h0 = input.byte();
@@ -219,12 +223,19 @@ pub fn frame_assembler(data: &[u8]) {
         StreamOrigin::FirstPacket
     };
     let high_bits = h0 & 0x80 != 0;
+    let h2 = input.byte();
+    let defaults = AssemblerConfig::new(frame_bytes);
+    let max_ahead_bytes =
+        [defaults.max_ahead_bytes, 0, 1456, 4 * frame_bytes as u64][usize::from(h2 & 3)];
+    let resync_packets = [defaults.resync_packets, 1, 2, 3][usize::from((h2 >> 2) & 3)];
     let config = AssemblerConfig {
         frame_bytes,
         open_frames,
         reorder_window_bytes,
         max_missing_frames,
         origin,
+        max_ahead_bytes,
+        resync_packets,
     };
     let mut asm = FrameAssembler::new(config);
     let f = asm.config().frame_bytes;
@@ -237,9 +248,11 @@ pub fn frame_assembler(data: &[u8]) {
     let pop_all = |asm: &mut FrameAssembler, frames: &mut Vec<(u64, Vec<Range<usize>>, bool)>| {
         while let Some(frame) = asm.pop_frame() {
             assert_eq!(frame.bytes.len(), f, "frame {} has the wrong size", frame.index);
-            let origin = asm.stats().origin_byte_count.unwrap_or_else(|| {
-                panic!("frame {} emitted before the origin was fixed", frame.index)
-            });
+            assert!(
+                asm.stats().origin_byte_count.is_some(),
+                "frame {} emitted before the origin was fixed",
+                frame.index
+            );
             let mut pos = 0;
             for gap in &frame.zero_filled {
                 assert!(
@@ -259,7 +272,7 @@ pub fn frame_assembler(data: &[u8]) {
                 let want = if in_gap {
                     0
                 } else {
-                    stream_byte(origin + frame.index * f as u64 + i as u64)
+                    stream_byte(frame.first_byte_count.wrapping_add(i as u64))
                 };
                 assert_eq!(b, want, "frame {} byte {i} (in a gap: {in_gap})", frame.index);
             }
@@ -273,8 +286,13 @@ pub fn frame_assembler(data: &[u8]) {
         }
     };
     while !input.0.is_empty() {
-        let seq = u32::from(input.byte());
-        let mut byte_count = (base + input.u24()) & MAX_BYTE_COUNT;
+        let seq_byte = input.byte();
+        let seq = u32::from(seq_byte);
+        let mut byte_count = if seq_byte & 0x80 != 0 {
+            (input.u24() | input.u24() << 24) & MAX_BYTE_COUNT
+        } else {
+            (base + input.u24()) & MAX_BYTE_COUNT
+        };
         let len_code = input.byte();
         let len = if len_code & 0x80 != 0 {
             usize::from(len_code & 0x7f) * 12
@@ -295,13 +313,31 @@ pub fn frame_assembler(data: &[u8]) {
     asm.finish(emit_partial_last);
     pop_all(&mut asm, &mut frames);
 
+    check_assembler_accounts(&asm, &frames, pushed_packets, pushed_bytes, emit_partial_last);
+}
+
+/// The frame order and every account of [`AssemblerStats`](dca1000::AssemblerStats) against what was pushed
+/// and what came out.
+fn check_assembler_accounts(
+    asm: &FrameAssembler,
+    frames: &[(u64, Vec<Range<usize>>, bool)],
+    pushed_packets: u64,
+    pushed_bytes: u64,
+    emit_partial_last: bool,
+) {
+    let f = asm.config().frame_bytes;
     for pair in frames.windows(2) {
         assert!(pair[0].0 < pair[1].0, "frame {} emitted after frame {}", pair[1].0, pair[0].0);
     }
     let s = asm.stats();
     assert_eq!(s.packets, pushed_packets, "packets counted");
     assert_eq!(s.bytes, pushed_bytes, "bytes counted");
-    assert_eq!(s.bytes, s.placed_bytes + s.duplicate_bytes + s.late_bytes, "byte accounts: {s:?}");
+    assert_eq!(
+        s.bytes,
+        s.placed_bytes + s.duplicate_bytes + s.late_bytes + s.implausible_bytes,
+        "byte accounts: {s:?}"
+    );
+    assert!(s.resync_events.len() as u64 <= s.resyncs, "resync events listed: {s:?}");
     let complete = frames.iter().filter(|fr| fr.2).count() as u64;
     assert_eq!(s.frames_complete, complete, "complete frames: {s:?}");
     assert_eq!(s.frames_incomplete, frames.len() as u64 - complete, "incomplete frames: {s:?}");

@@ -181,13 +181,100 @@ fn wholly_missing_frames_are_emitted_zero_filled_so_the_count_is_right() {
 }
 
 #[test]
-fn huge_jump_skips_frames_instead_of_emitting_them() {
-    let mut input = packets(0, 2000, 500);
-    input.push((99, 1_000_000_000, vec![1; 500]));
-    let (frames, stats) = run(AssemblerConfig::new(1000), &input, true);
-    assert_eq!(frames.len(), 3);
-    assert_eq!(frames[2].index, 1_000_000);
-    assert_eq!(stats.frames_skipped, 1_000_000 - 2);
+fn one_far_ahead_packet_does_not_move_the_stream() {
+    // The stray datagram of issue 16: byte count 10^12 in the middle of a stream.
+    let mut input = packets(0, 8000, 500);
+    input.insert(5, (5, 1_000_000_000_000, vec![1; 1456]));
+    let (frames, stats) = run(AssemblerConfig::new(1000), &input, false);
+    assert_eq!(frames.iter().map(|f| f.index).collect::<Vec<_>>(), (0..8).collect::<Vec<_>>());
+    assert!(frames.iter().all(|f| f.bytes == expected_frame(f.index, 1000, &[])));
+    assert_eq!((stats.implausible_packets, stats.implausible_bytes), (1, 1456));
+    assert_eq!((stats.late_packets, stats.frames_skipped, stats.resyncs), (0, 0, 0));
+    assert_eq!(stats.bytes, stats.placed_bytes + stats.implausible_bytes);
+}
+
+#[test]
+fn a_burst_of_backward_counts_is_dropped_and_counted() {
+    let mut input = packets(0, 400_000, 1000);
+    // 20 packets far behind, each far from the others, in one burst: nothing agrees.
+    for i in 0..20u64 {
+        input.insert(300, (0, 10_000 + i * 9_000, vec![2; 1000]));
+    }
+    let (frames, stats) = run(AssemblerConfig::new(1000), &input, false);
+    assert_eq!(frames.len(), 400);
+    assert!(frames.iter().all(|f| f.bytes == expected_frame(f.index, 1000, &[])));
+    assert_eq!((stats.implausible_packets, stats.resyncs, stats.late_packets), (20, 0, 0));
+}
+
+#[test]
+fn agreeing_packets_far_ahead_move_the_stream_and_the_jump_is_a_gap() {
+    // The kernel dropped 500 frames' worth: the stream goes on from there, same origin.
+    let input: Vec<_> =
+        packets(0, 510_000, 500).into_iter().filter(|p| !(5000..505_000).contains(&p.1)).collect();
+    let (frames, stats) = run(AssemblerConfig::new(1000), &input, false);
+    assert_eq!(stats.resyncs, 1);
+    assert_eq!(stats.resync_gap_bytes, 500_000);
+    assert_eq!(stats.resync_events[0].to_byte_count, 505_000);
+    assert!(!stats.resync_events[0].restart);
+    let after: Vec<_> = frames.iter().filter(|f| f.index >= 505).collect();
+    assert_eq!(after.len(), 5);
+    assert!(after.iter().all(|f| f.bytes == expected_frame(f.index, 1000, &[])));
+    assert_eq!(stats.frames_skipped, 500, "{stats:?}");
+    assert_eq!(stats.implausible_packets, 0, "the agreeing packets were placed, not dropped");
+}
+
+#[test]
+fn a_counter_restart_is_confirmed_then_followed_frame_aligned() {
+    // Frames 0..300 and 600 bytes of frame 300, then the card restarts counting from 0 on a new frame.
+    // (A restart within the first few frames looks like duplicates and cannot be told.)
+    let mut input = packets(0, 300_600, 200);
+    let restarted: Vec<_> = packets(0, 4000, 200);
+    input.extend(restarted);
+    let (frames, stats) = run(AssemblerConfig::new(1000), &input, false);
+    assert_eq!(stats.resyncs, 1, "{stats:?}");
+    let event = &stats.resync_events[0];
+    assert!(event.restart);
+    assert_eq!((event.frame, event.to_byte_count, event.gap_bytes), (301, 0, 400));
+    assert_eq!(frames.len(), 305);
+    assert_eq!(frames[300].zero_filled, vec![600..1000], "the cut frame keeps what came");
+    assert_eq!(frames[300].bytes, expected_frame(300, 1000, &[600..1000]));
+    for (k, f) in frames[301..].iter().enumerate() {
+        assert_eq!(f.index, 301 + k as u64);
+        assert_eq!(f.first_byte_count, k as u64 * 1000);
+        assert_eq!(f.bytes, expected_frame(k as u64, 1000, &[]), "new frame {k} aligned");
+    }
+    assert_eq!(stats.implausible_packets, 0);
+}
+
+#[test]
+fn a_stray_first_packet_does_not_place_the_origin() {
+    let mut input = packets(0, 5000, 500);
+    input.insert(0, (9, 1 << 40, vec![3; 500]));
+    let (frames, stats) = run(AssemblerConfig::new(1000), &input, false);
+    assert_eq!(stats.origin_byte_count, Some(0));
+    assert_eq!(frames.len(), 5);
+    assert!(frames.iter().all(|f| f.bytes == expected_frame(f.index, 1000, &[])));
+    assert_eq!(stats.implausible_packets, 1);
+}
+
+#[test]
+fn replayed_old_data_is_not_taken_for_a_restart() {
+    // Eight agreeing packets from the middle of the past stream: not near zero, so not a restart.
+    let mut input = packets(0, 305_000, 1000);
+    let replay: Vec<_> = input[100..108].to_vec();
+    input.splice(300..300, replay);
+    let (frames, stats) = run(AssemblerConfig::new(1000), &input, false);
+    assert_eq!((stats.resyncs, stats.implausible_packets), (0, 8));
+    assert_eq!(frames.len(), 305);
+    for f in &frames {
+        assert_eq!(
+            f.bytes,
+            expected_frame(f.index, 1000, &[]),
+            "frame {} {:?}",
+            f.index,
+            f.zero_filled
+        );
+    }
 }
 
 #[test]
@@ -253,7 +340,7 @@ proptest! {
             i += 1;
         }
         let (frames, st) = run(AssemblerConfig::new(frame_bytes), &sent, emit_partial);
-        prop_assert_eq!(st.bytes, st.placed_bytes + st.duplicate_bytes + st.late_bytes);
+        prop_assert_eq!(st.bytes, st.placed_bytes + st.duplicate_bytes + st.late_bytes + st.implausible_bytes);
         let emitted = frames.len() as u64;
         prop_assert_eq!(emitted, st.frames_complete + st.frames_incomplete);
         prop_assert_eq!(emitted * frame_bytes as u64, st.placed_bytes - st.trailing_partial_bytes + st.zero_filled_bytes);
@@ -321,7 +408,7 @@ proptest! {
             packets.into_iter().map(|(seq, bc, len)| (seq, bc, vec![0xA5; len])).collect();
         input.extend(near.into_iter().map(|(bc, len)| (0, bc, vec![0x5A; len])));
         let (frames, st) = run(AssemblerConfig::new(frame_bytes), &input, emit_partial);
-        prop_assert_eq!(st.bytes, st.placed_bytes + st.duplicate_bytes + st.late_bytes);
+        prop_assert_eq!(st.bytes, st.placed_bytes + st.duplicate_bytes + st.late_bytes + st.implausible_bytes);
         let emitted = frames.len() as u64;
         prop_assert_eq!(emitted * frame_bytes as u64, st.placed_bytes - st.trailing_partial_bytes + st.zero_filled_bytes);
         prop_assert!(frames.iter().all(|f| f.bytes.len() == frame_bytes));

@@ -5,7 +5,9 @@
 //! one row per zero-filled range (`index,start_byte,end_byte`, offsets inside the frame). The writer
 //! appends a frame's rows only after its bytes are written, so a capture killed at any point leaves
 //! every frame listed in `frames.csv` readable and `frames.csv` true. `capture.toml` is written at the
-//! start (status `recording`) and rewritten with the statistics at the end (status `complete`).
+//! start (status `recording`) and rewritten with the statistics at the end: status `complete`,
+//! `incomplete` (frames lost bytes or are missing) or `failed` (the capture ended on an error), with the
+//! reason for anything but `complete`.
 
 use std::{
     collections::HashMap,
@@ -84,9 +86,56 @@ impl CaptureInfo {
     }
 }
 
+/// How a capture ended, as `capture.toml` records it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CaptureStatus {
+    /// Every frame asked for, every byte.
+    Complete,
+    /// It ended as asked, but frames lost bytes, are missing or the stream misbehaved.
+    Incomplete,
+    /// It ended on an error (the card went away, a write failed).
+    Failed,
+}
+
+impl CaptureStatus {
+    /// The word written to `capture.toml`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Complete => "complete",
+            Self::Incomplete => "incomplete",
+            Self::Failed => "failed",
+        }
+    }
+}
+
+impl std::fmt::Display for CaptureStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// What a [`CaptureWriter`] wrote: the counts `frames.csv` and `gaps.csv` hold.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct WrittenCounts {
+    /// Rows of `frames.csv` (frames in `adc_data.bin`).
+    pub frames: u64,
+    /// Rows with every byte.
+    pub complete: u64,
+    /// Rows with zero-filled bytes (including the zero frames standing in for missing ones).
+    pub incomplete: u64,
+    /// Zero frames written for frames that never arrived (a jump in the frame index).
+    pub missing: u64,
+    /// Zero-filled bytes, the sum of `frames.csv`'s column.
+    pub zero_filled_bytes: u64,
+    /// Rows of `gaps.csv`.
+    pub gaps: u64,
+}
+
 #[derive(Debug, Serialize, Deserialize)]
 struct CaptureToml {
     status: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    reason: Option<String>,
     frames: u64,
     info: CaptureInfo,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -122,6 +171,7 @@ pub struct CaptureWriter {
     next_index: u64,
     first_index: Option<u64>,
     zeros: Vec<u8>,
+    counts: WrittenCounts,
 }
 
 impl CaptureWriter {
@@ -176,8 +226,9 @@ impl CaptureWriter {
             next_index: 0,
             first_index: None,
             zeros: Vec::new(),
+            counts: WrittenCounts::default(),
         };
-        writer.write_toml("recording", None)?;
+        writer.write_toml("recording", None, None)?;
         Ok(writer)
     }
 
@@ -189,6 +240,11 @@ impl CaptureWriter {
     /// Frames written so far (including zero frames standing in for dropped ones).
     pub fn frames_written(&self) -> u64 {
         self.next_index
+    }
+
+    /// What was written so far, as `frames.csv` and `gaps.csv` count it.
+    pub fn written(&self) -> WrittenCounts {
+        self.counts
     }
 
     /// Appends one frame. Frame indices are rebased so the first frame written is row 0; a gap in the
@@ -232,6 +288,7 @@ impl CaptureWriter {
             let result = self.append(&zeros, &missing);
             self.zeros = zeros;
             result?;
+            self.counts.missing += 1;
         }
         self.append(bytes, meta)
     }
@@ -258,6 +315,14 @@ impl CaptureWriter {
         );
         self.frames_csv.write_all(line.as_bytes()).map_err(err(FRAMES_CSV))?;
         self.next_index += 1;
+        self.counts.frames += 1;
+        if meta.is_complete() {
+            self.counts.complete += 1;
+        } else {
+            self.counts.incomplete += 1;
+        }
+        self.counts.zero_filled_bytes += meta.zero_filled_bytes() as u64;
+        self.counts.gaps += meta.zero_filled.len() as u64;
         Ok(())
     }
 
@@ -268,17 +333,42 @@ impl CaptureWriter {
     ///
     /// [`Error::File`] when writing fails.
     pub fn finish(self, statistics: &impl Serialize) -> Result<PathBuf, Error> {
-        self.adc
+        self.finish_as(CaptureStatus::Complete, None, statistics)
+    }
+
+    /// As [`finish`](Self::finish), recording `status` and, for anything but complete, its `reason`.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::File`] when writing fails.
+    pub fn finish_as(
+        self,
+        status: CaptureStatus,
+        reason: Option<&str>,
+        statistics: &impl Serialize,
+    ) -> Result<PathBuf, Error> {
+        let synced = self
+            .adc
             .sync_all()
-            .map_err(|source| Error::File { path: self.dir.join(ADC_DATA), source })?;
+            .map_err(|source| Error::File { path: self.dir.join(ADC_DATA), source });
         let table = toml::Table::try_from(statistics).ok().filter(|t| !t.is_empty());
-        self.write_toml("complete", table)?;
+        // The status is written even when the data could not be synced (a full disk), so the directory
+        // never claims less trouble than it had.
+        let written = self.write_toml(status.as_str(), reason, table);
+        synced?;
+        written?;
         Ok(self.dir)
     }
 
-    fn write_toml(&self, status: &str, statistics: Option<toml::Table>) -> Result<(), Error> {
+    fn write_toml(
+        &self,
+        status: &str,
+        reason: Option<&str>,
+        statistics: Option<toml::Table>,
+    ) -> Result<(), Error> {
         let doc = CaptureToml {
             status: status.into(),
+            reason: reason.map(str::to_owned),
             frames: self.next_index,
             info: self.info.clone(),
             statistics,

@@ -4,6 +4,7 @@
 use std::{
     fs::File,
     io::{BufReader, Read},
+    net::{Ipv4Addr, SocketAddrV4},
     path::{Path, PathBuf},
 };
 
@@ -92,6 +93,12 @@ struct PcapFeed {
     reader: PcapUdpReader,
     data_port: u16,
     ignored: u64,
+    /// The card's address, when the caller knows it.
+    card_ip: Option<Ipv4Addr>,
+    /// The card's data source, learnt from its first data packet.
+    source: Option<SocketAddrV4>,
+    foreign: u64,
+    first_foreign: Option<SocketAddrV4>,
 }
 
 impl PacketFeed for PcapFeed {
@@ -100,7 +107,34 @@ impl PacketFeed for PcapFeed {
             if d.dst.port() != self.data_port {
                 continue;
             }
-            let Ok(packet) = DataPacket::new_checked(&d.payload[..]) else {
+            let packet = DataPacket::new_checked(&d.payload[..]);
+            let from_card = match self.source {
+                Some(source) => source == d.src,
+                None if packet.is_ok() && self.card_ip.is_none_or(|ip| ip == *d.src.ip()) => {
+                    self.source = Some(d.src);
+                    true
+                }
+                None => false,
+            };
+            if !from_card {
+                self.foreign += 1;
+                if self.first_foreign.is_none() {
+                    self.first_foreign = Some(d.src);
+                    let card = self.source.map_or_else(
+                        || self.card_ip.map_or_else(|| "unknown".into(), |ip| ip.to_string()),
+                        |s| s.to_string(),
+                    );
+                    tracing::warn!(
+                        path = %self.reader.path().display(),
+                        "ignoring datagrams to port {} from {}, which is not the capture card ({card}); \
+                         --dca-ip selects the card",
+                        self.data_port,
+                        d.src
+                    );
+                }
+                continue;
+            }
+            let Ok(packet) = packet else {
                 self.ignored += 1;
                 continue;
             };
@@ -120,6 +154,10 @@ impl PacketFeed for PcapFeed {
 ///
 /// Timestamps are the capture time of the packet that completed each frame, relative to the first
 /// frame.
+///
+/// Only one sender's datagrams are data: the card at [`with_card_ip`](Self::with_card_ip), or else the
+/// sender of the first data packet; datagrams to the data port from any other address or port are
+/// counted ([`foreign_datagrams`](Self::foreign_datagrams)) and skipped.
 pub struct PcapFrameReader {
     replay: Replay<PcapFeed>,
     layout: FrameLayout,
@@ -146,7 +184,15 @@ impl PcapFrameReader {
         data_port: u16,
     ) -> Result<Self, Error> {
         let reader = PcapUdpReader::open(path.as_ref())?;
-        let feed = PcapFeed { reader, data_port, ignored: 0 };
+        let feed = PcapFeed {
+            reader,
+            data_port,
+            ignored: 0,
+            card_ip: None,
+            source: None,
+            foreign: 0,
+            first_foreign: None,
+        };
         Ok(Self {
             replay: Replay::new(path.as_ref().to_path_buf(), feed, config.frame_bytes()),
             layout: config.layout(),
@@ -160,9 +206,25 @@ impl PcapFrameReader {
         self.replay.assembler.stats()
     }
 
-    /// Datagrams to the data port too short or too long to be data packets.
+    /// Takes data only from the card at `card_ip` (any sender's first data packet when `None`).
+    pub fn with_card_ip(mut self, card_ip: Option<Ipv4Addr>) -> Self {
+        self.replay.feed.card_ip = card_ip;
+        self
+    }
+
+    /// Datagrams from the card to the data port too short or too long to be data packets.
     pub fn ignored_datagrams(&self) -> u64 {
         self.replay.feed.ignored
+    }
+
+    /// Datagrams to the data port from other senders than the card, skipped.
+    pub fn foreign_datagrams(&self) -> u64 {
+        self.replay.feed.foreign
+    }
+
+    /// The card's data source address, once its first packet was read.
+    pub fn card_source(&self) -> Option<SocketAddrV4> {
+        self.replay.feed.source
     }
 }
 
