@@ -159,6 +159,9 @@ pub(crate) struct EstimateArgs {
     /// UDP port of the DCA1000 data packets in a pcap.
     #[arg(long, default_value_t = 4098, value_name = "PORT")]
     pub(crate) data_port: u16,
+    /// The DCA1000's address in a pcap that holds other senders; default: the first sender of data packets.
+    #[arg(long, value_name = "ADDR")]
+    pub(crate) dca_ip: Option<std::net::IpAddr>,
 }
 
 /// Arguments of `radartrack demo`.
@@ -218,8 +221,8 @@ pub(crate) struct CaptureArgs {
     /// Capture directory to create (must not exist, or be empty).
     #[arg(long, value_name = "DIR")]
     pub(crate) out: PathBuf,
-    /// Stop after N frames.
-    #[arg(long, value_name = "N", conflicts_with = "duration")]
+    /// Stop after N frames (N ≥ 1).
+    #[arg(long, value_name = "N", conflicts_with = "duration", value_parser = crate::commands::capture::parse_frame_count)]
     pub(crate) frames: Option<u64>,
     /// Stop after S seconds.
     #[arg(long, value_name = "S")]
@@ -278,6 +281,9 @@ pub(crate) struct ConvertArgs {
     /// UDP port of the DCA1000 data packets in a pcap.
     #[arg(long, default_value_t = 4098, value_name = "PORT")]
     pub(crate) data_port: u16,
+    /// The DCA1000's address in a pcap that holds other senders; default: the first sender of data packets.
+    #[arg(long, value_name = "ADDR")]
+    pub(crate) dca_ip: Option<std::net::IpAddr>,
 }
 
 /// Arguments of `radartrack emulate-dca`.

@@ -61,8 +61,10 @@ pub(crate) fn bring_up(args: &HardwareArgs) -> anyhow::Result<Hardware> {
     let card_addr = card_config.card_addr();
     let packets = PacketConfig::with_delay_us(args.packet_delay_us)
         .map_err(|e| usage(format!("--packet-delay-us {}: {e}", args.packet_delay_us)))?;
+    // Data only from the card's address (its source port learnt from its first packet).
     let mut capture_config = CaptureConfig::new(SocketAddr::new(host_ip, args.data_port), &config)
-        .with_origin(StreamOrigin::AfterReset);
+        .with_origin(StreamOrigin::AfterReset)
+        .from_card(args.dca_ip);
     // A recorder must ride out a burst after a stall (the card empties its DDR buffer at line rate) and a
     // slow disk: queue up to QUEUE_BUDGET_BYTES of frames (filled only when the consumer falls behind).
     capture_config.queue_frames = (QUEUE_BUDGET_BYTES / config.frame_bytes().max(1)).clamp(8, 4096);

@@ -30,6 +30,10 @@ pub(crate) struct LiveStats {
     pub(crate) frames_dropped: u64,
     /// Gaps in the card's byte stream (lost packets).
     pub(crate) packet_gaps: u64,
+    /// Median interval between frames as they arrived, s.
+    pub(crate) frame_interval_median_s: Option<f64>,
+    /// How the frames' arrival disagrees with the configuration's frame period, if it does.
+    pub(crate) pace_mismatch: Option<String>,
 }
 
 /// Everything the loop writes to.
@@ -65,6 +69,7 @@ pub(crate) fn run(
     let started = Instant::now();
     let mut timeouts = 0u32;
     let mut first_timestamp_s: Option<f64> = None;
+    let mut pace = crate::commands::capture::FramePace::new(config.frame_period_s);
     while !stop.is_set() && out.frame_limit.is_none_or(|n| stats.frames < n) {
         let read = capture.read_raw_frame_at(&mut bytes).map_err(radar_hal::Error::from).and_then(
             |(meta, at)| {
@@ -88,6 +93,7 @@ pub(crate) fn run(
             }
             Err(e) => return Err(e).context("the frame source failed"),
         };
+        pace.frame(meta.index, meta.timestamp_s);
         let estimate = pipeline.process(&frame, &meta);
         stats.frames += 1;
         stats.incomplete_frames += u64::from(!estimate.complete);
@@ -121,6 +127,8 @@ pub(crate) fn run(
     let capture_stats = capture.stats();
     stats.frames_dropped = capture_stats.frames_dropped_overflow;
     stats.packet_gaps = capture_stats.assembler.gaps;
+    stats.frame_interval_median_s = pace.median_interval_s();
+    stats.pace_mismatch = pace.mismatch();
     latencies_ms.sort_by(f64::total_cmp);
     stats.median_latency_ms = latencies_ms.get(latencies_ms.len() / 2).copied().unwrap_or(0.0);
     stats.max_latency_ms = latencies_ms.last().copied().unwrap_or(0.0);

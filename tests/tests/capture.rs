@@ -15,7 +15,8 @@ use radar_hal::{IqOrder, RadarConfig};
 
 use crate::util::{assert_one_line_error, fixture, radartrack, run, stderr};
 
-/// A small configuration the emulator streams quickly (studio_cli lines, 16 loops, 64 samples).
+/// A small configuration the emulator streams quickly (studio_cli lines, 16 loops, 64 samples, a frame
+/// every 20 ms as the rig's emulator sends them).
 pub(crate) const SMALL_CFG: &str = "\
 sensorStop
 flushCfg
@@ -26,7 +27,7 @@ adcbufCfg -1 0 1 1 1
 profileCfg 0 77 7 6 40 0 0 60 1 64 4000 0 0 30
 chirpCfg 0 0 0 0 0 0 0 1
 chirpCfg 1 1 0 0 0 0 0 4
-frameCfg 0 1 16 0 50 1 0
+frameCfg 0 1 16 0 20 1 0
 lowPower 0 0
 lvdsStreamCfg -1 0 1 0
 sensorStart
@@ -57,6 +58,8 @@ pub(crate) fn rig(frames: u64, tweak: impl FnOnce(&mut EmulatorConfig)) -> Rig {
     let data_port = free_port([127, 0, 0, 1]);
     let mut emu = EmulatorConfig::loopback(SocketAddr::from(([127, 0, 0, 1], data_port)));
     emu.config_addr = SocketAddr::from(([127, 0, 0, 2], config_port));
+    // Data comes from the card's own address, as on the real card (the capture takes nothing else).
+    emu.data_bind_addr = SocketAddr::from(([127, 0, 0, 2], 0));
     emu.frame_period = Some(Duration::from_millis(20));
     emu.frame_limit = Some(frames);
     tweak(&mut emu);
@@ -235,7 +238,7 @@ fn converting_the_real_pcap_gives_the_documented_samples() {
             .replace("channelCfg 15 5 0", "channelCfg 1 1 0")
             .replace("60 1 64 4000", "60 1 512 4000")
             .replace("chirpCfg 1 1 0 0 0 0 0 4\n", "")
-            .replace("frameCfg 0 1 16 0 50 1 0", "frameCfg 0 0 8 0 50 1 0"),
+            .replace("frameCfg 0 1 16 0 20 1 0", "frameCfg 0 0 8 0 50 1 0"),
     )
     .unwrap();
     let out = dir.path().join("conv");

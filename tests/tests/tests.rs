@@ -15,6 +15,7 @@ mod dashboard;
 mod estimate;
 mod faults;
 mod fuzz_replay;
+mod hostile;
 mod info;
 mod interop;
 mod signals;

@@ -7,8 +7,13 @@ use radar_hal::{AdcFrame, ErrorKind};
 use crate::{args::ConvertArgs, commands::input, commands::prepare_out_dir};
 
 pub(crate) fn run(args: &ConvertArgs) -> anyhow::Result<()> {
-    let mut input =
-        input::open(&args.input, args.cfg.as_deref(), args.input_format, args.data_port)?;
+    let mut input = input::open_from_card(
+        &args.input,
+        args.cfg.as_deref(),
+        args.input_format,
+        args.data_port,
+        args.dca_ip,
+    )?;
     prepare_out_dir(&args.out)?;
     let mut info =
         CaptureInfo::for_config(&input.config, concat!("radartrack ", env!("CARGO_PKG_VERSION")));

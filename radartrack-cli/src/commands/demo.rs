@@ -99,7 +99,9 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     // The DCA1000 emulator streams the simulated frames over loopback UDP into the real capture engine.
     let mut capture = DcaCapture::open(
         CaptureConfig::new(SocketAddr::from(([127, 0, 0, 1], 0)), &config)
-            .with_origin(StreamOrigin::AfterReset),
+            .with_origin(StreamOrigin::AfterReset)
+            // The emulator's data socket binds 127.0.0.1: nothing else is taken as data.
+            .from_card(std::net::Ipv4Addr::LOCALHOST.into()),
     )?;
     let mut emu_config = EmulatorConfig::loopback(capture.local_addr());
     emu_config.frame_period = Some(Duration::from_secs_f64(config.frame_period_s));

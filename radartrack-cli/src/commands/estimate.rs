@@ -19,7 +19,13 @@ enum Output {
 }
 
 pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
-    let input = input::open(&args.input, args.cfg.as_deref(), args.input_format, args.data_port)?;
+    let input = input::open_from_card(
+        &args.input,
+        args.cfg.as_deref(),
+        args.input_format,
+        args.data_port,
+        args.dca_ip,
+    )?;
     let estimators = match args.method {
         Method::Phase => Estimators::Phase,
         Method::Doppler => Estimators::Doppler,

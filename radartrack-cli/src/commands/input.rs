@@ -38,11 +38,27 @@ pub(crate) fn detect(path: &Path) -> InputFormat {
 
 /// Opens `path` (format `kind`, or detected) with the configuration from `cfg` or, for a capture
 /// directory, its `capture.cfg`. Every failure is a usage error naming the path.
+#[allow(
+    dead_code,
+    reason = "the entry point for inputs that name no card; commands may use either"
+)]
 pub(crate) fn open(
     path: &Path,
     cfg: Option<&Path>,
     kind: InputFormat,
     data_port: u16,
+) -> anyhow::Result<Input> {
+    open_from_card(path, cfg, kind, data_port, None)
+}
+
+/// As [`open`]; a pcap's data packets are taken only from `dca_ip` when it is given (else from the
+/// first sender of data packets).
+pub(crate) fn open_from_card(
+    path: &Path,
+    cfg: Option<&Path>,
+    kind: InputFormat,
+    data_port: u16,
+    dca_ip: Option<std::net::IpAddr>,
 ) -> anyhow::Result<Input> {
     if !path.exists() {
         return Err(usage(format!("input not found: {}", path.display())));
@@ -94,7 +110,11 @@ pub(crate) fn open(
             peek(
                 path,
                 &config,
-                Box::new(PcapFrameReader::open(path, &config, data_port).map_err(named)?),
+                Box::new(
+                    PcapFrameReader::open(path, &config, data_port)
+                        .map_err(named)?
+                        .with_card_ip(pcap_card_ip(dca_ip)?),
+                ),
             )?,
             None,
             0,
@@ -103,6 +123,15 @@ pub(crate) fn open(
     };
     // The readers warn of a trailing partial frame themselves.
     Ok(Input { config, cfg_text: loaded.cfg.to_string(), source, frames, trailing_bytes, kind })
+}
+
+/// `--dca-ip` for a pcap: pcaps hold IPv4 traffic only.
+fn pcap_card_ip(dca_ip: Option<std::net::IpAddr>) -> anyhow::Result<Option<std::net::Ipv4Addr>> {
+    match dca_ip {
+        None => Ok(None),
+        Some(std::net::IpAddr::V4(ip)) => Ok(Some(ip)),
+        Some(ip) => Err(usage(format!("--dca-ip {ip}: the pcap reader takes IPv4 senders only"))),
+    }
 }
 
 /// `err` as a message that names `path` once (most reader errors name their file already).

@@ -4,7 +4,7 @@ use dca1000::format::{CaptureInfo, CaptureWriter};
 
 use crate::{
     args::RunArgs,
-    commands::{StopFlag, capture::CaptureSummary},
+    commands::{StopFlag, capture},
     dashboard::DashboardInfo,
     hardware,
     live::{self, LiveOutputs},
@@ -41,12 +41,19 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let stopped = hw.stop();
     // Finish both files before reporting any error, so neither is left without its end.
     let recorded = outputs.recorder.take().map(|w| {
-        let summary = CaptureSummary {
-            frames_written: w.frames_written(),
-            interrupted: stop.is_set(),
-            card: hw.capture.stats(),
+        let (interval, mismatch) = result
+            .as_ref()
+            .map_or((None, None), |s| (s.frame_interval_median_s, s.pace_mismatch.clone()));
+        let summary = capture::summarize(&w, &hw, stop.is_set(), interval);
+        let outcome = match (&result, &stopped) {
+            (Err(e), _) | (Ok(_), Err(e)) => Err(anyhow::anyhow!("{e:#}")),
+            (Ok(_), Ok(())) => Ok(()),
         };
-        w.finish(&summary)
+        let (status, reason) = capture::judge(&outcome, &summary, mismatch);
+        if status != dca1000::format::CaptureStatus::Complete {
+            tracing::warn!("the recording is {status}: {}", reason.as_deref().unwrap_or_default());
+        }
+        w.finish_as(status, reason.as_deref(), &summary)
     });
     let estimated = outputs.writer.take().map(|w| w.finish());
     if let Some(r) = recorded {
