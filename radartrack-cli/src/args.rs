@@ -222,7 +222,8 @@ pub(crate) struct CaptureArgs {
     #[arg(long, value_name = "DIR")]
     pub(crate) out: PathBuf,
     /// Stop after N frames (N ≥ 1).
-    #[arg(long, value_name = "N", conflicts_with = "duration", value_parser = crate::commands::capture::parse_frame_count)]
+    #[arg(long, value_name = "N", conflicts_with = "duration", allow_negative_numbers = true,
+          value_parser = crate::commands::capture::parse_frame_count)]
     pub(crate) frames: Option<u64>,
     /// Stop after S seconds.
     #[arg(long, value_name = "S")]

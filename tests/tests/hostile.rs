@@ -271,3 +271,92 @@ fn a_card_that_goes_away_fails_the_capture_with_consistent_files() {
     assert_eq!(toml["frames"].as_integer(), Some(15));
     assert!(rig.emulator.shutdown().commands.contains(&0x06), "the card is stopped");
 }
+
+/// A pcap (Ethernet, microsecond timestamps) of UDP datagrams `(source address, payload)` to port 4098.
+fn write_pcap(path: &Path, datagrams: &[([u8; 4], Vec<u8>)]) {
+    let mut out = Vec::new();
+    out.extend(0xA1B2_C3D4u32.to_le_bytes());
+    out.extend(2u16.to_le_bytes());
+    out.extend(4u16.to_le_bytes());
+    out.extend([0u8; 8]);
+    out.extend(65_535u32.to_le_bytes());
+    out.extend(1u32.to_le_bytes()); // Ethernet
+    for (i, (src, payload)) in datagrams.iter().enumerate() {
+        let udp_len = 8 + payload.len();
+        let ip_len = 20 + udp_len;
+        let mut frame = vec![0u8; 12];
+        frame.extend([0x08, 0x00]);
+        frame.extend([0x45, 0]);
+        frame.extend((ip_len as u16).to_be_bytes());
+        frame.extend([0, 0, 0, 0, 64, 17, 0, 0]);
+        frame.extend(src);
+        frame.extend([192, 168, 33, 30]);
+        frame.extend(1024u16.to_be_bytes());
+        frame.extend(4098u16.to_be_bytes());
+        frame.extend((udp_len as u16).to_be_bytes());
+        frame.extend([0, 0]);
+        frame.extend(payload);
+        out.extend(1_000u32.to_le_bytes());
+        out.extend((i as u32).to_le_bytes());
+        out.extend((frame.len() as u32).to_le_bytes());
+        out.extend((frame.len() as u32).to_le_bytes());
+        out.extend(frame);
+    }
+    fs::write(path, out).unwrap();
+}
+
+/// Data packets carrying `frames` frames of the pattern with `seed`, from byte count 0.
+fn pattern_packets(seed: u64, frames: u64) -> Vec<Vec<u8>> {
+    let pattern = PatternSource::new(small_config().layout(), None, seed);
+    let stream: Vec<u8> =
+        (0..frames).flat_map(|i| pattern.frame_bytes(i, IqOrder::QFirst)).collect();
+    stream
+        .chunks(MAX_DATA_PAYLOAD_BYTES)
+        .enumerate()
+        .map(|(k, chunk)| {
+            let repr =
+                DataRepr { seq: k as u32 + 1, byte_count: (k * MAX_DATA_PAYLOAD_BYTES) as u64 };
+            let mut buf = vec![0u8; 10 + chunk.len()];
+            repr.emit(chunk, &mut buf).unwrap();
+            buf
+        })
+        .collect()
+}
+
+#[test]
+fn a_pcap_with_two_senders_is_read_from_the_card_that_dca_ip_selects() {
+    // Two cards on one LAN stream to the same port with the same byte counts, packet by packet.
+    let (a, b) = ([192, 168, 33, 180], [192, 168, 33, 181]);
+    let datagrams: Vec<_> = pattern_packets(11, 5)
+        .into_iter()
+        .zip(pattern_packets(12, 5))
+        .flat_map(|(pa, pb)| [(a, pa), (b, pb)])
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let pcap = dir.path().join("two.pcap");
+    write_pcap(&pcap, &datagrams);
+    let cfg = dir.path().join("small.cfg");
+    fs::write(&cfg, crate::capture::SMALL_CFG).unwrap();
+    let config = small_config();
+    for (ip, seed, dca_ip) in
+        [(a, 11, None), (a, 11, Some("192.168.33.180")), (b, 12, Some("192.168.33.181"))]
+    {
+        let out = dir.path().join(format!("conv-{seed}-{}", dca_ip.is_some()));
+        let mut args = vec!["convert", pcap.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend(["--cfg", cfg.to_str().unwrap()]);
+        if let Some(dca_ip) = dca_ip {
+            args.extend(["--dca-ip", dca_ip]);
+        }
+        let res = run(&args);
+        assert!(res.status.success(), "{}", stderr(&res));
+        let other = if ip == a { "192.168.33.181" } else { "192.168.33.180" };
+        assert!(stderr(&res).contains(other), "the other sender is named: {}", stderr(&res));
+        let bytes = fs::read(out.join("adc_data.bin")).unwrap();
+        let pattern = PatternSource::new(config.layout(), None, seed);
+        assert_eq!(bytes.len(), 5 * config.frame_bytes(), "{dca_ip:?}");
+        for (i, chunk) in bytes.chunks_exact(config.frame_bytes()).enumerate() {
+            let want = pattern.frame_bytes(i as u64, IqOrder::QFirst);
+            assert_eq!(chunk, want.as_slice(), "frame {i} of {ip:?} ({dca_ip:?})");
+        }
+    }
+}

@@ -10,6 +10,7 @@
 
 mod bad_input;
 mod capture;
+mod capture_status;
 mod configure;
 mod dashboard;
 mod estimate;

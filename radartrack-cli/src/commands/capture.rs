@@ -41,7 +41,7 @@ pub(crate) fn parse_frame_count(s: &str) -> Result<u64, String> {
     match s.parse::<u64>() {
         Ok(0) => Err("must be ≥ 1 (a capture of no frame records nothing)".into()),
         Ok(n) => Ok(n),
-        Err(_) => Err(format!("must be a whole number of frames ≥ 1, got {s:?}")),
+        Err(_) => Err(format!("must be ≥ 1 (a whole number of frames), got {s:?}")),
     }
 }
 
