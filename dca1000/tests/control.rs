@@ -152,3 +152,35 @@ fn client_and_emulator_share_one_port_number_on_two_loopback_addresses() {
     assert_eq!(card.local_addr().unwrap().port(), emu.config_addr().port());
     assert_eq!(card.read_fpga_version().unwrap().to_string(), "2.8 [Record]");
 }
+
+#[test]
+fn spoofed_and_stale_replies_never_complete_a_command() {
+    // A card that answers nothing; others answer for it: another address, and the card's address from
+    // another port than its reply port (a reply, then garbage).
+    let emu = emulator(|c| c.faults.deaf_after_commands = Some(0));
+    let mut config = client_config(emu.config_addr());
+    config.command_timeout = Duration::from_millis(300);
+    config.command_attempts = 1;
+    let mut card = Dca1000::open(config).unwrap();
+    let host = card.local_addr().unwrap();
+    let other = std::net::UdpSocket::bind("127.0.0.3:0").unwrap();
+    let same_ip = std::net::UdpSocket::bind(SocketAddr::new(emu.config_addr().ip(), 0)).unwrap();
+    let ok = |code: CommandCode| dca1000::wire::ResponseRepr { code: code.into(), status: 0 };
+    other.send_to(&ok(CommandCode::SystemConnect).to_bytes(), host).unwrap();
+    same_ip.send_to(&ok(CommandCode::SystemConnect).to_bytes(), host).unwrap();
+    same_ip.send_to(b"not a reply", host).unwrap();
+    let err = card.system_connect().unwrap_err();
+    assert!(matches!(err, Error::Timeout { command: CommandCode::SystemConnect, .. }), "{err}");
+    let ignored = card.ignored_replies();
+    assert_eq!((ignored.foreign, ignored.malformed), (3, 0), "{ignored:?}");
+    drop(emu);
+    // With the card answering, a spoofed reply queued before its answer is passed over for the true one.
+    let emu = emulator(|_| {});
+    let mut card = Dca1000::open(client_config(emu.config_addr())).unwrap();
+    let host = card.local_addr().unwrap();
+    card.system_connect().unwrap();
+    let fake_card = std::net::UdpSocket::bind("127.0.0.4:0").unwrap();
+    fake_card.send_to(&ok(CommandCode::RecordStart).to_bytes(), host).unwrap();
+    card.read_fpga_version().unwrap();
+    assert_eq!(card.ignored_replies().foreign, 1);
+}

@@ -360,3 +360,33 @@ fn a_pcap_with_two_senders_is_read_from_the_card_that_dca_ip_selects() {
         }
     }
 }
+
+#[test]
+fn run_takes_only_the_cards_datagrams_too() {
+    let rig = rig(40, |_| {});
+    let cli = iwr1843_config::emulator::CliEmulator::builder(iwr1843_config::Firmware::StudioCli)
+        .build()
+        .unwrap();
+    let to = SocketAddr::from(([127, 0, 0, 1], rig.data_port));
+    let sender = Sender::spawn([127, 0, 0, 3], to, 5000, |i| {
+        let repr = DataRepr { seq: 5, byte_count: 1_000_000_000_000 + i * 1456 };
+        let mut buf = vec![0u8; 10 + MAX_DATA_PAYLOAD_BYTES];
+        repr.emit(&[0xEE; MAX_DATA_PAYLOAD_BYTES], &mut buf).unwrap();
+        buf
+    });
+    std::thread::sleep(Duration::from_millis(100));
+    let dir = tempfile::tempdir().unwrap();
+    let (record, est) = (dir.path().join("raw"), dir.path().join("est.csv"));
+    let mut args = crate::capture::run_args(&rig, cli.path(), &record, &est);
+    args.extend(["--frames", "20", "--no-dashboard"].map(String::from));
+    let res = crate::util::radartrack().args(&args).output().unwrap();
+    sender.finish();
+    assert!(res.status.success(), "{}", stderr(&res));
+    let (frames, gaps, bytes) = read_capture(&record);
+    assert_eq!((frames.len(), gaps.len()), (20, 0));
+    assert_byte_exact(&bytes, 20);
+    let toml = capture_toml(&record);
+    assert_eq!(toml["status"].as_str(), Some("complete"), "{toml}");
+    assert!(stat(&toml, "card.foreign_datagrams") > 0, "{toml}");
+    assert_eq!(fs::read_to_string(&est).unwrap().lines().count(), 21, "an estimate per frame");
+}
