@@ -525,6 +525,16 @@ fn check_toml_frame_size(dir: &Path, frame_bytes: usize) -> Result<(), Error> {
     };
     let doc: CaptureToml = toml::from_str(&text)
         .map_err(|e| Error::Format { path: path.clone(), message: e.to_string() })?;
+    if doc.status == CaptureStatus::Failed.as_str()
+        || doc.status == CaptureStatus::Incomplete.as_str()
+    {
+        tracing::warn!(
+            path = %path.display(),
+            "the capture is {}: {}",
+            doc.status,
+            doc.reason.as_deref().unwrap_or("no reason recorded")
+        );
+    }
     if doc.info.frame_bytes != frame_bytes as u64 {
         return Err(Error::Format {
             path,
