@@ -10,12 +10,14 @@
 
 mod bad_input;
 mod capture;
+mod capture_status;
 mod configure;
 mod dashboard;
 mod estimate;
 mod faults;
 mod fuzz_replay;
 mod hardware_guide;
+mod hostile;
 mod incomplete;
 mod info;
 mod interop;

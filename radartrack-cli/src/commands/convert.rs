@@ -12,6 +12,7 @@ pub(crate) fn run(args: &ConvertArgs) -> anyhow::Result<()> {
         args.cfg.as_deref(),
         args.input_format,
         args.data_port,
+        args.dca_ip,
         args.allow_partial,
     )?;
     prepare_out_dir(&args.out, args.force)?;

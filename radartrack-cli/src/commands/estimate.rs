@@ -23,6 +23,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         args.cfg.as_deref(),
         args.input_format,
         args.data_port,
+        args.dca_ip,
         args.allow_partial,
     )?;
     let estimators = match args.method {
