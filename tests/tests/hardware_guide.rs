@@ -67,7 +67,9 @@ fn the_guides_configure_and_capture_output_is_what_they_print() {
     let config = radar_hal::RadarConfig::radartrack();
     let mut emu = EmulatorConfig::loopback(SocketAddr::from(([127, 0, 0, 1], data_port)));
     emu.config_addr = SocketAddr::from(([127, 0, 0, 2], config_port));
-    emu.frame_period = Some(Duration::from_millis(25));
+    // The card sends its data from its own address, as the real one does (capture takes no other).
+    emu.data_bind_addr = SocketAddr::from(([127, 0, 0, 2], 0));
+    emu.frame_period = Some(Duration::from_millis(100));
     emu.frame_limit = Some(30);
     let card = Dca1000Emulator::spawn(emu, Box::new(PatternSource::new(config.layout(), None, 3)))
         .unwrap();
