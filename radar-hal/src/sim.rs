@@ -12,8 +12,17 @@
 //!
 //! Also modelled: the antenna field of view (a cosine pattern, nothing behind the antenna plane), the
 //! amplitude falling as 1/r² (radar equation, in ADC counts), the IF filter's cut-off at 90 % of the
-//! maximum range, TX→RX leakage at 4 cm, complex Gaussian receiver noise and int16 quantisation with
-//! saturation. The phase sign is the TI convention: a receding reflector's phase increases.
+//! maximum range, complex Gaussian receiver noise and int16 quantisation with saturation, and the
+//! platform's turning (yaw about a rotation centre with the radar on a lever arm, so static reflectors
+//! rotate relative to the radar within a frame) and vibration. The receiver's [`Impairments`] add IQ
+//! imbalance, DC offsets, LO phase noise, TX→RX leakage, spurs and shaped noise at the IF edge and
+//! multipath ghosts. The phase sign is the TI convention: a receding reflector's phase increases.
+//!
+//! Everything random is drawn from the seed and the frame index, so [`SimRadar::synthesize`] gives the
+//! same frame for the same seed, in any order and with any number of threads.
+//!
+//! Ground truth ([`Truth`], [`SimRadar::truth`]) is the radar's mean velocity over the frame's chirps,
+//! in the radar frame, as a vector.
 //!
 //! ```
 //! use radar_hal::{AdcFrame, FrameSource, RadarConfig, sim::{Scene, SimRadar}};
@@ -23,20 +32,33 @@
 //! let mut frame = AdcFrame::new(sim.layout());
 //! let meta = sim.read_frame(&mut frame)?;
 //! assert!(meta.is_complete());
-//! println!("truth: {:.4} m/s", sim.truth(meta.index).speed_mps);
+//! let truth = sim.truth(meta.index);
+//! println!("truth: {:.4} m/s, velocity {:?} m/s", truth.speed_mps, truth.velocity_mps);
+//!
+//! // A hard scene with its own configuration (2 TX, 128 samples, I first) and every impairment:
+//! let still = SimRadar::for_scene(Scene::builtin("still-clutter").unwrap(), 7)?;
+//! assert_eq!(still.config().samples_per_chirp, 128);
 //! # Ok::<(), radar_hal::Error>(())
 //! ```
 
+mod catalogue;
 mod faulty;
+mod impairments;
 mod rng;
 mod scene;
+mod trajectory;
+
+use std::f64::consts::TAU;
 
 use num_complex::Complex;
 
 use self::rng::Rng;
 pub use self::{
+    catalogue::{BUILTIN_SCENES, still_capture_config},
     faulty::{FaultCounts, FaultPlan, Faulty},
-    scene::{BUILTIN_SCENES, DEFAULT_NOISE_STD_COUNTS, Knot, Scene, SimTarget, Trajectory},
+    impairments::{DcOffset, IfEdge, Impairments, IqImbalance, Leakage, Multipath},
+    scene::{DEFAULT_NOISE_STD_COUNTS, Scene, SimTarget},
+    trajectory::{Knot, RadarState, Trajectory, Vibration},
 };
 use crate::{
     AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfig, RadarControl,
@@ -46,9 +68,9 @@ use crate::{
 
 /// Amplitude in ADC counts of a 0 dBsm reflector at 1 m on boresight.
 pub const REFERENCE_AMPLITUDE_COUNTS: f64 = 2500.0;
-/// Range of the TX→RX leakage path, m.
+/// Range of the TX→RX leakage path of [`Leakage::fixed`], m.
 pub const LEAKAGE_RANGE_M: f64 = 0.04;
-/// Amplitude of the TX→RX leakage, ADC counts.
+/// Amplitude of the TX→RX leakage of [`Leakage::fixed`], ADC counts.
 pub const LEAKAGE_AMPLITUDE_COUNTS: f64 = 1200.0;
 /// Fraction of the maximum range passed by the IF filter.
 pub const IF_PASSBAND_FRACTION: f64 = 0.9;
@@ -60,14 +82,19 @@ pub struct Truth {
     pub frame: u64,
     /// Frame start, s since the first frame.
     pub timestamp_s: f64,
-    /// Platform speed at the middle of the frame's chirp train, m/s.
+    /// The radar's speed: the length of [`velocity_mps`](Self::velocity_mps), m/s.
     pub speed_mps: f64,
-    /// Heading from boresight at the middle of the chirp train, rad (positive to the right).
+    /// Heading of [`velocity_mps`](Self::velocity_mps) from boresight, rad (positive to the right).
     pub heading_rad: f64,
-    /// Platform velocity in the radar frame (x right, y forward) at the middle of the chirp train, m/s.
+    /// The radar's mean velocity over the frame's chirps (at each chirp's ramp start), in the radar
+    /// frame (x right, y forward), m/s.
     pub velocity_mps: [f64; 2],
-    /// Platform position in the world frame at the frame start (first chirp's ramp start), m.
+    /// Radar position in the world frame at the frame start (first chirp's ramp start), m.
     pub position_m: [f64; 3],
+    /// Radar yaw in the world frame at the frame start, rad (counter-clockwise).
+    pub yaw_rad: f64,
+    /// Mean yaw rate over the frame's chirps, rad/s (counter-clockwise).
+    pub yaw_rate_rad_per_s: f64,
 }
 
 /// The simulated radar; implements [`FrameSource`] and [`RadarControl`].
@@ -75,14 +102,40 @@ pub struct Truth {
 pub struct SimRadar {
     config: RadarConfig,
     scene: Scene,
-    rng: Rng,
+    seed: u64,
     next_frame: u64,
     frame_limit: Option<u64>,
     running: bool,
     /// Threads that share the synthesis of one frame.
     threads: usize,
-    /// The frame's noise, drawn before the paths are summed.
-    noise: Vec<f64>,
+    /// Each target's amplitude at 1 m on boresight, counts.
+    target_amplitude: Vec<f64>,
+    /// The current frame's draws, shared by the threads.
+    frame_draws: FrameDraws,
+}
+
+/// What one frame draws before its loops are shared among threads: the radar's state and the common
+/// phases of every chirp, the spurs' parameters.
+#[derive(Debug, Clone, Default)]
+struct FrameDraws {
+    chirp_times_s: Vec<f64>,
+    states: Vec<RadarState>,
+    /// LO phase noise of each chirp, rad.
+    lo_phase_rad: Vec<f64>,
+    /// The leakage's own phase (drift and jitter) at each chirp, rad.
+    leakage_phase_rad: Vec<f64>,
+    spurs: Vec<Spur>,
+}
+
+/// One coherent spur at the IF edge, for one frame.
+#[derive(Debug, Clone, Copy)]
+struct Spur {
+    /// Its frequency, rad per sample.
+    step_rad: f64,
+    /// Phase advance from loop to loop (its Doppler), rad.
+    doppler_rad_per_loop: f64,
+    /// Phase on each physical RX at the frame's first chirp, rad.
+    phase_rad: [f64; 4],
 }
 
 impl SimRadar {
@@ -95,16 +148,33 @@ impl SimRadar {
         check_antennas(&config)?;
         config.check()?;
         let threads = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+        let target_amplitude = scene
+            .targets
+            .iter()
+            .map(|t| REFERENCE_AMPLITUDE_COUNTS * 10f64.powf(t.rcs_dbsm / 20.0))
+            .collect();
         Ok(Self {
             config,
             scene,
-            rng: Rng::new(seed),
+            seed,
             next_frame: 0,
             frame_limit: None,
             running: true,
             threads,
-            noise: Vec::new(),
+            target_amplitude,
+            frame_draws: FrameDraws::default(),
         })
+    }
+
+    /// A simulated radar running the scene's own configuration ([`Scene::config`]), or the RadarTrack
+    /// profile when it has none.
+    ///
+    /// # Errors
+    ///
+    /// As [`SimRadar::new`].
+    pub fn for_scene(scene: Scene, seed: u64) -> Result<Self, Error> {
+        let config = scene.config.clone().unwrap_or_else(RadarConfig::radartrack);
+        Self::new(config, scene, seed)
     }
 
     /// Ends the stream (with [`ErrorKind::EndOfStream`](crate::ErrorKind::EndOfStream)) after `frames` frames.
@@ -132,20 +202,76 @@ impl SimRadar {
         &self.scene
     }
 
-    /// Ground truth for frame `frame`.
+    /// The seed of everything random.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The ramp start of every chirp of frame `frame` (loop by loop, slot by slot), s.
+    pub fn chirp_times_s(&self, frame: u64) -> Vec<f64> {
+        let mut times = Vec::new();
+        self.fill_chirp_times(frame, &mut times);
+        times
+    }
+
+    fn fill_chirp_times(&self, frame: u64, out: &mut Vec<f64>) {
+        let c = &self.config;
+        let start = self.frame_start_s(frame) + c.idle_time_s;
+        out.clear();
+        out.extend(
+            (0..c.loops_per_frame)
+                .flat_map(|l| (0..c.tx_of_slot.len()).map(move |s| (l, s)))
+                .map(|(l, s)| start + c.chirp_start_s(l, s)),
+        );
+    }
+
+    /// The radar's state at every chirp of frame `frame` (loop by loop, slot by slot).
+    pub fn chirp_states(&self, frame: u64) -> Vec<RadarState> {
+        let mut states = Vec::new();
+        self.scene.trajectory.radar_states(&self.chirp_times_s(frame), &mut states);
+        states
+    }
+
+    /// Ground truth for frame `frame`: the radar's mean velocity over the frame's chirps, in the radar
+    /// frame.
     pub fn truth(&self, frame: u64) -> Truth {
-        let start = self.frame_start_s(frame);
-        let mid = start + self.config.idle_time_s + 0.5 * self.config.active_frame_time_s();
-        let (speed_mps, heading_rad) = self.scene.trajectory.state_at(mid);
-        let v = self.scene.trajectory.velocity_at(mid);
+        let states = self.chirp_states(frame);
+        let n = states.len().max(1) as f64;
+        let (mut vx, mut vy, mut w) = (0.0, 0.0, 0.0);
+        for s in &states {
+            vx += s.velocity_in_radar_mps[0];
+            vy += s.velocity_in_radar_mps[1];
+            w += s.yaw_rate_rad_per_s;
+        }
+        let (vx, vy) = (vx / n, vy / n);
+        let first = states
+            .first()
+            .copied()
+            .unwrap_or_else(|| self.scene.trajectory.radar_state_at(self.frame_start_s(frame)));
         Truth {
             frame,
-            timestamp_s: start,
-            speed_mps,
-            heading_rad,
-            velocity_mps: [v[0], v[1]],
-            position_m: self.scene.trajectory.position_at(start + self.config.idle_time_s),
+            timestamp_s: self.frame_start_s(frame),
+            speed_mps: vx.hypot(vy),
+            heading_rad: if vx == 0.0 && vy == 0.0 { 0.0 } else { vx.atan2(vy) },
+            velocity_mps: [vx, vy],
+            position_m: first.position_m,
+            yaw_rad: first.yaw_rad,
+            yaw_rate_rad_per_s: w / n,
         }
+    }
+
+    /// The scene's static reflectors in the radar frame at the start of frame `frame` (those in front
+    /// of the antenna plane), m: what an estimator test compares its static set with.
+    pub fn static_reflectors_in_radar(&self, frame: u64) -> Vec<[f64; 3]> {
+        let state = self
+            .scene
+            .trajectory
+            .radar_state_at(self.frame_start_s(frame) + self.config.idle_time_s);
+        self.scene
+            .static_targets()
+            .map(|t| state.to_radar(t.position_m))
+            .filter(|rel| rel[1] > 0.0)
+            .collect()
     }
 
     /// Synthesises frame `frame` into `out` without advancing the stream.
@@ -156,23 +282,15 @@ impl SimRadar {
     pub fn synthesize(&mut self, frame: u64, out: &mut AdcFrame) {
         let layout = self.config.layout();
         assert_eq!(out.layout(), layout, "frame buffer does not match the simulated configuration");
-        // The noise is drawn first, in sample order from the one generator, so the frame does not depend on
-        // how many threads share the paths below.
-        let sigma = self.scene.noise_std_counts;
-        self.noise.clear();
-        self.noise.extend((0..2 * layout.sample_count()).map(|_| sigma * self.rng.normal()));
+        self.draw_frame(frame);
         let loop_samples = layout.slots * layout.rx * layout.samples;
         let threads = self.threads.clamp(1, layout.loops.max(1));
         let loops_per_thread = layout.loops.div_ceil(threads);
-        let (this, frame_start) = (&*self, self.frame_start_s(frame));
-        let work = out
-            .samples_mut()
-            .chunks_mut(loops_per_thread * loop_samples)
-            .zip(this.noise.chunks(2 * loops_per_thread * loop_samples))
-            .enumerate();
+        let this = &*self;
+        let work = out.samples_mut().chunks_mut(loops_per_thread * loop_samples).enumerate();
         std::thread::scope(|scope| {
-            let mut work = work.map(|(i, (samples, noise))| {
-                move || this.synthesize_loops(frame_start, i * loops_per_thread, samples, noise)
+            let mut work = work.map(|(i, samples)| {
+                move || this.synthesize_loops(frame, i * loops_per_thread, samples)
             });
             // The first share runs on the calling thread.
             let first = work.next();
@@ -185,57 +303,156 @@ impl SimRadar {
         });
     }
 
-    /// Synthesises the loops from `first_loop` on into `out` (whole loops, in frame order), adding `noise`
-    /// (two values per sample).
-    fn synthesize_loops(
-        &self,
-        frame_start: f64,
-        first_loop: usize,
-        out: &mut [Complex<i16>],
-        noise: &[f64],
-    ) {
+    /// Draws what the whole frame shares: the radar's state at each chirp, the LO and leakage phases,
+    /// the spurs.
+    fn draw_frame(&mut self, frame: u64) {
+        let mut d = std::mem::take(&mut self.frame_draws);
+        self.fill_chirp_times(frame, &mut d.chirp_times_s);
+        self.scene.trajectory.radar_states(&d.chirp_times_s, &mut d.states);
+        let imp = &self.scene.impairments;
+        let mut g = Rng::new(stream_seed(self.seed, frame, u64::MAX));
+        let chirps = d.chirp_times_s.len();
+        d.lo_phase_rad.clear();
+        let lo_rms = imp.phase_noise_rms_rad;
+        d.lo_phase_rad
+            .extend((0..chirps).map(|_| if lo_rms > 0.0 { lo_rms * g.normal() } else { 0.0 }));
+        d.leakage_phase_rad.clear();
+        if let Some(leak) = imp.leakage {
+            d.leakage_phase_rad.extend(d.chirp_times_s.iter().map(|&t| {
+                let jitter = if leak.phase_jitter_rad > 0.0 {
+                    leak.phase_jitter_rad * g.normal()
+                } else {
+                    0.0
+                };
+                TAU * leak.doppler_hz * t + jitter
+            }));
+        }
+        d.spurs.clear();
+        if let Some(edge) = imp.if_edge {
+            let n = self.config.samples_per_chirp as f64;
+            for _ in 0..edge.spurs {
+                let bin = g.range(edge.from_fraction * n, n - 1.0);
+                let doppler_rad_per_loop = g.range(-std::f64::consts::PI, std::f64::consts::PI);
+                let phase_rad = [0; 4].map(|_| g.range(0.0, TAU));
+                d.spurs.push(Spur { step_rad: TAU * bin / n, doppler_rad_per_loop, phase_rad });
+            }
+        }
+        self.frame_draws = d;
+    }
+
+    /// Synthesises the loops from `first_loop` on into `out` (whole loops, in frame order).
+    fn synthesize_loops(&self, frame: u64, first_loop: usize, out: &mut [Complex<i16>]) {
         let c = &self.config;
         let layout = c.layout();
-        let max_range = IF_PASSBAND_FRACTION * c.max_range_m();
-        let mut acc = Accumulator::new(c.samples_per_chirp);
-        let mut chirps =
-            out.chunks_exact_mut(layout.samples).zip(noise.chunks_exact(2 * layout.samples));
+        let imp = &self.scene.impairments;
+        let d = &self.frame_draws;
+        let sigma = self.scene.noise_std_counts;
+        let n = layout.samples;
+        let mut acc = Accumulator::new(n);
+        let mut paths = Vec::with_capacity(self.scene.targets.len() * 4);
+        let mut noise = vec![0.0; 2 * n];
+        let mut chirps = out.chunks_exact_mut(layout.rx * n);
         for loop_idx in first_loop..layout.loops {
+            let mut g = Rng::new(stream_seed(self.seed, frame, loop_idx as u64));
             for slot in 0..layout.slots {
-                let ramp_start = frame_start + c.chirp_start_s(loop_idx, slot) + c.idle_time_s;
-                let radar_p = self.scene.trajectory.position_at(ramp_start);
-                let radar_v = self.scene.trajectory.velocity_at(ramp_start);
+                let Some(chirp) = chirps.next() else { return };
+                let chirp_idx = loop_idx * layout.slots + slot;
+                let state = &d.states[chirp_idx];
+                let lo = d.lo_phase_rad[chirp_idx];
+                self.visible_paths(state, &mut paths);
                 let tx = antenna_m(tx_position_d(c.tx_of_slot[slot]));
-                for &rx_id in &c.rx_channels {
-                    let Some((chirp, chirp_noise)) = chirps.next() else { return };
+                for (&rx_id, out_rx) in c.rx_channels.iter().zip(chirp.chunks_exact_mut(n)) {
+                    let rx_idx = usize::from(rx_id);
                     let rx = antenna_m(rx_position_d(rx_id));
                     acc.clear();
-                    for target in &self.scene.targets {
-                        let w = target.position_at(ramp_start);
-                        let rel = [w[0] - radar_p[0], w[1] - radar_p[1], w[2] - radar_p[2]];
-                        let range = norm(rel);
-                        if rel[1] <= 0.0 || range > max_range || range < 1e-3 {
-                            continue; // behind the antenna plane, beyond the IF filter, or inside the radar
+                    for p in &paths {
+                        add_path(&mut acc, c, p, lo, tx, rx);
+                    }
+                    if let Some(leak) = imp.leakage {
+                        let path = Path {
+                            amplitude_counts: leak.amplitude_counts,
+                            tx_leg: ([0.0, leak.range_m, 0.0], [0.0; 3]),
+                            rx_leg: ([0.0, leak.range_m, 0.0], [0.0; 3]),
+                        };
+                        add_path(&mut acc, c, &path, lo + d.leakage_phase_rad[chirp_idx], tx, rx);
+                    }
+                    if let Some(edge) = imp.if_edge {
+                        let t_loops = loop_idx as f64 + slot as f64 / layout.slots as f64;
+                        for spur in &d.spurs {
+                            let phase =
+                                spur.phase_rad[rx_idx] + spur.doppler_rad_per_loop * t_loops;
+                            acc.add_tone(edge.spur_amplitude_counts, phase, spur.step_rad);
                         }
-                        let u = target.velocity_mps;
-                        let rel_v = [u[0] - radar_v[0], u[1] - radar_v[1], u[2] - radar_v[2]];
-                        let amplitude = REFERENCE_AMPLITUDE_COUNTS
-                            * 10f64.powf(target.rcs_dbsm / 20.0)
-                            / (range * range)
-                            * pattern(rel, range);
-                        add_path(&mut acc, c, amplitude, rel, rel_v, tx, rx);
+                        let nf = n as f64;
+                        for _ in 0..edge.noise_tones {
+                            let bin = g.range(edge.from_fraction * nf, nf - 1.0);
+                            let phase = g.range(0.0, TAU);
+                            acc.add_tone(edge.noise_amplitude_counts, phase, TAU * bin / nf);
+                        }
                     }
-                    if self.scene.leakage {
-                        let path = [0.0, LEAKAGE_RANGE_M, 0.0];
-                        add_path(&mut acc, c, LEAKAGE_AMPLITUDE_COUNTS, path, [0.0; 3], tx, rx);
+                    if sigma > 0.0 {
+                        noise.iter_mut().for_each(|x| *x = sigma * g.normal());
                     }
-                    let values = acc.re.iter().zip(&acc.im).zip(chirp_noise.chunks_exact(2));
-                    for (dst, ((&acc_re, &acc_im), n)) in chirp.iter_mut().zip(values) {
-                        let re = f64::from(acc_re) + n[0];
-                        let im = f64::from(acc_im) + n[1];
-                        *dst = Complex::new(quantize(re), quantize(im));
-                    }
+                    let (mu, nu) = imp
+                        .iq_imbalance
+                        .map_or((Complex::new(1.0, 0.0), Complex::new(0.0, 0.0)), |iq| {
+                            iq.mu_nu(rx_idx)
+                        });
+                    let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
+                    receive(&acc, mu, nu, dc, &noise, out_rx);
                 }
+            }
+        }
+    }
+
+    /// The propagation paths of every target seen from the radar in `state` (with their multipath
+    /// ghosts), into `paths`.
+    fn visible_paths(&self, state: &RadarState, paths: &mut Vec<Path>) {
+        let max_range = IF_PASSBAND_FRACTION * self.config.max_range_m();
+        let t = state.time_s;
+        let multipath = self.scene.impairments.multipath;
+        paths.clear();
+        for (target, &amp) in self.scene.targets.iter().zip(&self.target_amplitude) {
+            let w = target.position_at(t);
+            let rel = state.to_radar(w);
+            let range = norm(rel);
+            let direct_visible = rel[1] > 0.0 && range <= max_range && range >= 1e-3;
+            let rel_v = state.velocity_to_radar(w, target.velocity_mps);
+            if direct_visible {
+                let amplitude_counts = amp / (range * range) * pattern(rel, range);
+                paths.push(Path { amplitude_counts, tx_leg: (rel, rel_v), rx_leg: (rel, rel_v) });
+            }
+            let Some(m) = multipath else { continue };
+            let w_image = m.mirror_point(w);
+            let image = state.to_radar(w_image);
+            let image_v = state.velocity_to_radar(w_image, m.mirror_velocity(target.velocity_mps));
+            let image_range = norm(image);
+            if !(direct_visible && image[1] > 0.0 && image_range >= 1e-3) {
+                continue;
+            }
+            let loss = 10f64.powf(-m.bounce_loss_db / 20.0);
+            if 0.5 * (range + image_range) <= max_range {
+                let amplitude_counts = amp * loss / (range * image_range)
+                    * (pattern(rel, range) * pattern(image, image_range)).sqrt();
+                paths.push(Path {
+                    amplitude_counts,
+                    tx_leg: (rel, rel_v),
+                    rx_leg: (image, image_v),
+                });
+                paths.push(Path {
+                    amplitude_counts,
+                    tx_leg: (image, image_v),
+                    rx_leg: (rel, rel_v),
+                });
+            }
+            if image_range <= max_range {
+                let amplitude_counts =
+                    amp * loss * loss / (image_range * image_range) * pattern(image, image_range);
+                paths.push(Path {
+                    amplitude_counts,
+                    tx_leg: (image, image_v),
+                    rx_leg: (image, image_v),
+                });
             }
         }
     }
@@ -245,68 +462,86 @@ impl SimRadar {
     }
 }
 
-/// Adds the dechirped return of one propagation path to `acc`.
+/// The seed of one stream of draws of one frame (a loop's, or the frame's own with `u64::MAX`).
+fn stream_seed(seed: u64, frame: u64, stream: u64) -> u64 {
+    let mut g = Rng::new(
+        seed ^ frame.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ stream.wrapping_mul(0xc2b2_ae3d_27d4_eb4f),
+    );
+    g.next_u64()
+}
+
+/// One propagation path: out from the TX antenna to the point of the TX leg, back from the point of the
+/// RX leg to the RX antenna (the same point for a direct return). Points and their velocities are in
+/// the radar frame at the chirp's ramp start.
+#[derive(Debug, Clone, Copy)]
+struct Path {
+    amplitude_counts: f64,
+    tx_leg: ([f64; 3], [f64; 3]),
+    rx_leg: ([f64; 3], [f64; 3]),
+}
+
+/// The receiver after the mixer: `μ·s + ν·conj(s) + dc + noise`, quantised into `out`.
+fn receive(
+    acc: &Accumulator,
+    mu: Complex<f64>,
+    nu: Complex<f64>,
+    dc: [f64; 2],
+    noise: &[f64],
+    out: &mut [Complex<i16>],
+) {
+    let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
+    let values = acc.re.iter().zip(&acc.im).zip(noise.chunks_exact(2));
+    for (dst, ((&acc_re, &acc_im), n)) in out.iter_mut().zip(values) {
+        let (sr, si) = (f64::from(acc_re), f64::from(acc_im));
+        let (yr, yi) = if ideal {
+            (sr, si)
+        } else {
+            // μ·s + ν·conj(s).
+            (
+                mu.re * sr - mu.im * si + nu.re * sr + nu.im * si,
+                mu.re * si + mu.im * sr + nu.im * sr - nu.re * si,
+            )
+        };
+        *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
+    }
+}
+
+/// Adds the dechirped return of one propagation path to `acc`, its phase advanced by `extra_phase_rad`.
 ///
-/// `rel` and `rel_v` are the reflector's position and velocity relative to the radar at the ramp start;
-/// `tx` and `rx` the antenna positions in the radar frame.
+/// `tx` and `rx` are the antenna positions in the radar frame.
 fn add_path(
     acc: &mut Accumulator,
     c: &RadarConfig,
-    amplitude: f64,
-    rel: [f64; 3],
-    rel_v: [f64; 3],
+    path: &Path,
+    extra_phase_rad: f64,
     tx: [f64; 3],
     rx: [f64; 3],
 ) {
-    let to_tx = [rel[0] - tx[0], rel[1] - tx[1], rel[2] - tx[2]];
-    let to_rx = [rel[0] - rx[0], rel[1] - rx[1], rel[2] - rx[2]];
+    let ((p_tx, v_tx), (p_rx, v_rx)) = (path.tx_leg, path.rx_leg);
+    let to_tx = [p_tx[0] - tx[0], p_tx[1] - tx[1], p_tx[2] - tx[2]];
+    let to_rx = [p_rx[0] - rx[0], p_rx[1] - rx[1], p_rx[2] - rx[2]];
     let (d_tx, d_rx) = (norm(to_tx), norm(to_rx));
     let tau = (d_tx + d_rx) / SPEED_OF_LIGHT_MPS;
-    let tau_rate = (dot(to_tx, rel_v) / d_tx + dot(to_rx, rel_v) / d_rx) / SPEED_OF_LIGHT_MPS;
+    let tau_rate = (dot(to_tx, v_tx) / d_tx + dot(to_rx, v_rx) / d_rx) / SPEED_OF_LIGHT_MPS;
     let (f0, slope, fs) = (c.start_freq_hz, c.slope_hz_per_s, c.sample_rate_hz);
     // Phase of exp(j2π(f0·τ(t) + S·τ(t)·t − S·τ(t)²/2)) at t = ramp time of a sample, τ(t) = τ + τ̇·t.
     let phase = |t: f64| {
         let tau_t = tau + tau_rate * t;
-        std::f64::consts::TAU * (f0 * tau_t + slope * tau_t * t - 0.5 * slope * tau_t * tau_t)
+        TAU * (f0 * tau_t + slope * tau_t * t - 0.5 * slope * tau_t * tau_t)
     };
     let t0 = c.adc_start_time_s;
     let n = acc.re.len();
     let t_mid = t0 + 0.5 * (n as f64 - 1.0) / fs;
     // The phase is quadratic in t only through S·τ̇·t² (a few millicycles over a chirp); take the exact
-    // phase at the first sample and the exact slope at the window centre, and rotate sample by sample.
-    let dphase_dt = std::f64::consts::TAU
+    // phase at the first sample and the exact slope at the window centre.
+    let dphase_dt = TAU
         * (f0 * tau_rate + slope * (tau + 2.0 * tau_rate * t_mid)
             - slope * (tau + tau_rate * t_mid) * tau_rate);
-    // Eight independent lanes z·stepᵏ in f32 (structure of arrays, so the compiler vectorises); the
-    // recurrence advances by step⁸ in f64 and is renormalised, so rounding never accumulates. f32 keeps
-    // the sum of all paths to within 0.01 ADC counts, far below the quantisation step.
-    let step = Complex::from_polar(1.0, dphase_dt / fs);
-    let mut lanes = [Complex::new(1.0, 0.0); LANES];
-    for k in 1..LANES {
-        lanes[k] = lanes[k - 1] * step;
-    }
-    let lane_re: [f32; LANES] = lanes.map(|l| l.re as f32);
-    let lane_im: [f32; LANES] = lanes.map(|l| l.im as f32);
-    let step8 = lanes[LANES - 1] * step;
-    let mut z = Complex::from_polar(amplitude, phase(t0));
-    let (re_chunks, re_rest) = acc.re.as_chunks_mut::<LANES>();
-    let (im_chunks, im_rest) = acc.im.as_chunks_mut::<LANES>();
-    for (re, im) in re_chunks.iter_mut().zip(im_chunks.iter_mut()) {
-        let (zr, zi) = (z.re as f32, z.im as f32);
-        for k in 0..LANES {
-            re[k] += zr * lane_re[k] - zi * lane_im[k];
-            im[k] += zr * lane_im[k] + zi * lane_re[k];
-        }
-        z *= step8;
-    }
-    let (zr, zi) = (z.re as f32, z.im as f32);
-    for (k, (re, im)) in re_rest.iter_mut().zip(im_rest).enumerate() {
-        *re += zr * lane_re[k] - zi * lane_im[k];
-        *im += zr * lane_im[k] + zi * lane_re[k];
-    }
+    acc.add_tone(path.amplitude_counts, phase(t0) + extra_phase_rad, dphase_dt / fs);
 }
 
-/// Lanes of the vectorised rotation in [`add_path`].
+/// Lanes of the vectorised rotation in [`Accumulator::add_tone`].
 const LANES: usize = 8;
 
 /// The sum of all paths for one chirp on one RX channel, as separate real and imaginary parts.
@@ -324,6 +559,37 @@ impl Accumulator {
     fn clear(&mut self) {
         self.re.fill(0.0);
         self.im.fill(0.0);
+    }
+
+    /// Adds `amplitude · exp(j(phase + step·n))` for n = 0, 1, …
+    fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
+        // Eight independent lanes z·stepᵏ in f32 (structure of arrays, so the compiler vectorises); the
+        // recurrence advances by step⁸ in f64 and is renormalised, so rounding never accumulates. f32
+        // keeps the sum of all paths to within 0.01 ADC counts, far below the quantisation step.
+        let step = Complex::from_polar(1.0, step_rad);
+        let mut lanes = [Complex::new(1.0, 0.0); LANES];
+        for k in 1..LANES {
+            lanes[k] = lanes[k - 1] * step;
+        }
+        let lane_re: [f32; LANES] = lanes.map(|l| l.re as f32);
+        let lane_im: [f32; LANES] = lanes.map(|l| l.im as f32);
+        let step8 = lanes[LANES - 1] * step;
+        let mut z = Complex::from_polar(amplitude, phase_rad);
+        let (re_chunks, re_rest) = self.re.as_chunks_mut::<LANES>();
+        let (im_chunks, im_rest) = self.im.as_chunks_mut::<LANES>();
+        for (re, im) in re_chunks.iter_mut().zip(im_chunks.iter_mut()) {
+            let (zr, zi) = (z.re as f32, z.im as f32);
+            for k in 0..LANES {
+                re[k] += zr * lane_re[k] - zi * lane_im[k];
+                im[k] += zr * lane_im[k] + zi * lane_re[k];
+            }
+            z *= step8;
+        }
+        let (zr, zi) = (z.re as f32, z.im as f32);
+        for (k, (re, im)) in re_rest.iter_mut().zip(im_rest).enumerate() {
+            *re += zr * lane_re[k] - zi * lane_im[k];
+            *im += zr * lane_im[k] + zi * lane_re[k];
+        }
     }
 }
 

@@ -49,8 +49,8 @@ pub(crate) enum Command {
 /// Arguments of `radartrack simulate`.
 #[derive(Debug, Args)]
 pub(crate) struct SimulateArgs {
-    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique.
-    #[arg(long, default_value = "corridor", value_name = "NAME")]
+    /// Named scene of the simulated radar (the list and what each holds: --help).
+    #[arg(long, default_value = "corridor", value_name = "NAME", long_help = crate::commands::simulate::scene_help())]
     pub(crate) scene: String,
     /// Capture directory to create (must not exist, or be empty).
     #[arg(long, value_name = "DIR")]
@@ -164,8 +164,8 @@ pub(crate) struct EstimateArgs {
 /// Arguments of `radartrack demo`.
 #[derive(Debug, Args)]
 pub(crate) struct DemoArgs {
-    /// Built-in scene: corridor, crawl, walk, stopgo, crowd or oblique.
-    #[arg(long, default_value = "corridor", value_name = "NAME")]
+    /// Named scene of the simulated radar (the list and what each holds: --help).
+    #[arg(long, default_value = "corridor", value_name = "NAME", long_help = crate::commands::simulate::scene_help())]
     pub(crate) scene: String,
     /// Stop after N frames (10 per second); default: run until Ctrl-C.
     #[arg(long, value_name = "N")]
@@ -293,8 +293,8 @@ pub(crate) struct EmulateDcaArgs {
     /// Where data packets go: the host's data address (TI: port 4098).
     #[arg(long, default_value = "127.0.0.1:4098", value_name = "ADDR")]
     pub(crate) data_dest: SocketAddr,
-    /// Stream frames of this built-in simulated scene: corridor, crawl, walk, stopgo, crowd or oblique.
-    #[arg(long, value_name = "NAME", conflicts_with = "pattern")]
+    /// Stream frames of this named simulated scene (the list and what each holds: --help).
+    #[arg(long, value_name = "NAME", conflicts_with = "pattern", long_help = crate::commands::simulate::scene_help())]
     pub(crate) scene: Option<String>,
     /// Stream deterministic pseudo-random frames (dca1000's PatternSource) instead of a scene.
     #[arg(long)]

@@ -143,7 +143,7 @@ fn reflector_beyond_the_if_filter_gives_nothing() {
 #[test]
 fn leakage_sits_in_the_first_range_bins() {
     let mut scene = quiet(SimTarget::at(5.0, 0.0, -100.0));
-    scene.leakage = true;
+    scene.impairments.leakage = Some(Leakage::fixed());
     let frame = one_frame(&mut SimRadar::new(RadarConfig::radartrack(), scene, SEED).unwrap());
     assert!(peak_bin(frame.chirp(3, 1, 2)) <= 1);
 }
@@ -194,7 +194,10 @@ fn truth_follows_the_trajectory() {
         SimRadar::new(RadarConfig::radartrack(), Scene::builtin("oblique").unwrap(), SEED).unwrap();
     let t = oblique.truth(0);
     assert!(t.heading_rad.to_degrees() > 19.9 && t.heading_rad.to_degrees() < 20.2);
-    assert!((t.velocity_mps[0] - 0.5 * t.heading_rad.sin()).abs() < 1e-12);
+    // The mean over the chirps of a heading turning by 0.05° in a frame: the mean vector is
+    // 0.5·(1 − var(h)/2) long, 1.5e-8 short of 0.5 m/s.
+    let d = t.velocity_mps[0] - 0.5 * t.heading_rad.sin();
+    assert!(d.abs() < 2e-8, "{d}");
 }
 
 #[test]

@@ -17,13 +17,14 @@ use crate::{args::SimulateArgs, exit::usage};
 
 pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let scene = scene_by_name(&args.scene)?;
+    // --cfg first, then the scene's own configuration (a real capture's), then the RadarTrack profile.
     let (config, cfg_text) = match &args.cfg {
         Some(path) => {
             let loaded = crate::commands::load_cfg(path)?;
             (loaded.config, loaded.cfg.to_string())
         }
         None => {
-            let config = RadarConfig::radartrack();
+            let config = scene.config.clone().unwrap_or_else(RadarConfig::radartrack);
             let text = crate::commands::cfg_text(&config, iwr1843_config::Firmware::StudioCli)?;
             (config, text)
         }
@@ -38,7 +39,21 @@ pub(crate) fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     write_capture(&mut sim, args.seed, &config, &cfg_text, &args.out)
 }
 
-/// The built-in scene `name`, or a usage error listing the names.
+/// The long help of `--scene`: every named scene with its one-line description, from radar-hal's
+/// catalogue.
+pub(crate) fn scene_help() -> String {
+    let width = Scene::catalogue().iter().map(|(name, _)| name.len()).max().unwrap_or(0);
+    let mut help = String::from("Named scene of the simulated radar:\n");
+    for (name, description) in Scene::catalogue() {
+        help.push_str(&format!("  {name:<width$}  {description}\n"));
+    }
+    help.push_str(
+        "Scenes with a configuration of their own (still-clutter) use it unless --cfg is given.",
+    );
+    help
+}
+
+/// The named scene `name`, or a usage error listing the names.
 pub(crate) fn scene_by_name(name: &str) -> anyhow::Result<Scene> {
     Scene::builtin(name).ok_or_else(|| {
         let names: Vec<&str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
@@ -62,7 +77,10 @@ fn write_capture(
         fs::File::create(&truth_path)
             .with_context(|| format!("cannot create {}", truth_path.display()))?,
     );
-    writeln!(truth_csv, "frame,timestamp_s,speed_mps,heading_deg")?;
+    // The first four columns are those of earlier versions; vx/vy are the radar's mean velocity over
+    // the frame's chirps in the radar frame (x right, y forward), of which speed and heading are the
+    // length and direction; yaw rate is the platform's mean turn rate (counter-clockwise).
+    writeln!(truth_csv, "frame,timestamp_s,speed_mps,heading_deg,vx_mps,vy_mps,yaw_rate_dps")?;
     let mut frame = AdcFrame::new(config.layout());
     let mut bytes = vec![0u8; config.frame_bytes()];
     loop {
@@ -76,11 +94,14 @@ fn write_capture(
         let truth = sim.truth(meta.index);
         writeln!(
             truth_csv,
-            "{},{:.6},{:.6},{:.3}",
+            "{},{:.6},{:.6},{:.3},{:.6},{:.6},{:.4}",
             truth.frame,
             truth.timestamp_s,
             truth.speed_mps,
-            truth.heading_rad.to_degrees()
+            truth.heading_rad.to_degrees(),
+            truth.velocity_mps[0],
+            truth.velocity_mps[1],
+            truth.yaw_rate_rad_per_s.to_degrees()
         )?;
     }
     truth_csv.flush().with_context(|| format!("cannot write {}", truth_path.display()))?;
