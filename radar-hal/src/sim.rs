@@ -491,8 +491,8 @@ fn receive(
     out: &mut [Complex<i16>],
 ) {
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
-    let values = acc.re.iter().zip(&acc.im).zip(noise.chunks_exact(2));
-    for (dst, ((&acc_re, &acc_im), n)) in out.iter_mut().zip(values) {
+    let values = acc.samples().zip(noise.chunks_exact(2));
+    for (dst, ((acc_re, acc_im), n)) in out.iter_mut().zip(values) {
         let (sr, si) = (f64::from(acc_re), f64::from(acc_im));
         let (yr, yi) = if ideal {
             (sr, si)
@@ -531,7 +531,7 @@ fn add_path(
         TAU * (f0 * tau_t + slope * tau_t * t - 0.5 * slope * tau_t * tau_t)
     };
     let t0 = c.adc_start_time_s;
-    let n = acc.re.len();
+    let n = c.samples_per_chirp;
     let t_mid = t0 + 0.5 * (n as f64 - 1.0) / fs;
     // The phase is quadratic in t only through S·τ̇·t² (a few millicycles over a chirp); take the exact
     // phase at the first sample and the exact slope at the window centre.
@@ -544,28 +544,33 @@ fn add_path(
 /// Lanes of the vectorised rotation in [`Accumulator::add_tone`].
 const LANES: usize = 8;
 
-/// The sum of all paths for one chirp on one RX channel, as separate real and imaginary parts.
+/// The sum of all paths for one chirp on one RX channel, in blocks of [`LANES`] samples: the real
+/// parts, then the imaginary parts (one array per block, so the compiler knows they do not overlap
+/// and vectorises the rotation).
 #[derive(Debug, Clone)]
 struct Accumulator {
-    re: Vec<f32>,
-    im: Vec<f32>,
+    blocks: Vec<[f32; 2 * LANES]>,
 }
 
 impl Accumulator {
     fn new(samples: usize) -> Self {
-        Self { re: vec![0.0; samples], im: vec![0.0; samples] }
+        Self { blocks: vec![[0.0; 2 * LANES]; samples.div_ceil(LANES)] }
     }
 
     fn clear(&mut self) {
-        self.re.fill(0.0);
-        self.im.fill(0.0);
+        self.blocks.fill([0.0; 2 * LANES]);
+    }
+
+    /// The samples `(re, im)` in order (a multiple of [`LANES`]; the caller takes as many as it has).
+    fn samples(&self) -> impl Iterator<Item = (f32, f32)> + '_ {
+        self.blocks.iter().flat_map(|b| (0..LANES).map(move |k| (b[k], b[LANES + k])))
     }
 
     /// Adds `amplitude · exp(j(phase + step·n))` for n = 0, 1, …
     fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
-        // Eight independent lanes z·stepᵏ in f32 (structure of arrays, so the compiler vectorises); the
-        // recurrence advances by step⁸ in f64 and is renormalised, so rounding never accumulates. f32
-        // keeps the sum of all paths to within 0.01 ADC counts, far below the quantisation step.
+        // Eight lanes z·stepᵏ in f32; z advances by step⁸ in f64 from one block to the next, so rounding
+        // does not accumulate in f32. f32 keeps the sum of all paths to within 0.01 ADC counts, far
+        // below the quantisation step.
         let step = Complex::from_polar(1.0, step_rad);
         let mut lanes = [Complex::new(1.0, 0.0); LANES];
         for k in 1..LANES {
@@ -575,20 +580,13 @@ impl Accumulator {
         let lane_im: [f32; LANES] = lanes.map(|l| l.im as f32);
         let step8 = lanes[LANES - 1] * step;
         let mut z = Complex::from_polar(amplitude, phase_rad);
-        let (re_chunks, re_rest) = self.re.as_chunks_mut::<LANES>();
-        let (im_chunks, im_rest) = self.im.as_chunks_mut::<LANES>();
-        for (re, im) in re_chunks.iter_mut().zip(im_chunks.iter_mut()) {
+        for block in &mut self.blocks {
             let (zr, zi) = (z.re as f32, z.im as f32);
             for k in 0..LANES {
-                re[k] += zr * lane_re[k] - zi * lane_im[k];
-                im[k] += zr * lane_im[k] + zi * lane_re[k];
+                block[k] += zr * lane_re[k] - zi * lane_im[k];
+                block[LANES + k] += zr * lane_im[k] + zi * lane_re[k];
             }
             z *= step8;
-        }
-        let (zr, zi) = (z.re as f32, z.im as f32);
-        for (k, (re, im)) in re_rest.iter_mut().zip(im_rest).enumerate() {
-            *re += zr * lane_re[k] - zi * lane_im[k];
-            *im += zr * lane_im[k] + zi * lane_re[k];
         }
     }
 }
@@ -605,8 +603,13 @@ fn antenna_m((x, z): (f64, f64)) -> [f64; 3] {
     [x * ELEMENT_SPACING_M, 0.0, z * ELEMENT_SPACING_M]
 }
 
+/// Rounds to the nearest count (ties to even) and saturates.
 fn quantize(x: f64) -> i16 {
-    x.round().clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16
+    // Adding and subtracting 1.5·2⁵² rounds in the FPU's default mode: far cheaper than `round`,
+    // which baseline x86-64 has no instruction for.
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    let clamped = x.clamp(f64::from(i16::MIN), f64::from(i16::MAX));
+    ((clamped + ROUNDER) - ROUNDER) as i16
 }
 
 fn norm(v: [f64; 3]) -> f64 {
@@ -677,3 +680,6 @@ impl RadarControl for SimRadar {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod impairment_tests;

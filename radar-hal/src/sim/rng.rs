@@ -1,16 +1,51 @@
 //! A small seeded random-number generator for the simulator: SplitMix64 (Steele, Lea & Flood, 2014),
-//! with Box–Muller for Gaussian noise. Deterministic across platforms, which the tests' seeds rely on.
+//! with Marsaglia and Tsang's ziggurat (2000) for Gaussian noise. Deterministic for a seed, which the
+//! tests' seeds rely on.
+
+use std::sync::OnceLock;
 
 /// SplitMix64.
 #[derive(Debug, Clone)]
 pub(crate) struct Rng {
     state: u64,
-    spare_normal: Option<f64>,
+}
+
+/// Layers of the ziggurat.
+const ZIG_LAYERS: usize = 128;
+/// Where the normal's tail starts in Marsaglia and Tsang's 128-layer ziggurat.
+const ZIG_R: f64 = 3.442_619_855_899;
+/// The area of each layer.
+const ZIG_V: f64 = 9.912_563_035_262_17e-3;
+
+/// The ziggurat's tables: the layers' right edges `x[i]` (x[0] the base's equivalent width,
+/// x[ZIG_LAYERS] = 0) and the density there `f[i]`.
+struct Ziggurat {
+    x: [f64; ZIG_LAYERS + 1],
+    f: [f64; ZIG_LAYERS + 1],
+}
+
+fn ziggurat() -> &'static Ziggurat {
+    static TABLES: OnceLock<Ziggurat> = OnceLock::new();
+    TABLES.get_or_init(|| {
+        let density = |x: f64| (-0.5 * x * x).exp();
+        let mut x = [0.0; ZIG_LAYERS + 1];
+        let mut f = [0.0; ZIG_LAYERS + 1];
+        x[0] = ZIG_V / density(ZIG_R);
+        x[1] = ZIG_R;
+        for i in 2..ZIG_LAYERS {
+            x[i] = (-2.0 * (ZIG_V / x[i - 1] + density(x[i - 1])).ln()).sqrt();
+        }
+        x[ZIG_LAYERS] = 0.0;
+        for i in 0..=ZIG_LAYERS {
+            f[i] = density(x[i]);
+        }
+        Ziggurat { x, f }
+    })
 }
 
 impl Rng {
     pub(crate) fn new(seed: u64) -> Self {
-        Self { state: seed ^ 0x853c_49e6_748f_ea9b, spare_normal: None }
+        Self { state: seed ^ 0x853c_49e6_748f_ea9b }
     }
 
     pub(crate) fn next_u64(&mut self) -> u64 {
@@ -31,19 +66,36 @@ impl Rng {
         lo + (hi - lo) * self.uniform()
     }
 
-    /// Standard normal (Marsaglia's polar method: no trigonometry).
+    /// Standard normal: the ziggurat, one 64-bit draw for the usual case (the layer from the low 7
+    /// bits, the sign and position from the high 53, so they are independent).
     pub(crate) fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare_normal.take() {
-            return z;
-        }
+        let z = ziggurat();
         loop {
-            let u = 2.0 * self.uniform() - 1.0;
-            let v = 2.0 * self.uniform() - 1.0;
-            let s = u * u + v * v;
-            if s > 0.0 && s < 1.0 {
-                let f = (-2.0 * s.ln() / s).sqrt();
-                self.spare_normal = Some(v * f);
-                return u * f;
+            let bits = self.next_u64();
+            let layer = (bits & (ZIG_LAYERS as u64 - 1)) as usize;
+            // Uniform in (−1, 1).
+            let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+            let x = u * z.x[layer];
+            if x.abs() < z.x[layer + 1] {
+                return x; // inside the layer's rectangle below the next layer: accepted outright
+            }
+            if layer == 0 {
+                return self.tail(u.signum());
+            }
+            let y = z.f[layer] + self.uniform() * (z.f[layer + 1] - z.f[layer]);
+            if y < (-0.5 * x * x).exp() {
+                return x;
+            }
+        }
+    }
+
+    /// A normal draw beyond `ZIG_R`, with `sign` (Marsaglia's tail method).
+    fn tail(&mut self, sign: f64) -> f64 {
+        loop {
+            let x = -(1.0 - self.uniform()).ln() / ZIG_R;
+            let y = -(1.0 - self.uniform()).ln();
+            if 2.0 * y >= x * x {
+                return sign * (ZIG_R + x);
             }
         }
     }
@@ -62,5 +114,33 @@ mod tests {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
         assert!(mean.abs() < 0.03, "{mean}");
         assert!((var - 1.0).abs() < 0.05, "{var}");
+    }
+
+    #[test]
+    fn normal_has_gaussian_tails_and_kurtosis() {
+        let mut rng = Rng::new(11);
+        let n = 400_000;
+        let xs: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        let m4 = xs.iter().map(|x| x.powi(4)).sum::<f64>() / n as f64;
+        assert!((m4 - 3.0).abs() < 0.05, "fourth moment {m4}");
+        // P(|x| > 1) = 0.3173, P(|x| > 2) = 0.0455, P(|x| > 3) = 0.0027, P(|x| > 3.5) = 4.65e-4 (beyond
+        // the ziggurat's base).
+        for (k, p) in [(1.0, 0.3173), (2.0, 0.0455), (3.0, 0.0027), (3.5, 4.65e-4)] {
+            let got = xs.iter().filter(|x| x.abs() > k).count() as f64 / n as f64;
+            let sd = (p * (1.0 - p) / n as f64).sqrt();
+            assert!((got - p).abs() < 4.0 * sd, "P(|x| > {k}) = {got}, expected {p}");
+        }
+        let positive = xs.iter().filter(|&&x| x > 0.0).count() as f64 / n as f64;
+        assert!((positive - 0.5).abs() < 0.004, "{positive}");
+    }
+
+    #[test]
+    fn ziggurat_layers_have_equal_areas() {
+        let z = ziggurat();
+        for i in 1..ZIG_LAYERS {
+            let area = z.x[i] * (z.f[i + 1] - z.f[i]);
+            assert!((area - ZIG_V).abs() < 1e-9, "layer {i}: {area}");
+        }
+        assert!(z.x[ZIG_LAYERS - 1] > 0.0 && z.x[ZIG_LAYERS - 1] < 0.3);
     }
 }
