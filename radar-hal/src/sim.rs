@@ -43,6 +43,7 @@
 
 mod catalogue;
 mod faulty;
+mod gridder;
 mod impairments;
 mod rng;
 mod scene;
@@ -52,13 +53,16 @@ use std::f64::consts::TAU;
 
 use num_complex::Complex;
 
-use self::rng::Rng;
 pub use self::{
     catalogue::{BUILTIN_SCENES, still_capture_config},
     faulty::{FaultCounts, FaultPlan, Faulty},
     impairments::{DcOffset, IfEdge, Impairments, IqImbalance, Leakage, Multipath},
     scene::{DEFAULT_NOISE_STD_COUNTS, Scene, SimTarget},
     trajectory::{Knot, RadarState, Trajectory, Vibration},
+};
+use self::{
+    gridder::{GridPlan, Gridder},
+    rng::Rng,
 };
 use crate::{
     AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfig, RadarControl,
@@ -112,6 +116,8 @@ pub struct SimRadar {
     target_amplitude: Vec<f64>,
     /// The current frame's draws, shared by the threads.
     frame_draws: FrameDraws,
+    /// How a chirp's tones are summed.
+    grid_plan: GridPlan,
 }
 
 /// What one frame draws before its loops are shared among threads: the radar's state and the common
@@ -154,7 +160,6 @@ impl SimRadar {
             .map(|t| REFERENCE_AMPLITUDE_COUNTS * 10f64.powf(t.rcs_dbsm / 20.0))
             .collect();
         Ok(Self {
-            config,
             scene,
             seed,
             next_frame: 0,
@@ -163,6 +168,8 @@ impl SimRadar {
             threads,
             target_amplitude,
             frame_draws: FrameDraws::default(),
+            grid_plan: GridPlan::new(config.samples_per_chirp),
+            config,
         })
     }
 
@@ -348,7 +355,7 @@ impl SimRadar {
         let d = &self.frame_draws;
         let sigma = self.scene.noise_std_counts;
         let n = layout.samples;
-        let mut acc = Accumulator::new(n);
+        let mut acc = self.grid_plan.gridder();
         let mut paths = Vec::with_capacity(self.scene.targets.len() * 4);
         let mut noise = vec![0.0; 2 * n];
         let mut chirps = out.chunks_exact_mut(layout.rx * n);
@@ -391,7 +398,7 @@ impl SimRadar {
                         }
                     }
                     if sigma > 0.0 {
-                        noise.iter_mut().for_each(|x| *x = sigma * g.normal());
+                        g.fill_normal(&mut noise, sigma);
                     }
                     let (mu, nu) = imp
                         .iq_imbalance
@@ -399,7 +406,7 @@ impl SimRadar {
                             iq.mu_nu(rx_idx)
                         });
                     let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
-                    receive(&acc, mu, nu, dc, &noise, out_rx);
+                    receive(acc.finish(), mu, nu, dc, &noise, out_rx);
                 }
             }
         }
@@ -483,7 +490,7 @@ struct Path {
 
 /// The receiver after the mixer: `μ·s + ν·conj(s) + dc + noise`, quantised into `out`.
 fn receive(
-    acc: &Accumulator,
+    signal: &[Complex<f32>],
     mu: Complex<f64>,
     nu: Complex<f64>,
     dc: [f64; 2],
@@ -491,9 +498,9 @@ fn receive(
     out: &mut [Complex<i16>],
 ) {
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
-    let values = acc.samples().zip(noise.chunks_exact(2));
-    for (dst, ((acc_re, acc_im), n)) in out.iter_mut().zip(values) {
-        let (sr, si) = (f64::from(acc_re), f64::from(acc_im));
+    let values = signal.iter().zip(noise.chunks_exact(2));
+    for (dst, (s, n)) in out.iter_mut().zip(values) {
+        let (sr, si) = (f64::from(s.re), f64::from(s.im));
         let (yr, yi) = if ideal {
             (sr, si)
         } else {
@@ -511,7 +518,7 @@ fn receive(
 ///
 /// `tx` and `rx` are the antenna positions in the radar frame.
 fn add_path(
-    acc: &mut Accumulator,
+    acc: &mut Gridder<'_>,
     c: &RadarConfig,
     path: &Path,
     extra_phase_rad: f64,
@@ -539,56 +546,6 @@ fn add_path(
         * (f0 * tau_rate + slope * (tau + 2.0 * tau_rate * t_mid)
             - slope * (tau + tau_rate * t_mid) * tau_rate);
     acc.add_tone(path.amplitude_counts, phase(t0) + extra_phase_rad, dphase_dt / fs);
-}
-
-/// Lanes of the vectorised rotation in [`Accumulator::add_tone`].
-const LANES: usize = 8;
-
-/// The sum of all paths for one chirp on one RX channel, in blocks of [`LANES`] samples: the real
-/// parts, then the imaginary parts (one array per block, so the compiler knows they do not overlap
-/// and vectorises the rotation).
-#[derive(Debug, Clone)]
-struct Accumulator {
-    blocks: Vec<[f32; 2 * LANES]>,
-}
-
-impl Accumulator {
-    fn new(samples: usize) -> Self {
-        Self { blocks: vec![[0.0; 2 * LANES]; samples.div_ceil(LANES)] }
-    }
-
-    fn clear(&mut self) {
-        self.blocks.fill([0.0; 2 * LANES]);
-    }
-
-    /// The samples `(re, im)` in order (a multiple of [`LANES`]; the caller takes as many as it has).
-    fn samples(&self) -> impl Iterator<Item = (f32, f32)> + '_ {
-        self.blocks.iter().flat_map(|b| (0..LANES).map(move |k| (b[k], b[LANES + k])))
-    }
-
-    /// Adds `amplitude · exp(j(phase + step·n))` for n = 0, 1, …
-    fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
-        // Eight lanes z·stepᵏ in f32; z advances by step⁸ in f64 from one block to the next, so rounding
-        // does not accumulate in f32. f32 keeps the sum of all paths to within 0.01 ADC counts, far
-        // below the quantisation step.
-        let step = Complex::from_polar(1.0, step_rad);
-        let mut lanes = [Complex::new(1.0, 0.0); LANES];
-        for k in 1..LANES {
-            lanes[k] = lanes[k - 1] * step;
-        }
-        let lane_re: [f32; LANES] = lanes.map(|l| l.re as f32);
-        let lane_im: [f32; LANES] = lanes.map(|l| l.im as f32);
-        let step8 = lanes[LANES - 1] * step;
-        let mut z = Complex::from_polar(amplitude, phase_rad);
-        for block in &mut self.blocks {
-            let (zr, zi) = (z.re as f32, z.im as f32);
-            for k in 0..LANES {
-                block[k] += zr * lane_re[k] - zi * lane_im[k];
-                block[LANES + k] += zr * lane_im[k] + zi * lane_re[k];
-            }
-            z *= step8;
-        }
-    }
 }
 
 /// One-way amplitude pattern of the patch antennas: cos θ in azimuth and in elevation.
@@ -663,6 +620,7 @@ impl RadarControl for SimRadar {
         check_antennas(config)?;
         config.check()?;
         self.config = config.clone();
+        self.grid_plan = GridPlan::new(config.samples_per_chirp);
         self.next_frame = 0;
         Ok(config.layout())
     }

@@ -69,12 +69,38 @@ impl Rng {
     /// Standard normal: the ziggurat, one 64-bit draw for the usual case (the layer from the low 7
     /// bits, the sign and position from the high 53, so they are independent).
     pub(crate) fn normal(&mut self) -> f64 {
+        let bits = self.next_u64();
+        let layer = (bits & (ZIG_LAYERS as u64 - 1)) as usize;
+        // Uniform in [−1, 1).
+        let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+        self.normal_from(ziggurat(), layer, u)
+    }
+
+    /// Fills `out` with normal draws times `sigma`: two per 64-bit draw in the usual case, each from
+    /// its own 32 bits (7 for the layer, 25 for sign and position: steps of 2⁻²⁴ of the layer's width,
+    /// far below any use here).
+    pub(crate) fn fill_normal(&mut self, out: &mut [f64], sigma: f64) {
         let z = ziggurat();
-        loop {
+        let draw = |rng: &mut Self, half: u32| {
+            let layer = (half & (ZIG_LAYERS as u32 - 1)) as usize;
+            let u = f64::from(half >> 7) * (2.0 / f64::from(1u32 << 25)) - 1.0;
+            let x = u * z.x[layer];
+            if x.abs() < z.x[layer + 1] { x } else { rng.normal_from(z, layer, u) }
+        };
+        let (pairs, rest) = out.as_chunks_mut::<2>();
+        for pair in pairs {
             let bits = self.next_u64();
-            let layer = (bits & (ZIG_LAYERS as u64 - 1)) as usize;
-            // Uniform in (−1, 1).
-            let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+            pair[0] = sigma * draw(self, bits as u32);
+            pair[1] = sigma * draw(self, (bits >> 32) as u32);
+        }
+        for x in rest {
+            *x = sigma * self.normal();
+        }
+    }
+
+    /// The ziggurat from a first draw of `layer` and `u` ∈ [−1, 1).
+    fn normal_from(&mut self, z: &Ziggurat, mut layer: usize, mut u: f64) -> f64 {
+        loop {
             let x = u * z.x[layer];
             if x.abs() < z.x[layer + 1] {
                 return x; // inside the layer's rectangle below the next layer: accepted outright
@@ -86,6 +112,9 @@ impl Rng {
             if y < (-0.5 * x * x).exp() {
                 return x;
             }
+            let bits = self.next_u64();
+            layer = (bits & (ZIG_LAYERS as u64 - 1)) as usize;
+            u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
         }
     }
 
@@ -120,7 +149,20 @@ mod tests {
     fn normal_has_gaussian_tails_and_kurtosis() {
         let mut rng = Rng::new(11);
         let n = 400_000;
-        let xs: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        let mut xs: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        check_gaussian(&xs);
+        rng.fill_normal(&mut xs, 1.0);
+        check_gaussian(&xs);
+        // Pairs from one 64-bit draw are not correlated.
+        let corr = xs.chunks_exact(2).map(|p| p[0] * p[1]).sum::<f64>() / (n / 2) as f64;
+        assert!(corr.abs() < 0.01, "{corr}");
+        rng.fill_normal(&mut xs, 6.0);
+        let var = xs.iter().map(|x| x * x).sum::<f64>() / n as f64;
+        assert!((var - 36.0).abs() < 0.5, "{var}");
+    }
+
+    fn check_gaussian(xs: &[f64]) {
+        let n = xs.len();
         let m4 = xs.iter().map(|x| x.powi(4)).sum::<f64>() / n as f64;
         assert!((m4 - 3.0).abs() < 0.05, "fourth moment {m4}");
         // P(|x| > 1) = 0.3173, P(|x| > 2) = 0.0455, P(|x| > 3) = 0.0027, P(|x| > 3.5) = 4.65e-4 (beyond
