@@ -31,6 +31,10 @@ pub(crate) struct GridPlan {
     t: f64,
     /// `e^{−i²/4t}` for i = 0 … 2·SPREAD − 1.
     e3: [f64; 2 * SPREAD],
+    /// `e^{−(SPREAD−1)²/4t}`, `e^{(SPREAD−1)/2t}` and `(SPREAD−1)/2t`.
+    k1: f64,
+    k2: f64,
+    a1: f64,
     /// `1/φ̂(θ_m)` for each output sample, m = n − N/2.
     deconv: Vec<f32>,
     fft: Arc<dyn Fft<f32>>,
@@ -52,6 +56,8 @@ impl GridPlan {
         let r = OVERSAMPLING as f64;
         let t = SPREAD as f64 * r / (4.0 * PI * (r - 0.5));
         let e3 = std::array::from_fn(|i| (-((i * i) as f64) / (4.0 * t)).exp());
+        let s1 = (SPREAD - 1) as f64;
+        let (k1, k2, a1) = ((-s1 * s1 / (4.0 * t)).exp(), (s1 / (2.0 * t)).exp(), s1 / (2.0 * t));
         let half = (samples / 2) as f64;
         let deconv = (0..samples)
             .map(|n| {
@@ -61,7 +67,7 @@ impl GridPlan {
             })
             .collect();
         let fft = FftPlanner::new().plan_fft_inverse(grid);
-        Self { samples, grid, t, e3, deconv, fft }
+        Self { samples, grid, t, e3, k1, k2, a1, deconv, fft }
     }
 
     /// A gridder (its buffers) for this plan.
@@ -107,17 +113,24 @@ impl Gridder<'_> {
             g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
         }
         let floor = g.floor();
-        // Grid points floor − (SPREAD − 1) … floor + SPREAD, at distances d0 + i from the tone.
-        let d0 = -((SPREAD - 1) as f64) - (g - floor);
-        let mut e1 = (-d0 * d0 / (4.0 * p.t)).exp();
-        let e2 = (-d0 / (2.0 * p.t)).exp();
+        let frac = g - floor;
+        // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
+        // e1·e2ⁱ·e3[i] with e1 = e^{−d0²/4t} = k1·e^{−frac·((SPREAD−1)/2t + frac/4t)} and
+        // e2 = e^{−d0/2t} = k2·e^{frac/2t}: two exponentials of small arguments.
+        let mut e1 = p.k1 * exp_small(-frac * (p.a1 + frac / (4.0 * p.t)));
+        let e2 = p.k2 * exp_small(frac / (2.0 * p.t));
+        let mut w = [0.0f32; 2 * SPREAD];
+        for (w, &e3) in w.iter_mut().zip(&p.e3) {
+            *w = (e1 * e3) as f32;
+            e1 *= e2;
+        }
+        let (cr, ci) = (c.re as f32, c.im as f32);
         // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD margin.
         let first = floor as usize + 1;
         let cells = &mut self.grid[first..first + 2 * SPREAD];
-        for (cell, &e3) in cells.iter_mut().zip(&p.e3) {
-            let w = e1 * e3;
-            *cell += Complex::new((c.re * w) as f32, (c.im * w) as f32);
-            e1 *= e2;
+        for (cell, &w) in cells.iter_mut().zip(&w) {
+            cell.re += cr * w;
+            cell.im += ci * w;
         }
     }
 
@@ -141,6 +154,30 @@ impl Gridder<'_> {
         }
         &self.out
     }
+}
+
+/// `e^x` for |x| ≤ 4.5 (the spreading weights' arguments), by squaring the Taylor series of `e^{x/16}`
+/// four times: within 1e-14 relative, at a third of the cost of `exp`.
+fn exp_small(x: f64) -> f64 {
+    let y = x / 16.0;
+    // Taylor to y¹³ in Horner form (|y| ≤ 0.29: the next term is 2e-19 of the result).
+    const INV: [f64; 14] = {
+        let mut inv = [0.0; 14];
+        let mut k = 1;
+        while k < 14 {
+            inv[k] = 1.0 / k as f64;
+            k += 1;
+        }
+        inv
+    };
+    let mut e = 1.0 + y * INV[13];
+    for k in (1..=12).rev() {
+        e = 1.0 + y * INV[k] * e;
+    }
+    let e = e * e;
+    let e = e * e;
+    let e = e * e;
+    e * e
 }
 
 #[cfg(test)]
@@ -177,6 +214,15 @@ mod tests {
             // A twentieth of an ADC count for tones totalling 130,000 counts (1e-6 relative would be
             // 0.13 counts; the errors of the tones do not add up in phase).
             assert!(worst < 0.05, "{samples} samples: {worst} counts off, total {total}");
+        }
+    }
+
+    #[test]
+    fn exp_small_matches_exp() {
+        for i in -450..=450 {
+            let x = f64::from(i) / 100.0;
+            let rel = (exp_small(x) - x.exp()).abs() / x.exp();
+            assert!(rel < 1e-13, "{x}: {rel}");
         }
     }
 
