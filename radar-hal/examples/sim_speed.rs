@@ -1,8 +1,9 @@
 //! Wall-clock time of `SimRadar::synthesize` per frame on one thread.
 //!
 //! `cargo run --release -p radar-hal --features sim --example sim_speed -- [scene] [frames] [threads]`
-//! prints the median, minimum and maximum milliseconds per frame (RadarTrack profile unless the scene
-//! carries its own configuration).
+//! prints the median, minimum and maximum wall-clock milliseconds per frame, and the median CPU time of
+//! the calling thread per frame (from `/proc/thread-self/schedstat`, so a loaded machine's waiting is
+//! left out), on the scene's own configuration or the RadarTrack profile.
 
 use std::time::Instant;
 
@@ -23,23 +24,32 @@ fn main() -> Result<(), radar_hal::Error> {
             format!("unknown scene '{name}'"),
         ));
     };
-    let config = RadarConfig::radartrack();
+    let config = scene.config.clone().unwrap_or_else(RadarConfig::radartrack);
     let mut sim = SimRadar::new(config.clone(), scene, 1)?.with_threads(threads);
     let mut frame = AdcFrame::new(config.layout());
-    let mut ms: Vec<f64> = (0..frames)
+    let (mut ms, mut cpu_ms): (Vec<f64>, Vec<f64>) = (0..frames)
         .map(|i| {
-            let start = Instant::now();
+            let (start, cpu) = (Instant::now(), thread_cpu_ns());
             sim.synthesize(i, &mut frame);
-            start.elapsed().as_secs_f64() * 1e3
+            let cpu_ms = thread_cpu_ns().zip(cpu).map_or(f64::NAN, |(b, a)| (b - a) as f64 * 1e-6);
+            (start.elapsed().as_secs_f64() * 1e3, cpu_ms)
         })
-        .collect();
+        .unzip();
     ms.sort_by(f64::total_cmp);
+    cpu_ms.sort_by(f64::total_cmp);
     let checksum: i64 = frame.samples().iter().map(|s| i64::from(s.re) + 3 * i64::from(s.im)).sum();
     println!(
-        "{name}: {frames} frames on {threads} thread(s): median {:.2} ms, min {:.2}, max {:.2} (last frame checksum {checksum})",
+        "{name}: {frames} frames on {threads} thread(s): wall median {:.2} ms, min {:.2}, max {:.2}; CPU of the calling thread median {:.2} ms (last frame checksum {checksum})",
         ms[ms.len() / 2],
         ms[0],
-        ms[ms.len() - 1]
+        ms[ms.len() - 1],
+        cpu_ms[cpu_ms.len() / 2],
     );
     Ok(())
+}
+
+/// Nanoseconds the calling thread has run on a CPU (Linux), if known.
+fn thread_cpu_ns() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().next()?.parse().ok()
 }

@@ -18,6 +18,10 @@
 //! imbalance, DC offsets, LO phase noise, TX→RX leakage, spurs and shaped noise at the IF edge and
 //! multipath ghosts. The phase sign is the TI convention: a receding reflector's phase increases.
 //!
+//! The tones of one chirp on one RX (every path, spur and noise-like tone) are summed by Gaussian
+//! gridding and one FFT of twice the chirp's samples (the `gridder` module), exact to a small fraction
+//! of an ADC count, instead of rotating each tone sample by sample.
+//!
 //! Everything random is drawn from the seed and the frame index, so [`SimRadar::synthesize`] gives the
 //! same frame for the same seed, in any order and with any number of threads.
 //!
