@@ -27,6 +27,15 @@ use crate::{
 
 /// The scene restarts (or, in the story, the next scene begins) every this many frames, so an endless
 /// demo never drives out of its room.
+/// The `--scene` help of `demo`: the catalogue, and what runs without the flag.
+pub(crate) fn scene_help() -> String {
+    format!(
+        "{}\nWithout --scene: the story, crawl, stopgo and walk in turn, each announced, showing where \
+         each method wins.",
+        crate::commands::simulate::scene_help()
+    )
+}
+
 pub(crate) const SCENE_LOOP_FRAMES: u64 = 80;
 
 /// The scenes `demo` cycles through without `--scene`, each where one method shows what it can do,
