@@ -8,7 +8,6 @@
 mod angle;
 mod cfar;
 mod cube;
-mod lanes;
 mod window;
 
 #[cfg(test)]
@@ -28,11 +27,7 @@ pub use self::{
     cube::RangeCube,
     window::HANN_COHERENT_GAIN,
 };
-use self::{
-    angle::BeamScan,
-    cfar::Detection,
-    lanes::{LANES, LaneBuf, LaneFft, Lanes},
-};
+use self::{angle::BeamScan, cfar::Detection};
 use crate::cloud::Point;
 
 /// Why a [`DspPlan`] cannot be made.
@@ -147,15 +142,22 @@ impl DspParams {
     }
 }
 
-/// How the Doppler FFT is computed.
-#[derive(Clone)]
-enum DopplerFft {
-    /// [`LANES`] range bins at once, one per vector lane: every loop count whose prime factors are
-    /// at most [`lanes::MAX_RADIX`] (182 = 2·7·13, 255 = 3·5·17, every power of two…).
-    Lanes(LaneFft),
-    /// One range bin at a time through rustfft (Rader / Bluestein), for loop counts with a larger
-    /// prime factor (e.g. 37, 251).
-    General(Arc<dyn Fft<f32>>),
+/// Range bins transformed along Doppler together, so each strided read of the range cube uses a
+/// whole cache line (8 × 8 bytes).
+const DOPPLER_BLOCK: usize = 8;
+
+/// The Doppler FFT length for `loops` loops: the smallest 2^a·3^b ≥ `loops`, a length rustfft runs
+/// with its SIMD kernels on every target (AVX, SSE, NEON). A loop count with other prime factors
+/// (182 = 2·7·13, 255 = 3·5·17) would run scalar prime-length codelets, several times slower.
+pub(crate) fn doppler_fft_len(loops: usize) -> usize {
+    let mut best = loops.next_power_of_two();
+    let mut three = 1;
+    while three < best {
+        let len = (loops.div_ceil(three)).next_power_of_two() * three;
+        best = best.min(len);
+        three *= 3;
+    }
+    best
 }
 
 /// The range and Doppler transforms of a plan, shared read-only by the threads of one frame.
@@ -163,7 +165,7 @@ enum DopplerFft {
 struct Transforms {
     layout: FrameLayout,
     range_fft: Arc<dyn Fft<f32>>,
-    doppler_fft: DopplerFft,
+    doppler_fft: Arc<dyn Fft<f32>>,
     range_window: Vec<f32>,
     doppler_window: Vec<f32>,
 }
@@ -172,20 +174,8 @@ struct Transforms {
 #[derive(Clone)]
 struct Scratch {
     fft: Vec<Complex<f32>>,
-    /// One block of [`LANES`] windowed Doppler columns, loops long, and the FFT's other buffer.
-    columns: LaneBuf,
-    columns_tmp: LaneBuf,
-    /// One column for [`DopplerFft::General`].
-    column: Vec<Complex<f32>>,
-}
-
-/// The Doppler stage's sums, by blocks of [`LANES`] range bins: the unshifted power spectrum of
-/// each block (`loops` values per range bin) and the range profile, summed over virtual antennas in
-/// order. Made once; the threads of one frame own disjoint bands of blocks.
-#[derive(Clone)]
-struct Sums {
-    power: Vec<Lanes>,
-    profile: Vec<Lanes>,
+    /// One block of Doppler columns, `DOPPLER_BLOCK × doppler_bins` (zero-padded past the loops).
+    columns: Vec<Complex<f32>>,
 }
 
 /// The plan of the DSP chain for one [`RadarConfig`]: FFT plans, windows, azimuth steering vectors
@@ -198,13 +188,16 @@ struct Sums {
 ///   (ADC counts) centred on a bin reads |X| = A. All N bins are kept: complex baseband puts ranges
 ///   0 … `max_range_m` in bins 0 … N − 1, bin k at k·`range_resolution_m`.
 /// - **Doppler FFT**, per range bin and virtual antenna, over the `loops_per_frame` chirps of one TX:
-///   M = loops points (no zero padding, so the Hann interpolator below is exact), periodic Hann,
-///   normalised by 1/Σw, then **fft-shifted**: index j holds the signed bin j − ⌊M/2⌋, radial velocity
-///   (j − ⌊M/2⌋)·λ/(2·M·T_loop), receding positive (the phase of a receding reflector grows).
+///   periodic Hann of the loops' length, normalised by 1/Σw, zero-padded to M points, the smallest
+///   2^a·3^b ≥ loops (192 for 182 loops, as TI's demo pads to a power of two: rustfft has SIMD kernels for
+///   2^a·3^b points, not for 7 or 13), then **fft-shifted**: index j holds the signed bin j − ⌊M/2⌋,
+///   radial velocity (j − ⌊M/2⌋)·λ/(2·M·T_loop), receding positive (the phase of a receding reflector
+///   grows). The bins are M/loops times finer than the resolution λ/(2·loops·T_loop).
 /// - **Non-coherent integration**: the power map is Σ |X|² over all virtual antennas (ADC counts²).
 /// - **CFAR** ([`CfarParams`]) on that map; at most `max_points` strongest detections.
-/// - **Sub-bin refinement** of range and Doppler with Grandke's Hann interpolator on the square root of
-///   the integrated power (exact for one tone), so the radial velocity is not quantised to a bin.
+/// - **Sub-bin refinement** of range and Doppler on the square root of the integrated power, exact for
+///   one tone: Grandke's Hann interpolator along range, and its zero-padded generalisation along
+///   Doppler ([`window::HannInterpolator`]), so the radial velocity is not quantised to a bin.
 /// - **TDM-MIMO compensation**: slot s of a loop starts s·T_chirp after slot 0, so a reflector at
 ///   Doppler f (cycles per loop) adds 2π·f·s·T_chirp/T_loop to that slot's phase; it is removed (at the
 ///   refined f) before the angle is estimated.
@@ -216,13 +209,13 @@ pub struct DspPlan {
     transforms: Transforms,
     /// One per thread, at least one.
     scratch: Vec<Scratch>,
-    sums: Sums,
     elements: Vec<AzimuthElement>,
     element_values: Vec<Complex<f32>>,
     /// Windowed DFT kernel at one detection's refined Doppler frequency.
     doppler_twiddles: Vec<Complex<f32>>,
     /// Start of each slot after slot 0, in loop periods.
     slot_delay_loops: Vec<f64>,
+    doppler_interpolator: window::HannInterpolator,
     beam: BeamScan,
     detections: Vec<Detection>,
     range_bin_m: f64,
@@ -270,16 +263,10 @@ impl DspPlan {
         let elements = angle::azimuth_elements(config)?;
         let mut planner = FftPlanner::<f32>::new();
         let range_fft = planner.plan_fft_forward(layout.samples);
-        let doppler_fft = match LaneFft::new(layout.loops) {
-            Some(fft) => DopplerFft::Lanes(fft),
-            None => DopplerFft::General(planner.plan_fft_forward(layout.loops)),
-        };
-        let scratch_len = match &doppler_fft {
-            DopplerFft::Lanes(_) => range_fft.get_inplace_scratch_len(),
-            DopplerFft::General(fft) => {
-                range_fft.get_inplace_scratch_len().max(fft.get_inplace_scratch_len())
-            }
-        };
+        let doppler_bins = doppler_fft_len(layout.loops);
+        let doppler_fft = planner.plan_fft_forward(doppler_bins);
+        let scratch_len =
+            range_fft.get_inplace_scratch_len().max(doppler_fft.get_inplace_scratch_len());
         let range_window = window::hann_periodic(
             layout.samples,
             1.0 / (HANN_COHERENT_GAIN * layout.samples as f64),
@@ -291,26 +278,17 @@ impl DspPlan {
             (0..layout.slots).map(|s| config.chirp_start_s(0, s) / loop_period_s).collect();
         let wavelength_m = config.wavelength_m();
         // Each thread owns a share of the loops (range FFT) and of the blocks of range bins (Doppler).
-        let blocks = layout.samples.div_ceil(LANES);
-        let threads = params.threads.min(layout.loops).min(blocks).max(1);
+        let threads =
+            params.threads.min(layout.loops).min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
         let scratch = Scratch {
             fft: vec![Complex::default(); scratch_len],
-            columns: LaneBuf::new(layout.loops),
-            columns_tmp: LaneBuf::new(layout.loops),
-            column: match doppler_fft {
-                DopplerFft::Lanes(_) => Vec::new(),
-                DopplerFft::General(_) => vec![Complex::default(); layout.loops],
-            },
+            columns: vec![Complex::default(); DOPPLER_BLOCK * doppler_bins],
         };
         Ok(Self {
             layout,
-            doppler_bins: layout.loops,
+            doppler_bins,
             transforms: Transforms { layout, range_fft, doppler_fft, range_window, doppler_window },
             scratch: vec![scratch; threads],
-            sums: Sums {
-                power: vec![[0.0; LANES]; blocks * layout.loops],
-                profile: vec![[0.0; LANES]; blocks],
-            },
             element_values: vec![Complex::default(); elements.len()],
             doppler_twiddles: vec![Complex::default(); layout.loops],
             beam: BeamScan::new(
@@ -321,11 +299,12 @@ impl DspPlan {
             ),
             elements,
             slot_delay_loops,
+            doppler_interpolator: window::HannInterpolator::new(layout.loops, doppler_bins),
             // Local maxima of a 3 × 3 neighbourhood are never adjacent, so there are at most
             // ⌈N/2⌉·⌈M/2⌉ of them: the detection list never grows past this.
-            detections: Vec::with_capacity(layout.samples.div_ceil(2) * layout.loops.div_ceil(2)),
+            detections: Vec::with_capacity(layout.samples.div_ceil(2) * doppler_bins.div_ceil(2)),
             range_bin_m: config.range_resolution_m(),
-            velocity_bin_mps: wavelength_m / (2.0 * layout.loops as f64 * loop_period_s),
+            velocity_bin_mps: wavelength_m / (2.0 * doppler_bins as f64 * loop_period_s),
             params,
         })
     }
@@ -340,7 +319,7 @@ impl DspPlan {
         self.layout.samples
     }
 
-    /// Doppler bins (= loops per frame).
+    /// Doppler bins: the Doppler FFT length, the smallest 2^a·3^b ≥ loops per frame (192 for 182).
     pub fn doppler_bins(&self) -> usize {
         self.doppler_bins
     }
@@ -350,7 +329,8 @@ impl DspPlan {
         self.range_bin_m
     }
 
-    /// Radial velocity spanned by one Doppler bin, m/s.
+    /// Radial velocity spanned by one Doppler bin, m/s: λ/(2·M·T_loop) for the FFT length M, finer
+    /// than the resolution λ/(2·loops·T_loop) when the loops are zero-padded.
     pub fn velocity_bin_mps(&self) -> f64 {
         self.velocity_bin_mps
     }
@@ -380,9 +360,9 @@ impl DspPlan {
         assert_eq!(frame.layout(), self.layout, "frame layout does not match the DSP plan");
         assert_eq!(out.layout, self.layout, "DspOutput was made for another plan");
         if let [scratch] = self.scratch.as_mut_slice() {
-            self.transforms.range_doppler_one_thread(frame, out, scratch, &mut self.sums);
+            self.transforms.range_doppler_one_thread(frame, out, scratch);
         } else {
-            self.transforms.range_doppler_shared(frame, out, &mut self.scratch, &mut self.sums);
+            self.transforms.range_doppler_shared(frame, out, &mut self.scratch);
         }
         let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
         out.range_profile.iter_mut().for_each(|p| *p /= chirps);
@@ -416,7 +396,11 @@ impl DspPlan {
         let left_r = if r > 0 { map(r - 1, d) } else { 0.0 };
         let right_r = if r + 1 < n { map(r + 1, d) } else { 0.0 };
         let dr = window::hann_peak_offset(left_r, peak, right_r);
-        let dd = window::hann_peak_offset(map(r, (d + m - 1) % m), peak, map(r, (d + 1) % m));
+        let dd = self.doppler_interpolator.peak_offset(
+            map(r, (d + m - 1) % m),
+            peak,
+            map(r, (d + 1) % m),
+        );
         let signed_bin = (d as f64 - (m / 2) as f64) + dd;
         let cycles_per_loop = signed_bin / m as f64;
         // The Doppler spectrum of each azimuth element evaluated at the refined frequency (a direct
@@ -463,14 +447,13 @@ impl Transforms {
         frame: &AdcFrame,
         out: &mut DspOutput,
         scratch: &mut Scratch,
-        sums: &mut Sums,
     ) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
         let virt = slots * rx;
-        sums.power.fill([0.0; LANES]);
-        sums.profile.fill([0.0; LANES]);
-        // One virtual antenna at a time: its range spectra (370 kB for the RadarTrack profile) are
-        // still in the L2 cache when the Doppler pass reads them back across loops.
+        out.power_map.fill(0.0);
+        out.range_profile.fill(0.0);
+        // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
+        // when the Doppler pass reads them back across loops.
         for v in 0..virt {
             for l in 0..loops {
                 let start = (l * virt + v) * n;
@@ -480,12 +463,15 @@ impl Transforms {
                     &mut scratch.fft,
                 );
             }
-            let blocks = sums.power.chunks_exact_mut(loops).zip(sums.profile.iter_mut());
-            for (b, (power, profile)) in blocks.enumerate() {
-                self.doppler_block(&out.range_cube, v, b * LANES, power, profile, scratch);
-            }
+            self.doppler_rows(
+                &out.range_cube,
+                v,
+                0,
+                &mut out.power_map,
+                &mut out.range_profile,
+                scratch,
+            );
         }
-        self.write_sums(sums, &mut out.power_map, &mut out.range_profile);
     }
 
     /// As [`range_doppler_one_thread`](Self::range_doppler_one_thread), shared by `scratch.len()`
@@ -493,18 +479,11 @@ impl Transforms {
     ///
     /// The range FFT is split by loops: the range cube is loop-major, so each thread's chirps are one
     /// contiguous slice. The Doppler stage is split by bands of whole blocks of range bins: each thread
-    /// owns its blocks' sums, rows of the power map and entries of the range profile, and adds into
-    /// them in the one-thread order (virtual antenna outer, loops inner), reading the finished range
-    /// cube.
-    fn range_doppler_shared(
-        &self,
-        frame: &AdcFrame,
-        out: &mut DspOutput,
-        scratch: &mut [Scratch],
-        sums: &mut Sums,
-    ) {
+    /// owns its rows of the power map and entries of the range profile, and adds into them in the
+    /// one-thread order (virtual antenna outer, loops inner), reading the finished range cube.
+    fn range_doppler_shared(&self, frame: &AdcFrame, out: &mut DspOutput, scratch: &mut [Scratch]) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
-        let (virt, m) = (slots * rx, loops);
+        let (virt, m) = (slots * rx, self.doppler_fft.len());
         let threads = scratch.len();
         let loop_len = virt * n;
         let loops_per_thread = loops.div_ceil(threads);
@@ -518,26 +497,20 @@ impl Transforms {
                 self.range_fft_chirp(chirp_in, chirp_out, &mut scratch.fft);
             }
         });
-        let band = n.div_ceil(LANES).div_ceil(threads);
+        let band = n.div_ceil(DOPPLER_BLOCK).div_ceil(threads) * DOPPLER_BLOCK;
         let cube = &out.range_cube;
         let bands = out
             .power_map
-            .chunks_mut(band * LANES * m)
-            .zip(out.range_profile.chunks_mut(band * LANES))
-            .zip(sums.power.chunks_mut(band * m).zip(sums.profile.chunks_mut(band)))
+            .chunks_mut(band * m)
+            .zip(out.range_profile.chunks_mut(band))
             .zip(scratch.iter_mut())
             .enumerate();
-        run_shared(bands, |(i, (((power_rows, profile), (power, profile_sums)), scratch))| {
-            power.fill([0.0; LANES]);
-            profile_sums.fill([0.0; LANES]);
-            let first_bin = i * band * LANES;
+        run_shared(bands, |(i, ((power_rows, profile), scratch))| {
+            power_rows.fill(0.0);
+            profile.fill(0.0);
             for v in 0..virt {
-                let blocks = power.chunks_exact_mut(m).zip(profile_sums.iter_mut());
-                for (b, (power, profile)) in blocks.enumerate() {
-                    self.doppler_block(cube, v, first_bin + b * LANES, power, profile, scratch);
-                }
+                self.doppler_rows(cube, v, i * band, power_rows, profile, scratch);
             }
-            self.write_band(power, profile_sums, power_rows, profile);
         });
     }
 
@@ -554,94 +527,72 @@ impl Transforms {
         self.range_fft.process_with_scratch(chirp_out, fft_scratch);
     }
 
-    /// Doppler FFT of virtual antenna `v` for the block of [`LANES`] range bins from `first_bin`
-    /// (fewer at the end of the range axis): |X|² added into `power` (one entry per unshifted Doppler
-    /// bin), and the block's range profile accumulated from the same reads of the range cube.
-    fn doppler_block(
+    /// Doppler FFT of virtual antenna `v` for the range bins `first_bin …` of `profile` (whose rows of
+    /// the power map are `power_rows`), added non-coherently into the (fft-shifted) power map; the range
+    /// profile is accumulated from the same reads of the range cube. `first_bin` is a multiple of
+    /// `DOPPLER_BLOCK`.
+    fn doppler_rows(
         &self,
         cube: &[Complex<f32>],
         v: usize,
         first_bin: usize,
-        power: &mut [Lanes],
-        profile: &mut Lanes,
+        power_rows: &mut [f32],
+        profile: &mut [f32],
         scratch: &mut Scratch,
     ) {
-        let FrameLayout { slots, rx, samples: n, .. } = self.layout;
-        let virt = slots * rx;
-        let width = LANES.min(n - first_bin);
-        let columns = &mut scratch.columns;
-        for (l, ((re, im), &w)) in
-            columns.re.iter_mut().zip(columns.im.iter_mut()).zip(&self.doppler_window).enumerate()
-        {
-            let base = (l * virt + v) * n + first_bin;
-            if let Ok(x) = <&[Complex<f32>; LANES]>::try_from(&cube[base..base + width]) {
-                for b in 0..LANES {
-                    profile[b] += x[b].norm_sqr();
-                    re[b] = x[b].re * w;
-                    im[b] = x[b].im * w;
+        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
+        let (virt, m) = (slots * rx, self.doppler_fft.len());
+        let half = m / 2;
+        let bins = profile.len();
+        for rb in (0..bins).step_by(DOPPLER_BLOCK) {
+            let width = DOPPLER_BLOCK.min(bins - rb);
+            let columns = &mut scratch.columns[..width * m];
+            let profile = &mut profile[rb..rb + width];
+            let offset = v * n + first_bin + rb;
+            if let Ok(profile) = <&mut [f32; DOPPLER_BLOCK]>::try_from(&mut *profile) {
+                // A whole block: fixed-size loops over one cache line of the cube, which the
+                // compiler vectorises, then the 8 stores into the columns.
+                for (l, &w) in self.doppler_window.iter().enumerate() {
+                    let base = l * virt * n + offset;
+                    let Ok(x) = <&[Complex<f32>; DOPPLER_BLOCK]>::try_from(
+                        &cube[base..base + DOPPLER_BLOCK],
+                    ) else {
+                        continue;
+                    };
+                    let mut windowed = [Complex::default(); DOPPLER_BLOCK];
+                    for b in 0..DOPPLER_BLOCK {
+                        profile[b] += x[b].norm_sqr();
+                        windowed[b] = x[b] * w;
+                    }
+                    for (b, y) in windowed.into_iter().enumerate() {
+                        columns[b * m + l] = y;
+                    }
                 }
             } else {
-                *re = [0.0; LANES];
-                *im = [0.0; LANES];
-                for (b, x) in cube[base..base + width].iter().enumerate() {
-                    profile[b] += x.norm_sqr();
-                    re[b] = x.re * w;
-                    im[b] = x.im * w;
-                }
-            }
-        }
-        match &self.doppler_fft {
-            DopplerFft::Lanes(fft) => {
-                fft.process(columns, &mut scratch.columns_tmp);
-                for ((p, re), im) in power.iter_mut().zip(&columns.re).zip(&columns.im) {
-                    for b in 0..LANES {
-                        p[b] += re[b] * re[b] + im[b] * im[b];
-                    }
-                }
-            }
-            DopplerFft::General(fft) => {
-                for b in 0..width {
-                    for ((x, re), im) in scratch.column.iter_mut().zip(&columns.re).zip(&columns.im)
+                for (l, &w) in self.doppler_window.iter().enumerate() {
+                    let base = l * virt * n + offset;
+                    for (b, (x, p)) in
+                        cube[base..base + width].iter().zip(profile.iter_mut()).enumerate()
                     {
-                        *x = Complex::new(re[b], im[b]);
-                    }
-                    fft.process_with_scratch(&mut scratch.column, &mut scratch.fft);
-                    for (p, x) in power.iter_mut().zip(&scratch.column) {
-                        p[b] += x.norm_sqr();
+                        *p += x.norm_sqr();
+                        columns[b * m + l] = x * w;
                     }
                 }
             }
-        }
-    }
-
-    /// Writes the sums of every block into the power map (fft-shifted) and the range profile.
-    fn write_sums(&self, sums: &Sums, power_map: &mut [f32], range_profile: &mut [f32]) {
-        self.write_band(&sums.power, &sums.profile, power_map, range_profile);
-    }
-
-    /// Writes the sums of a band of blocks into its rows of the power map, fft-shifted (FFT bins
-    /// 0 … m − ⌊m/2⌋ − 1, zero and positive, go to ⌊m/2⌋ …, the negative ones to 0 … ⌊m/2⌋ − 1), and
-    /// its entries of the range profile (`profile.len()` range bins).
-    fn write_band(
-        &self,
-        power: &[Lanes],
-        profile_sums: &[Lanes],
-        rows: &mut [f32],
-        profile: &mut [f32],
-    ) {
-        let m = self.layout.loops;
-        let half = m / 2;
-        for (b, p) in profile.iter_mut().enumerate() {
-            *p = profile_sums[b / LANES][b % LANES];
-        }
-        for (b, row) in rows.chunks_exact_mut(m).enumerate() {
-            let (block, lane) = (&power[(b / LANES) * m..(b / LANES + 1) * m], b % LANES);
-            let (negative, positive) = row.split_at_mut(half);
-            for (r, s) in positive.iter_mut().zip(&block[..m - half]) {
-                *r = s[lane];
+            for column in columns.chunks_exact_mut(m) {
+                column[loops..].fill(Complex::default());
             }
-            for (r, s) in negative.iter_mut().zip(&block[m - half..]) {
-                *r = s[lane];
+            self.doppler_fft.process_with_scratch(columns, &mut scratch.fft);
+            for (b, spectrum) in columns.chunks_exact(m).enumerate() {
+                let row = &mut power_rows[(rb + b) * m..(rb + b + 1) * m];
+                // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
+                // negative bins m − half … m − 1 to 0 … half − 1.
+                for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
+                    *p += x.norm_sqr();
+                }
+                for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
+                    *p += x.norm_sqr();
+                }
             }
         }
     }

@@ -79,13 +79,23 @@ fn range_fft_matches_direct_dft_of_windowed_chirp() {
     }
 }
 
+/// The power map against direct DFTs of the Hann-windowed loops, zero-padded to the FFT length:
+/// 182 loops (padded to 192), 16 (a power of two, no padding), 37 (a prime, padded to 48).
 #[test]
 fn power_map_is_the_antenna_sum_of_direct_doppler_dfts_fftshifted() {
-    let config = RadarConfig::radartrack();
-    let frame = random_frame(&config);
-    let (plan, out) = run(&config, &frame);
+    for (loops, fft_len) in [(182, 192), (16, 16), (37, 48)] {
+        let mut config = RadarConfig::radartrack();
+        config.loops_per_frame = loops;
+        power_map_matches_direct_dfts(&config, fft_len);
+    }
+}
+
+fn power_map_matches_direct_dfts(config: &RadarConfig, fft_len: usize) {
+    let frame = random_frame(config);
+    let (plan, out) = run(config, &frame);
     let (m, l) = (plan.doppler_bins(), config.layout());
-    let w = hann(m);
+    assert_eq!(m, fft_len);
+    let w = hann(l.loops);
     let norm: f64 = w.iter().sum();
     let cube = out.range_cube();
     for rb in [0, 13, 255] {
@@ -94,6 +104,9 @@ fn power_map_is_the_antenna_sum_of_direct_doppler_dfts_fftshifted() {
             for r in 0..l.rx {
                 let x: Vec<Complex<f64>> = (0..m)
                     .map(|lp| {
+                        if lp >= l.loops {
+                            return Complex::new(0.0, 0.0);
+                        }
                         let v = cube.bin(lp, s, r, rb);
                         Complex::new(f64::from(v.re), f64::from(v.im)) * (w[lp] / norm)
                     })
@@ -108,7 +121,7 @@ fn power_map_is_the_antenna_sum_of_direct_doppler_dfts_fftshifted() {
         let scale = expect.iter().copied().fold(0.0, f64::max);
         for (j, e) in expect.iter().enumerate() {
             let got = f64::from(out.power_map()[rb * m + j]);
-            assert!((got - e).abs() <= 1e-4 * scale, "({rb},{j}): {got} vs {e}");
+            assert!((got - e).abs() <= 1e-4 * scale, "{} loops, ({rb},{j}): {got} vs {e}", l.loops);
         }
     }
 }
@@ -284,8 +297,10 @@ fn reports_physical_bin_sizes_from_the_configuration() {
     let config = RadarConfig::radartrack();
     let plan = DspPlan::new(&config).unwrap();
     assert!((plan.range_bin_m() - config.range_resolution_m()).abs() < 1e-12);
-    assert!((plan.velocity_bin_mps() - config.velocity_resolution_mps()).abs() < 1e-12);
-    assert_eq!((plan.range_bins(), plan.doppler_bins()), (256, 182));
+    // 182 loops zero-padded to 192 Doppler bins, each 182/192 of the resolution.
+    assert_eq!((plan.range_bins(), plan.doppler_bins()), (256, 192));
+    let bin = config.velocity_resolution_mps() * 182.0 / 192.0;
+    assert!((plan.velocity_bin_mps() - bin).abs() < 1e-12);
 }
 
 /// Reflectors of `radar_hal::sim` (stationary platform) are found within one range bin, 3° and one
@@ -440,6 +455,13 @@ fn output_is_the_same_to_the_bit_whatever_the_thread_count() {
             );
         }
     }
+}
+
+#[test]
+fn doppler_fft_length_is_the_next_2a_3b() {
+    let lengths: Vec<usize> =
+        [4, 5, 16, 20, 37, 100, 128, 182, 255].iter().map(|&l| doppler_fft_len(l)).collect();
+    assert_eq!(lengths, [4, 6, 16, 24, 48, 108, 128, 192, 256]);
 }
 
 #[test]
