@@ -146,6 +146,20 @@ impl DspParams {
 /// whole cache line (8 × 8 bytes).
 const DOPPLER_BLOCK: usize = 8;
 
+/// The Doppler FFT length for `loops` loops: the smallest 2^a·3^b ≥ `loops`, a length rustfft runs
+/// with its SIMD kernels on every target (AVX, SSE, NEON). A loop count with other prime factors
+/// (182 = 2·7·13, 255 = 3·5·17) would run scalar prime-length codelets, several times slower.
+pub(crate) fn doppler_fft_len(loops: usize) -> usize {
+    let mut best = loops.next_power_of_two();
+    let mut three = 1;
+    while three < best {
+        let len = (loops.div_ceil(three)).next_power_of_two() * three;
+        best = best.min(len);
+        three *= 3;
+    }
+    best
+}
+
 /// The range and Doppler transforms of a plan, shared read-only by the threads of one frame.
 #[derive(Clone)]
 struct Transforms {
@@ -160,7 +174,7 @@ struct Transforms {
 #[derive(Clone)]
 struct Scratch {
     fft: Vec<Complex<f32>>,
-    /// One block of Doppler columns, `DOPPLER_BLOCK × loops`.
+    /// One block of Doppler columns, `DOPPLER_BLOCK × doppler_bins` (zero-padded past the loops).
     columns: Vec<Complex<f32>>,
 }
 
@@ -174,13 +188,16 @@ struct Scratch {
 ///   (ADC counts) centred on a bin reads |X| = A. All N bins are kept: complex baseband puts ranges
 ///   0 … `max_range_m` in bins 0 … N − 1, bin k at k·`range_resolution_m`.
 /// - **Doppler FFT**, per range bin and virtual antenna, over the `loops_per_frame` chirps of one TX:
-///   M = loops points (no zero padding, so the Hann interpolator below is exact), periodic Hann,
-///   normalised by 1/Σw, then **fft-shifted**: index j holds the signed bin j − ⌊M/2⌋, radial velocity
-///   (j − ⌊M/2⌋)·λ/(2·M·T_loop), receding positive (the phase of a receding reflector grows).
+///   periodic Hann of the loops' length, normalised by 1/Σw, zero-padded to M points, the smallest
+///   2^a·3^b ≥ loops (192 for 182 loops, as TI's demo pads to a power of two: rustfft has SIMD kernels for
+///   2^a·3^b points, not for 7 or 13), then **fft-shifted**: index j holds the signed bin j − ⌊M/2⌋,
+///   radial velocity (j − ⌊M/2⌋)·λ/(2·M·T_loop), receding positive (the phase of a receding reflector
+///   grows). The bins are M/loops times finer than the resolution λ/(2·loops·T_loop).
 /// - **Non-coherent integration**: the power map is Σ |X|² over all virtual antennas (ADC counts²).
 /// - **CFAR** ([`CfarParams`]) on that map; at most `max_points` strongest detections.
-/// - **Sub-bin refinement** of range and Doppler with Grandke's Hann interpolator on the square root of
-///   the integrated power (exact for one tone), so the radial velocity is not quantised to a bin.
+/// - **Sub-bin refinement** of range and Doppler on the square root of the integrated power, exact for
+///   one tone: Grandke's Hann interpolator along range, and its zero-padded generalisation along
+///   Doppler ([`window::HannInterpolator`]), so the radial velocity is not quantised to a bin.
 /// - **TDM-MIMO compensation**: slot s of a loop starts s·T_chirp after slot 0, so a reflector at
 ///   Doppler f (cycles per loop) adds 2π·f·s·T_chirp/T_loop to that slot's phase; it is removed (at the
 ///   refined f) before the angle is estimated.
@@ -198,6 +215,7 @@ pub struct DspPlan {
     doppler_twiddles: Vec<Complex<f32>>,
     /// Start of each slot after slot 0, in loop periods.
     slot_delay_loops: Vec<f64>,
+    doppler_interpolator: window::HannInterpolator,
     beam: BeamScan,
     detections: Vec<Detection>,
     range_bin_m: f64,
@@ -245,7 +263,8 @@ impl DspPlan {
         let elements = angle::azimuth_elements(config)?;
         let mut planner = FftPlanner::<f32>::new();
         let range_fft = planner.plan_fft_forward(layout.samples);
-        let doppler_fft = planner.plan_fft_forward(layout.loops);
+        let doppler_bins = doppler_fft_len(layout.loops);
+        let doppler_fft = planner.plan_fft_forward(doppler_bins);
         let scratch_len =
             range_fft.get_inplace_scratch_len().max(doppler_fft.get_inplace_scratch_len());
         let range_window = window::hann_periodic(
@@ -263,11 +282,11 @@ impl DspPlan {
             params.threads.min(layout.loops).min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
         let scratch = Scratch {
             fft: vec![Complex::default(); scratch_len],
-            columns: vec![Complex::default(); DOPPLER_BLOCK * layout.loops],
+            columns: vec![Complex::default(); DOPPLER_BLOCK * doppler_bins],
         };
         Ok(Self {
             layout,
-            doppler_bins: layout.loops,
+            doppler_bins,
             transforms: Transforms { layout, range_fft, doppler_fft, range_window, doppler_window },
             scratch: vec![scratch; threads],
             element_values: vec![Complex::default(); elements.len()],
@@ -280,11 +299,12 @@ impl DspPlan {
             ),
             elements,
             slot_delay_loops,
+            doppler_interpolator: window::HannInterpolator::new(layout.loops, doppler_bins),
             // Local maxima of a 3 × 3 neighbourhood are never adjacent, so there are at most
             // ⌈N/2⌉·⌈M/2⌉ of them: the detection list never grows past this.
-            detections: Vec::with_capacity(layout.samples.div_ceil(2) * layout.loops.div_ceil(2)),
+            detections: Vec::with_capacity(layout.samples.div_ceil(2) * doppler_bins.div_ceil(2)),
             range_bin_m: config.range_resolution_m(),
-            velocity_bin_mps: wavelength_m / (2.0 * layout.loops as f64 * loop_period_s),
+            velocity_bin_mps: wavelength_m / (2.0 * doppler_bins as f64 * loop_period_s),
             params,
         })
     }
@@ -299,7 +319,7 @@ impl DspPlan {
         self.layout.samples
     }
 
-    /// Doppler bins (= loops per frame).
+    /// Doppler bins: the Doppler FFT length, the smallest 2^a·3^b ≥ loops per frame (192 for 182).
     pub fn doppler_bins(&self) -> usize {
         self.doppler_bins
     }
@@ -309,7 +329,8 @@ impl DspPlan {
         self.range_bin_m
     }
 
-    /// Radial velocity spanned by one Doppler bin, m/s.
+    /// Radial velocity spanned by one Doppler bin, m/s: λ/(2·M·T_loop) for the FFT length M, finer
+    /// than the resolution λ/(2·loops·T_loop) when the loops are zero-padded.
     pub fn velocity_bin_mps(&self) -> f64 {
         self.velocity_bin_mps
     }
@@ -375,7 +396,11 @@ impl DspPlan {
         let left_r = if r > 0 { map(r - 1, d) } else { 0.0 };
         let right_r = if r + 1 < n { map(r + 1, d) } else { 0.0 };
         let dr = window::hann_peak_offset(left_r, peak, right_r);
-        let dd = window::hann_peak_offset(map(r, (d + m - 1) % m), peak, map(r, (d + 1) % m));
+        let dd = self.doppler_interpolator.peak_offset(
+            map(r, (d + m - 1) % m),
+            peak,
+            map(r, (d + 1) % m),
+        );
         let signed_bin = (d as f64 - (m / 2) as f64) + dd;
         let cycles_per_loop = signed_bin / m as f64;
         // The Doppler spectrum of each azimuth element evaluated at the refined frequency (a direct
@@ -458,7 +483,7 @@ impl Transforms {
     /// one-thread order (virtual antenna outer, loops inner), reading the finished range cube.
     fn range_doppler_shared(&self, frame: &AdcFrame, out: &mut DspOutput, scratch: &mut [Scratch]) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
-        let (virt, m) = (slots * rx, loops);
+        let (virt, m) = (slots * rx, self.doppler_fft.len());
         let threads = scratch.len();
         let loop_len = virt * n;
         let loops_per_thread = loops.div_ceil(threads);
@@ -516,22 +541,46 @@ impl Transforms {
         scratch: &mut Scratch,
     ) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
-        let (virt, m) = (slots * rx, loops);
+        let (virt, m) = (slots * rx, self.doppler_fft.len());
         let half = m / 2;
         let bins = profile.len();
         for rb in (0..bins).step_by(DOPPLER_BLOCK) {
             let width = DOPPLER_BLOCK.min(bins - rb);
             let columns = &mut scratch.columns[..width * m];
             let profile = &mut profile[rb..rb + width];
-            for l in 0..loops {
-                let base = (l * virt + v) * n + first_bin + rb;
-                let w = self.doppler_window[l];
-                for (b, (x, p)) in
-                    cube[base..base + width].iter().zip(profile.iter_mut()).enumerate()
-                {
-                    *p += x.norm_sqr();
-                    columns[b * m + l] = x * w;
+            let offset = v * n + first_bin + rb;
+            if let Ok(profile) = <&mut [f32; DOPPLER_BLOCK]>::try_from(&mut *profile) {
+                // A whole block: fixed-size loops over one cache line of the cube, which the
+                // compiler vectorises, then the 8 stores into the columns.
+                for (l, &w) in self.doppler_window.iter().enumerate() {
+                    let base = l * virt * n + offset;
+                    let Ok(x) = <&[Complex<f32>; DOPPLER_BLOCK]>::try_from(
+                        &cube[base..base + DOPPLER_BLOCK],
+                    ) else {
+                        continue;
+                    };
+                    let mut windowed = [Complex::default(); DOPPLER_BLOCK];
+                    for b in 0..DOPPLER_BLOCK {
+                        profile[b] += x[b].norm_sqr();
+                        windowed[b] = x[b] * w;
+                    }
+                    for (b, y) in windowed.into_iter().enumerate() {
+                        columns[b * m + l] = y;
+                    }
                 }
+            } else {
+                for (l, &w) in self.doppler_window.iter().enumerate() {
+                    let base = l * virt * n + offset;
+                    for (b, (x, p)) in
+                        cube[base..base + width].iter().zip(profile.iter_mut()).enumerate()
+                    {
+                        *p += x.norm_sqr();
+                        columns[b * m + l] = x * w;
+                    }
+                }
+            }
+            for column in columns.chunks_exact_mut(m) {
+                column[loops..].fill(Complex::default());
             }
             self.doppler_fft.process_with_scratch(columns, &mut scratch.fft);
             for (b, spectrum) in columns.chunks_exact(m).enumerate() {
