@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what the test suite needs on a fresh Debian machine (idempotent):
 # headless Chromium for the dashboard test, the browser driver's npm packages, and a Python
-# virtual environment with the third-party `xwr` client for the interoperability tests.
+# virtual environment with the third-party `xwr` client and Eclipse Cyclone DDS for the interoperability tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,5 +18,13 @@ if [ -f tests/interop/requirements.txt ]; then
     python3 -m venv .venv
   fi
   .venv/bin/pip install --quiet --disable-pip-version-check -r tests/interop/requirements.txt
+fi
+
+# Eclipse Cyclone DDS (pinned; its wheel carries the C library) for the ROS 2 interoperability test.
+if [ -f tests/interop/requirements-ros2.txt ]; then
+  if [ ! -x .venv/bin/python ]; then
+    python3 -m venv .venv
+  fi
+  .venv/bin/pip install --quiet --disable-pip-version-check -r tests/interop/requirements-ros2.txt
 fi
 echo "setup: done"

@@ -159,6 +159,8 @@ pub(crate) struct EstimateArgs {
     /// UDP port of the DCA1000 data packets in a pcap.
     #[arg(long, default_value_t = 4098, value_name = "PORT")]
     pub(crate) data_port: u16,
+    #[command(flatten)]
+    pub(crate) ros2: crate::ros2::Ros2Args,
 }
 
 /// Arguments of `radartrack demo`.
@@ -178,6 +180,8 @@ pub(crate) struct DemoArgs {
     pub(crate) out: Option<PathBuf>,
     #[command(flatten)]
     pub(crate) dashboard: DashboardArgs,
+    #[command(flatten)]
+    pub(crate) ros2: crate::ros2::Ros2Args,
 }
 
 /// The capture card and radar connection, shared by `capture` and `run`.
@@ -244,6 +248,8 @@ pub(crate) struct RunArgs {
     pub(crate) hardware: HardwareArgs,
     #[command(flatten)]
     pub(crate) dashboard: DashboardArgs,
+    #[command(flatten)]
+    pub(crate) ros2: crate::ros2::Ros2Args,
 }
 
 /// Arguments of `radartrack configure`.

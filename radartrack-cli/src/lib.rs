@@ -9,6 +9,7 @@ mod exit;
 mod hardware;
 mod live;
 mod mcap_sink;
+mod ros2;
 mod session;
 mod sink;
 

@@ -42,6 +42,8 @@ pub(crate) struct LiveOutputs {
     pub(crate) frame_limit: Option<u64>,
     /// Raw frames are also recorded here (capture sources only).
     pub(crate) recorder: Option<dca1000::format::CaptureWriter>,
+    /// Publishes on ROS 2 (`--ros2`).
+    pub(crate) ros2: Option<crate::ros2::Ros2Out>,
 }
 
 /// Runs until the source ends, `frame_limit` frames were processed, or `stop` is set.
@@ -97,6 +99,10 @@ pub(crate) fn run(
             w.write(&estimate)?;
         }
         let latency_ms = arrived.elapsed().as_secs_f64() * 1e3;
+        if let Some(ros2) = out.ros2.as_mut() {
+            stats.max_latency_ms = stats.max_latency_ms.max(latency_ms);
+            ros2.frame(&estimate, &pipeline, &ros2_health(&stats, &capture.stats(), latency_ms));
+        }
         if let Some(dashboard) = &out.dashboard {
             let capture_stats = Some(capture.stats());
             let t0 = *first_timestamp_s.get_or_insert(meta.timestamp_s);
@@ -125,6 +131,25 @@ pub(crate) fn run(
     stats.median_latency_ms = latencies_ms.get(latencies_ms.len() / 2).copied().unwrap_or(0.0);
     stats.max_latency_ms = latencies_ms.last().copied().unwrap_or(0.0);
     Ok(stats)
+}
+
+/// The figures `/diagnostics` reports.
+fn ros2_health(
+    stats: &LiveStats,
+    capture: &dca1000::CaptureStats,
+    latency_ms: f64,
+) -> radartrack_ros2::convert::CaptureHealth {
+    radartrack_ros2::convert::CaptureHealth {
+        frames: stats.frames,
+        incomplete_frames: stats.incomplete_frames,
+        packet_gaps: capture.assembler.gaps,
+        frames_dropped: capture.frames_dropped_overflow,
+        phase_estimates: stats.phase_estimates,
+        doppler_estimates: stats.doppler_estimates,
+        latency_ms,
+        max_latency_ms: stats.max_latency_ms,
+        messages_dropped: 0,
+    }
 }
 
 /// One dashboard event: the JSON-lines fields plus what the page draws.

@@ -1,56 +1,38 @@
 //! Estimates as an MCAP file that Foxglove and ROS 2 tools read: one `geometry_msgs/msg/TwistWithCovarianceStamped`
-//! per frame and estimator, CDR-encoded, on `/radartrack/phase/twist` and `/radartrack/doppler/twist`.
+//! per frame and estimator on `/radartrack/phase/twist` and `/radartrack/doppler/twist`, and (when given)
+//! each frame's `sensor_msgs/msg/PointCloud2` on `/radartrack/points`.
 //!
-//! The twist is in REP-103 axes of the radar's frame (`frame_id` "radar": x forward, y left, z up). Linear
-//! velocity is filled; the unestimated terms (z and the angular block) carry a large variance, the common
-//! convention for "not measured". The phase estimator measures speed along the Doppler heading, so its twist
-//! points along that heading with the phase speed's variance on both planar axes.
+//! The messages are radartrack-ros2's, CDR-encoded by the same serde encoder the ROS 2 publisher uses, so a
+//! file and a live topic carry the same bytes: REP-103 axes of the radar's frame (`frame_id` "radar": x
+//! forward, y left, z up), the unmeasured terms (vz and the angular block) with a large variance; see
+//! `radartrack_ros2::convert::twists` for how each method's velocity and covariance are filled.
 
 use std::{collections::BTreeMap, fs, io::BufWriter, path::Path};
 
 use anyhow::Context as _;
-use radartrack_core::{SpeedEstimate, rep103_from_radar};
-
-/// The ROS 2 message definition (ros2msg schema encoding, dependencies appended as ROS 2 tools expect).
-pub(crate) const TWIST_SCHEMA: &str = "\
-std_msgs/Header header
-geometry_msgs/TwistWithCovariance twist
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
-================================================================================
-MSG: geometry_msgs/TwistWithCovariance
-geometry_msgs/Twist twist
-float64[36] covariance
-================================================================================
-MSG: geometry_msgs/Twist
-Vector3  linear
-Vector3  angular
-================================================================================
-MSG: geometry_msgs/Vector3
-float64 x
-float64 y
-float64 z
-";
-
-/// Variance given to quantities that are not estimated, (m/s)² or (rad/s)².
-pub(crate) const UNKNOWN_VARIANCE: f64 = 1e6;
+use radartrack_core::{Point, PointClass, SpeedEstimate};
+use radartrack_ros2::{
+    cdr,
+    convert::{self, point_cloud},
+    msg::{PointCloud2, TwistWithCovarianceStamped, TypeName},
+};
+use serde::Serialize;
 
 /// Topic of the phase-based twist.
 pub(crate) const PHASE_TOPIC: &str = "/radartrack/phase/twist";
 /// Topic of the Doppler-based twist.
 pub(crate) const DOPPLER_TOPIC: &str = "/radartrack/doppler/twist";
+/// Topic of the point cloud.
+pub(crate) const POINTS_TOPIC: &str = "/radartrack/points";
+/// `header.frame_id` of every message.
+pub(crate) const FRAME_ID: &str = "radar";
 
 /// Writes estimates into an MCAP file through `<path>.partial`, renamed on [`finish`](Self::finish).
 pub(crate) struct McapWriter {
     writer: mcap::Writer<BufWriter<fs::File>>,
     phase_channel: u16,
     doppler_channel: u16,
+    points_channel: u16,
     sequence: u32,
     partial: std::path::PathBuf,
     path: std::path::PathBuf,
@@ -69,18 +51,25 @@ impl McapWriter {
             .profile("ros2")
             .create(BufWriter::new(file))
             .context("cannot start the MCAP file")?;
-        let schema = writer.add_schema(
-            "geometry_msgs/msg/TwistWithCovarianceStamped",
+        let twist = writer.add_schema(
+            &TwistWithCovarianceStamped::ros_name(),
             "ros2msg",
-            TWIST_SCHEMA.as_bytes(),
+            TwistWithCovarianceStamped::DEFINITION.as_bytes(),
+        )?;
+        let cloud = writer.add_schema(
+            &PointCloud2::ros_name(),
+            "ros2msg",
+            PointCloud2::DEFINITION.as_bytes(),
         )?;
         let meta = BTreeMap::new();
-        let phase_channel = writer.add_channel(schema, PHASE_TOPIC, "cdr", &meta)?;
-        let doppler_channel = writer.add_channel(schema, DOPPLER_TOPIC, "cdr", &meta)?;
+        let phase_channel = writer.add_channel(twist, PHASE_TOPIC, "cdr", &meta)?;
+        let doppler_channel = writer.add_channel(twist, DOPPLER_TOPIC, "cdr", &meta)?;
+        let points_channel = writer.add_channel(cloud, POINTS_TOPIC, "cdr", &meta)?;
         Ok(Self {
             writer,
             phase_channel,
             doppler_channel,
+            points_channel,
             sequence: 0,
             partial,
             path: path.to_path_buf(),
@@ -88,27 +77,40 @@ impl McapWriter {
         })
     }
 
+    /// Writes the frame's twists (those it has).
     pub(crate) fn write(&mut self, e: &SpeedEstimate) -> anyhow::Result<()> {
-        let stamp_ns = (e.timestamp_s.max(0.0) * 1e9).round() as u64;
-        let heading = e.heading_rad.unwrap_or(0.0);
-        if let Some(speed) = e.phase_speed_mps {
-            let v = [speed * heading.sin(), speed * heading.cos()];
-            let var = e.phase_sigma_mps.map_or(UNKNOWN_VARIANCE, |s| s * s);
-            let (linear_mps, planar_covariance) = rep103_from_radar(v, [var, 0.0, 0.0, var]);
-            let twist = Twist { stamp_ns, linear_mps, planar_covariance };
-            self.emit(self.phase_channel, stamp_ns, &twist)?;
+        let (phase, doppler) = convert::twists(e, FRAME_ID);
+        if let Some(t) = phase {
+            self.emit(self.phase_channel, e.timestamp_s, &t)?;
         }
-        if let (Some(v), Some(c)) = (e.velocity_mps, e.velocity_covariance) {
-            let (linear_mps, planar_covariance) = rep103_from_radar(v, c);
-            let twist = Twist { stamp_ns, linear_mps, planar_covariance };
-            self.emit(self.doppler_channel, stamp_ns, &twist)?;
+        if let Some(t) = doppler {
+            self.emit(self.doppler_channel, e.timestamp_s, &t)?;
         }
         Ok(())
     }
 
-    fn emit(&mut self, channel_id: u16, stamp_ns: u64, twist: &Twist) -> anyhow::Result<()> {
+    /// Writes the frame's point cloud; `labels[i]` classifies `points[i]`.
+    pub(crate) fn write_points(
+        &mut self,
+        stamp_s: f64,
+        points: &[Point],
+        labels: &[PointClass],
+    ) -> anyhow::Result<()> {
+        let cloud = point_cloud(stamp_s, FRAME_ID, points, labels);
+        self.emit(self.points_channel, stamp_s, &cloud)
+    }
+
+    fn emit<T: Serialize>(
+        &mut self,
+        channel_id: u16,
+        stamp_s: f64,
+        message: &T,
+    ) -> anyhow::Result<()> {
         self.buffer.clear();
-        twist.encode_cdr(&mut self.buffer);
+        cdr::encode_into(message, &mut self.buffer).context("cannot encode an MCAP message")?;
+        let stamp = radartrack_ros2::msg::Time::from_seconds(stamp_s);
+        let stamp_ns =
+            u64::try_from(stamp.sec).unwrap_or(0) * 1_000_000_000 + u64::from(stamp.nanosec);
         let header = mcap::records::MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -132,113 +134,56 @@ impl McapWriter {
     }
 }
 
-/// The fields of one `TwistWithCovarianceStamped` that radartrack fills.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Twist {
-    pub(crate) stamp_ns: u64,
-    /// REP-103 (x forward, y left), m/s.
-    pub(crate) linear_mps: [f64; 2],
-    /// Row-major 2×2 covariance of `linear_mps`.
-    pub(crate) planar_covariance: [f64; 4],
-}
-
-impl Twist {
-    /// CDR (little endian, XCDR1) encoding, alignment counted from after the 4-byte encapsulation header.
-    pub(crate) fn encode_cdr(&self, out: &mut Vec<u8>) {
-        out.extend_from_slice(&[0x00, 0x01, 0x00, 0x00]);
-        let sec = i32::try_from(self.stamp_ns / 1_000_000_000).unwrap_or(i32::MAX);
-        let nanosec = (self.stamp_ns % 1_000_000_000) as u32;
-        out.extend_from_slice(&sec.to_le_bytes());
-        out.extend_from_slice(&nanosec.to_le_bytes());
-        let frame_id = b"radar\0";
-        out.extend_from_slice(&(frame_id.len() as u32).to_le_bytes());
-        out.extend_from_slice(frame_id);
-        let mut f64s = [0.0f64; 42];
-        f64s[0] = self.linear_mps[0];
-        f64s[1] = self.linear_mps[1];
-        let cov = &mut f64s[6..];
-        for i in 0..6 {
-            cov[i * 6 + i] = UNKNOWN_VARIANCE;
-        }
-        let c = self.planar_covariance;
-        (cov[0], cov[1], cov[6], cov[7]) = (c[0], c[1], c[2], c[3]);
-        for value in f64s {
-            while !(out.len() - 4).is_multiple_of(8) {
-                out.push(0);
-            }
-            out.extend_from_slice(&value.to_le_bytes());
-        }
-    }
-
-    /// Decodes what [`encode_cdr`](Self::encode_cdr) wrote.
-    #[cfg(test)]
-    pub(crate) fn decode_cdr(buf: &[u8]) -> Option<(Self, [f64; 36])> {
-        let body = buf.strip_prefix(&[0x00, 0x01, 0x00, 0x00])?;
-        let u32_at =
-            |o: usize| body.get(o..o + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
-        let sec = u64::from(u32_at(0)?);
-        let nanosec = u64::from(u32_at(4)?);
-        let len = u32_at(8)? as usize;
-        let mut offset = (12 + len).next_multiple_of(8);
-        let mut f = [0.0f64; 42];
-        for value in &mut f {
-            let bytes: [u8; 8] = body.get(offset..offset + 8)?.try_into().ok()?;
-            *value = f64::from_le_bytes(bytes);
-            offset += 8;
-        }
-        let mut cov = [0.0; 36];
-        cov.copy_from_slice(&f[6..]);
-        Some((
-            Self {
-                stamp_ns: sec * 1_000_000_000 + nanosec,
-                linear_mps: [f[0], f[1]],
-                planar_covariance: [cov[0], cov[1], cov[6], cov[7]],
-            },
-            cov,
-        ))
-    }
-}
-
-/// Reads every twist of `topic` back from an MCAP file.
+/// Reads every message of `topic` back from an MCAP file.
 #[cfg(test)]
-pub(crate) fn read_twists(path: &Path, topic: &str) -> anyhow::Result<Vec<Twist>> {
+pub(crate) fn read_topic<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    topic: &str,
+) -> anyhow::Result<Vec<T>> {
     let bytes = fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut out = Vec::new();
     for message in mcap::MessageStream::new(&bytes)? {
         let message = message?;
         if message.channel.topic == topic {
-            let data: std::borrow::Cow<'_, [u8]> = message.data;
-            let (twist, _) =
-                Twist::decode_cdr(&data).context("malformed TwistWithCovarianceStamped")?;
-            out.push(twist);
+            out.push(cdr::decode(&message.data)?);
         }
     }
     Ok(out)
 }
 
 #[cfg(test)]
+#[allow(clippy::float_cmp, reason = "the rotation only permutes and negates: exact values")]
 mod tests {
+    use radartrack_ros2::convert::UNKNOWN_VARIANCE;
+
     use super::*;
 
     #[test]
     fn cdr_layout_matches_the_ros2_message() {
-        let t = Twist {
-            stamp_ns: 1_500_000_000,
-            linear_mps: [0.25, -0.01],
-            planar_covariance: [1e-4, 0.0, 0.0, 2e-4],
+        let e = SpeedEstimate {
+            timestamp_s: 1.5,
+            doppler_speed_mps: Some(0.25),
+            velocity_mps: Some([0.01, 0.25]),
+            velocity_covariance: Some([2e-4, 0.0, 0.0, 1e-4]),
+            ..SpeedEstimate::default()
         };
+        let (_, doppler) = convert::twists(&e, FRAME_ID);
         let mut buf = Vec::new();
-        t.encode_cdr(&mut buf);
+        cdr::encode_into(&doppler.unwrap(), &mut buf).unwrap();
         // header 4 + sec 4 + nanosec 4 + len 4 + "radar\0" 6 = 22, padded to 24 (20 after the header, aligned 8)
         // then 42 float64.
         assert_eq!(buf.len(), 4 + 24 + 42 * 8);
+        assert_eq!(&buf[..4], &[0, 1, 0, 0]);
         assert_eq!(&buf[4..8], &1i32.to_le_bytes());
         assert_eq!(&buf[8..12], &500_000_000u32.to_le_bytes());
+        assert_eq!(&buf[12..16], &6u32.to_le_bytes());
         assert_eq!(&buf[16..22], b"radar\0");
-        let (back, cov) = Twist::decode_cdr(&buf).unwrap();
-        assert_eq!(back, t);
-        assert_eq!(cov[14].to_bits(), UNKNOWN_VARIANCE.to_bits(), "z variance");
-        assert_eq!(cov[35].to_bits(), UNKNOWN_VARIANCE.to_bits(), "yaw-rate variance");
+        let f64_at = |i: usize| f64::from_le_bytes(buf[28 + 8 * i..36 + 8 * i].try_into().unwrap());
+        assert_eq!((f64_at(0), f64_at(1)), (0.25, -0.01), "REP-103: x forward, y left");
+        let cov = |k: usize| f64_at(6 + k);
+        assert_eq!((cov(0), cov(7)), (1e-4, 2e-4));
+        assert_eq!(cov(14).to_bits(), UNKNOWN_VARIANCE.to_bits(), "z variance");
+        assert_eq!(cov(35).to_bits(), UNKNOWN_VARIANCE.to_bits(), "yaw-rate variance");
     }
 
     #[test]
@@ -246,6 +191,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("est.mcap");
         let mut w = McapWriter::create(&path).unwrap();
+        let points = [Point { range_m: 2.0, snr_db: 12.0, ..Point::default() }];
         for frame in 0..5u64 {
             let e = SpeedEstimate {
                 frame,
@@ -253,20 +199,27 @@ mod tests {
                 phase_speed_mps: Some(0.3),
                 phase_sigma_mps: Some(0.001),
                 heading_rad: Some(0.0),
+                doppler_speed_mps: Some(0.31),
                 velocity_mps: Some([0.0, 0.31]),
                 velocity_covariance: Some([1e-4, 0.0, 0.0, 1e-4]),
                 ..SpeedEstimate::default()
             };
             w.write(&e).unwrap();
+            w.write_points(e.timestamp_s, &points, &[PointClass::Static]).unwrap();
         }
         assert!(!path.exists(), "only the .partial file exists before finish");
         w.finish().unwrap();
-        let phase = read_twists(&path, PHASE_TOPIC).unwrap();
-        let doppler = read_twists(&path, DOPPLER_TOPIC).unwrap();
-        assert_eq!(phase.len(), 5);
-        assert_eq!(doppler.len(), 5);
-        assert!((phase[2].linear_mps[0] - 0.3).abs() < 1e-12, "forward is REP-103 x");
-        assert!((doppler[4].linear_mps[0] - 0.31).abs() < 1e-12);
-        assert_eq!(phase[3].stamp_ns, 300_000_000);
+        let phase: Vec<TwistWithCovarianceStamped> = read_topic(&path, PHASE_TOPIC).unwrap();
+        let doppler: Vec<TwistWithCovarianceStamped> = read_topic(&path, DOPPLER_TOPIC).unwrap();
+        let clouds: Vec<PointCloud2> = read_topic(&path, POINTS_TOPIC).unwrap();
+        assert_eq!((phase.len(), doppler.len(), clouds.len()), (5, 5, 5));
+        assert!((phase[2].twist.twist.linear.x - 0.3).abs() < 1e-12, "forward is REP-103 x");
+        assert!((doppler[4].twist.twist.linear.x - 0.31).abs() < 1e-12);
+        assert_eq!(
+            phase[3].header.stamp,
+            radartrack_ros2::msg::Time { sec: 0, nanosec: 300_000_000 }
+        );
+        assert_eq!(clouds[1].width, 1);
+        assert_eq!(&clouds[1].data[..4], &2.0f32.to_le_bytes(), "2 m ahead");
     }
 }

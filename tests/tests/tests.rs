@@ -17,6 +17,8 @@ mod faults;
 mod fuzz_replay;
 mod info;
 mod interop;
+#[cfg(feature = "ros2")]
+mod ros2;
 mod signals;
 mod simulate;
 mod soak;

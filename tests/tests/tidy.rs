@@ -11,12 +11,22 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("iwr1843-config", &["radar-hal"]),
     ("dca1000", &["radar-hal"]),
     ("radartrack-core", &["radar-hal"]),
-    ("radartrack-cli", &["radar-hal", "iwr1843-config", "dca1000", "radartrack-core"]),
+    ("radartrack-ros2", &["radar-hal", "radartrack-core"]),
+    (
+        "radartrack-cli",
+        &["radar-hal", "iwr1843-config", "dca1000", "radartrack-core", "radartrack-ros2"],
+    ),
     ("tests", &["radartrack-cli", "radar-hal", "iwr1843-config", "dca1000"]),
 ];
 
-const INTERNAL: &[&str] =
-    &["radar-hal", "iwr1843-config", "dca1000", "radartrack-core", "radartrack-cli"];
+const INTERNAL: &[&str] = &[
+    "radar-hal",
+    "iwr1843-config",
+    "dca1000",
+    "radartrack-core",
+    "radartrack-ros2",
+    "radartrack-cli",
+];
 
 fn manifest(dir: &str) -> toml::Table {
     let text = fs::read_to_string(workspace_root().join(dir).join("Cargo.toml")).unwrap();

@@ -82,6 +82,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     };
     let dashboard = live::start_dashboard(&args.dashboard, info)?;
     let writer = live::estimate_file(args.out.as_deref())?;
+    let ros2 = crate::ros2::Ros2Out::start(&args.ros2, "simulated IWR1843 + DCA1000 emulator")?;
     let truth = LoopingTruth {
         sim: SimRadar::new(config.clone(), scene.clone(), args.seed)?,
         period: SCENE_LOOP_FRAMES,
@@ -115,12 +116,16 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
         truth: Some(truth),
         frame_limit: args.frames,
         recorder: None,
+        ros2,
     };
     let result = with_running_radar(&mut radar, &config, |_| {
         live::run(&mut capture, &config, &mut outputs, &stop)
     });
     if let Err(e) = card.record_stop() {
         tracing::warn!("could not stop the capture card emulator: {e}");
+    }
+    if let Some(ros2) = outputs.ros2.take() {
+        ros2.finish();
     }
     let stats = result?;
     if let Some(w) = outputs.writer.take() {

@@ -36,6 +36,11 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         None => Output::Text(EstimateWriter::stdout(args.format)?),
     };
     let stop = StopFlag::install()?;
+    let mut ros2 =
+        crate::ros2::Ros2Out::start(&args.ros2, &format!("recording {}", args.input.display()))?;
+    // Published frames go out at the recording's own pace, as the radar made them.
+    let mut pace = ros2.as_ref().map(|_| crate::ros2::Pace::new(input.config.frame_period_s));
+    let mut health = radartrack_ros2::convert::CaptureHealth::default();
     let progress = progress_bar(input.frames, args.out.is_some());
     let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
@@ -48,17 +53,31 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
             Err(e) if e.kind() == ErrorKind::EndOfStream => break false,
             Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
         };
+        let started = std::time::Instant::now();
         let estimate = pipeline.process(&frame, &meta);
         reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
         match &mut output {
             Output::Text(w) => w.write(&estimate)?,
-            Output::Mcap(w) => w.write(&estimate)?,
+            Output::Mcap(w) => {
+                w.write(&estimate)?;
+                w.write_points(estimate.timestamp_s, pipeline.points(), pipeline.labels())?;
+            }
+        }
+        if let Some(r) = ros2.as_mut() {
+            health.record(&estimate, started.elapsed().as_secs_f64() * 1e3);
+            if let Some(p) = pace.as_mut() {
+                p.wait(meta.index, &stop);
+            }
+            r.frame(&estimate, &pipeline, &health);
         }
         frames += 1;
         progress.inc(1);
     };
     progress.finish_and_clear();
+    if let Some(r) = ros2.take() {
+        r.finish();
+    }
     if interrupted {
         tracing::warn!("interrupted after {frames} frames: the output keeps its .partial name");
         return Ok(stop.exit_code());

@@ -12,6 +12,8 @@ use crate::{
 
 pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let stop = StopFlag::install()?;
+    let hardware_id = format!("IWR1843 via DCA1000 at {}", args.hardware.dca_ip);
+    let ros2 = crate::ros2::Ros2Out::start(&args.ros2, &hardware_id)?;
     let mut hw = hardware::bring_up(&args.hardware)?;
     let recorder = match &args.record {
         Some(dir) => {
@@ -35,10 +37,13 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let writer = live::estimate_file(args.out.as_deref())?;
     let config = hw.config.clone();
     let mut outputs =
-        LiveOutputs { writer, dashboard, truth: None, frame_limit: args.frames, recorder };
+        LiveOutputs { writer, dashboard, truth: None, frame_limit: args.frames, recorder, ros2 };
     let started = hw.start();
     let result = started.and_then(|()| live::run(&mut hw.capture, &config, &mut outputs, &stop));
     let stopped = hw.stop();
+    if let Some(ros2) = outputs.ros2.take() {
+        ros2.finish();
+    }
     // Finish both files before reporting any error, so neither is left without its end.
     let recorded = outputs.recorder.take().map(|w| {
         let summary = CaptureSummary {
