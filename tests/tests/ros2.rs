@@ -174,7 +174,7 @@ fn stamp_s(m: &Value) -> f64 {
 }
 
 /// The CSV row of the frame captured at `stamp` (the CSV keeps microseconds).
-fn row_at<'a>(rows: &'a [Row], stamp: f64) -> &'a Row {
+fn row_at(rows: &[Row], stamp: f64) -> &Row {
     rows.iter()
         .find(|r| (r.timestamp_s - stamp).abs() < 1.5e-6)
         .unwrap_or_else(|| panic!("no frame of the run was captured at {stamp:.6}"))
