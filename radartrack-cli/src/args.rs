@@ -200,6 +200,8 @@ pub(crate) struct EstimateArgs {
     /// The DCA1000's address in a pcap that holds other senders; default: the first sender of data packets.
     #[arg(long, value_name = "ADDR")]
     pub(crate) dca_ip: Option<std::net::IpAddr>,
+    #[command(flatten)]
+    pub(crate) ros2: crate::ros2::Ros2Args,
 }
 
 /// Arguments of `radartrack demo`.
@@ -223,6 +225,8 @@ pub(crate) struct DemoArgs {
     pub(crate) output: LiveOutputArgs,
     #[command(flatten)]
     pub(crate) dashboard: DashboardArgs,
+    #[command(flatten)]
+    pub(crate) ros2: crate::ros2::Ros2Args,
 }
 
 /// Where the estimates of a live run go, shared by `demo` and `run`.
@@ -311,6 +315,8 @@ pub(crate) struct RunArgs {
     pub(crate) hardware: HardwareArgs,
     #[command(flatten)]
     pub(crate) dashboard: DashboardArgs,
+    #[command(flatten)]
+    pub(crate) ros2: crate::ros2::Ros2Args,
 }
 
 /// Arguments of `radartrack configure`.

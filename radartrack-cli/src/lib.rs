@@ -9,6 +9,7 @@ mod mcap_sink;
 mod output;
 mod readout;
 mod repair;
+mod ros2;
 mod session;
 mod sink;
 

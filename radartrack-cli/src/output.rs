@@ -163,6 +163,20 @@ impl Sink {
         }
     }
 
+    /// Writes the frame's point cloud where the format holds one (MCAP); `labels[i]` classifies
+    /// `points[i]`.
+    pub(crate) fn write_points(
+        &mut self,
+        stamp_s: f64,
+        points: &[radartrack_core::Point],
+        labels: &[radartrack_core::PointClass],
+    ) -> anyhow::Result<()> {
+        match self {
+            Self::Text(_) => Ok(()),
+            Self::Mcap(w) => w.write_points(stamp_s, points, labels),
+        }
+    }
+
     /// Flushes and gives a file its final name.
     pub(crate) fn finish(self) -> anyhow::Result<()> {
         match self {

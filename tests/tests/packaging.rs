@@ -6,8 +6,14 @@ use std::fs;
 
 use crate::util::workspace_root;
 
-const LIBRARIES: [&str; 5] =
-    ["radar-hal", "iwr1843-config", "dca1000", "radartrack-core", "radartrack-cli"];
+const LIBRARIES: [&str; 6] = [
+    "radar-hal",
+    "iwr1843-config",
+    "dca1000",
+    "radartrack-core",
+    "radartrack-cli",
+    "radartrack-ros2",
+];
 
 fn manifest(dir: &str) -> toml::Table {
     fs::read_to_string(workspace_root().join(dir).join("Cargo.toml")).unwrap().parse().unwrap()

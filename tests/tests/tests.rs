@@ -24,6 +24,8 @@ mod interop;
 mod outputs;
 mod packaging;
 mod plot;
+#[cfg(feature = "ros2")]
+mod ros2;
 mod signals;
 mod simulate;
 mod soak;

@@ -178,6 +178,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
     };
     let dashboard = live::start_dashboard(&args.dashboard, info)?;
     let writer = live::open_estimates(plan.as_ref())?;
+    let ros2 = crate::ros2::Ros2Out::start(&args.ros2, "simulated IWR1843 + DCA1000 emulator")?;
     let mut truth_scenes = Vec::new();
     let mut sims = Vec::new();
     for (name, note, scene) in scenes {
@@ -217,12 +218,16 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
         truth: Some(truth),
         frame_limit: args.frames,
         recorder: None,
+        ros2,
     };
     let result = with_running_radar(&mut radar, &config, |_| {
         live::run(&mut capture, &config, &mut outputs, &stop)
     });
     if let Err(e) = card.record_stop() {
         tracing::warn!("could not stop the capture card emulator: {e}");
+    }
+    if let Some(ros2) = outputs.ros2.take() {
+        ros2.finish();
     }
     let stats = result?;
     if let Some(w) = outputs.writer.take() {

@@ -17,6 +17,8 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     if let Some(dir) = &args.record {
         crate::commands::prepare_out_dir(dir, args.output.force)?;
     }
+    let hardware_id = format!("IWR1843 via DCA1000 at {}", args.hardware.dca_ip);
+    let ros2 = crate::ros2::Ros2Out::start(&args.ros2, &hardware_id)?;
     let mut hw = hardware::bring_up(&args.hardware)?;
     let recorder = match &args.record {
         Some(dir) => {
@@ -45,10 +47,14 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
         truth: None,
         frame_limit: args.frames,
         recorder,
+        ros2,
     };
     let started = hw.start();
     let result = started.and_then(|()| live::run(&mut hw.capture, &config, &mut outputs, &stop));
     let stopped = hw.stop();
+    if let Some(ros2) = outputs.ros2.take() {
+        ros2.finish();
+    }
     // Finish both files before reporting any error, so neither is left without its end.
     let recorded = outputs.recorder.take().map(|w| {
         let (interval, mismatch) = result
