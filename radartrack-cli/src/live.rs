@@ -30,6 +30,9 @@ pub(crate) struct LiveStats {
     pub(crate) frames_dropped: u64,
     /// Gaps in the card's byte stream (lost packets).
     pub(crate) packet_gaps: u64,
+    /// Estimates per method and the count of each reason, for the closing summary line.
+    #[serde(skip)]
+    pub(crate) summary: radartrack_core::EstimateSummary,
 }
 
 /// Everything the loop writes to.
@@ -93,6 +96,7 @@ pub(crate) fn run(
         stats.incomplete_frames += u64::from(!estimate.complete);
         stats.phase_estimates += u64::from(estimate.phase_speed_mps.is_some());
         stats.doppler_estimates += u64::from(estimate.doppler_speed_mps.is_some());
+        stats.summary.add(&estimate);
         if let Some(w) = out.writer.as_mut() {
             w.write(&estimate)?;
         }

@@ -12,7 +12,7 @@ use radartrack_core::SpeedEstimate;
 use crate::args::Format;
 
 /// The CSV header, in the order DESIGN.md fixes.
-pub(crate) const CSV_HEADER: &str = "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete";
+pub(crate) const CSV_HEADER: &str = "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete,phase_reason,doppler_reason";
 
 /// Writes estimates one frame at a time.
 pub(crate) struct EstimateWriter {
@@ -103,7 +103,7 @@ fn opt(value: Option<f64>, decimals: usize) -> String {
 /// One CSV line (no newline); an absent value is an empty field.
 pub(crate) fn csv_line(e: &SpeedEstimate) -> String {
     format!(
-        "{},{:.6},{},{},{},{},{},{},{},{}",
+        "{},{:.6},{},{},{},{},{},{},{},{},{},{}",
         e.frame,
         e.timestamp_s,
         opt(e.phase_speed_mps, 6),
@@ -113,7 +113,9 @@ pub(crate) fn csv_line(e: &SpeedEstimate) -> String {
         opt(e.doppler_sigma_mps, 6),
         e.static_points,
         e.dynamic_points,
-        e.complete
+        e.complete,
+        e.phase_reason.map_or("", |r| r.as_str()),
+        e.doppler_reason.map_or("", |r| r.as_str()),
     )
 }
 
@@ -130,12 +132,14 @@ pub(crate) fn json_record(e: &SpeedEstimate) -> serde_json::Value {
         "static_points": e.static_points,
         "dynamic_points": e.dynamic_points,
         "complete": e.complete,
-        "phase_absent": e.phase_absent,
-        "doppler_absent": e.doppler_absent,
+        "phase_reason": e.phase_reason,
+        "doppler_reason": e.doppler_reason,
         "stationary": e.stationary,
         "reflectors_used": e.reflectors_used,
         "velocity_mps": e.velocity_mps,
         "velocity_covariance": e.velocity_covariance,
+        "phase_velocity_mps": e.phase_velocity_mps,
+        "phase_velocity_covariance": e.phase_velocity_covariance,
     })
 }
 
@@ -149,7 +153,7 @@ mod tests {
             timestamp_s: 0.3,
             phase_speed_mps: Some(0.012_345_6),
             doppler_speed_mps: None,
-            doppler_absent: Some("too few points"),
+            doppler_reason: Some(radartrack_core::Reason::TooFewPoints),
             static_points: 12,
             dynamic_points: 2,
             complete: true,
@@ -159,14 +163,15 @@ mod tests {
 
     #[test]
     fn csv_has_the_design_columns_and_empty_absent_fields() {
-        assert_eq!(CSV_HEADER.split(',').count(), 10);
-        assert_eq!(csv_line(&sample()), "3,0.300000,0.012346,,,,,12,2,true");
+        assert_eq!(CSV_HEADER.split(',').count(), 12);
+        assert_eq!(csv_line(&sample()), "3,0.300000,0.012346,,,,,12,2,true,,too_few_points");
     }
 
     #[test]
     fn json_carries_the_reason_and_nulls() {
         let v = json_record(&sample());
-        assert_eq!(v["doppler_absent"], "too few points");
+        assert_eq!(v["doppler_reason"], "too_few_points");
+        assert!(v["phase_reason"].is_null());
         assert!(v["doppler_speed_mps"].is_null());
         assert_eq!(v["static_points"], 12);
     }

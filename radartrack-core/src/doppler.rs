@@ -56,16 +56,35 @@ pub struct DopplerParams {
     pub sigma_offset_mps: f64,
     /// Seed of the RANSAC draws (reset every frame, so results are reproducible).
     pub seed: u64,
+    /// The configuration's unambiguous radial speed `λ/(4·T_loop)`, m/s: a fit faster than this is
+    /// refused (its boresight points would alias). [`Pipeline`](crate::Pipeline) sets it from the
+    /// configuration; infinite by default.
+    pub max_radial_velocity_mps: f64,
+    /// Range bins of the range FFT (complex baseband: an IQ-imbalance image of bin `k` sits at `N − k`),
+    /// for the mirror-pair gate; 0 turns the gate off. [`Pipeline`](crate::Pipeline) sets it.
+    pub range_bins: usize,
+    /// A point is dropped as the IQ image of another when it mirrors it (range bin `N − k` ± 1, negated
+    /// radial velocity within `image_velocity_mps`, mirrored azimuth within `image_azimuth_rad`) and is
+    /// at least this much weaker, dB. Default 10 dB (images are 25–35 dB down).
+    pub image_weaker_db: f64,
+    /// Radial-velocity tolerance of the mirror-pair gate, m/s. Default 0.1.
+    pub image_velocity_mps: f64,
+    /// Azimuth tolerance of the mirror-pair gate, rad. Default 8°.
+    pub image_azimuth_rad: f64,
+    /// A second rigid set among the points the best fit leaves out, with at least this fraction of the
+    /// best set's inliers (and `min_inliers`), makes the frame ambiguous unless it is recognised as the
+    /// IQ image set or the temporal prior picks one. Default 0.5.
+    pub rival_fraction: f64,
 }
 
 impl Default for DopplerParams {
-    /// Range 0.3–100 m, SNR ≥ 15 dB, ±60°, leakage < 0.5 m and < 0.02 m/s, standstill below
+    /// Range 0.5–100 m (TX→RX leakage, which may carry its own Doppler noise, sits nearer), SNR ≥ 15 dB, ±60°, leakage < 0.5 m and < 0.02 m/s, standstill below
     /// 3 mm/s for 75 % of the points (REVE uses 0.05 m/s for bin-quantised Doppler; the sub-bin Doppler
     /// here resolves a few mm/s, so a crawling platform is not declared stopped), RANSAC p = 0.9999 with 50 % outliers (33 draws), inlier threshold
-    /// 0.1 m/s (two Doppler bins of the RadarTrack profile), condition ≤ 1000, ≥ 5 inliers, σ ≤ 0.1 m/s.
+    /// 0.1 m/s (two Doppler bins of the RadarTrack profile), condition ≤ 1000, ≥ 5 inliers, σ ≤ 0.1 m/s; mirror-pair gate on (once `range_bins` is set), rival sets at half the support.
     fn default() -> Self {
         Self {
-            min_range_m: 0.3,
+            min_range_m: 0.5,
             max_range_m: 100.0,
             min_snr_db: 15.0,
             max_azimuth_rad: 60f64.to_radians(),
@@ -82,6 +101,12 @@ impl Default for DopplerParams {
             max_sigma_mps: 0.1,
             sigma_offset_mps: 0.0,
             seed: 0x5EED_D099,
+            max_radial_velocity_mps: f64::INFINITY,
+            range_bins: 0,
+            image_weaker_db: 10.0,
+            image_velocity_mps: 0.1,
+            image_azimuth_rad: 8f64.to_radians(),
+            rival_fraction: 0.5,
         }
     }
 }
@@ -124,6 +149,30 @@ pub enum NoEstimate {
         inliers: usize,
         /// Inliers needed.
         needed: usize,
+    },
+    /// A second rigid set of similar support: the static world is ambiguous.
+    #[error(
+        "a rival rigid set of {rival} point(s) (velocity {rival_mps:?} m/s) against {best} (velocity {best_mps:?} m/s)"
+    )]
+    RivalConsensus {
+        /// Inliers of the best set.
+        best: usize,
+        /// Its velocity, m/s.
+        best_mps: [f64; 2],
+        /// Inliers of the rival set.
+        rival: usize,
+        /// Its velocity, m/s.
+        rival_mps: [f64; 2],
+    },
+    /// The fitted speed is beyond what the configuration can measure unambiguously.
+    #[error(
+        "fitted speed {speed_mps:.3} m/s beyond the unambiguous radial speed ±{limit_mps:.3} m/s"
+    )]
+    BeyondUnambiguous {
+        /// The fitted speed, m/s.
+        speed_mps: f64,
+        /// The limit, m/s.
+        limit_mps: f64,
     },
     /// The fit's uncertainty is too large.
     #[error("velocity sigma {sigma_mps:.3} m/s exceeds the bound {max_mps:.3} m/s")]
@@ -187,6 +236,27 @@ pub fn rep103_from_radar(velocity_mps: [f64; 2], covariance: [f64; 4]) -> ([f64;
     ([vy, -vx], [p11, -p10, -p01, p00])
 }
 
+/// A velocity the platform is believed to have now (from the last estimates and a bounded
+/// acceleration), to choose between rival rigid sets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityPrior {
+    /// Predicted velocity (x right, y forward), m/s.
+    pub velocity_mps: [f64; 2],
+    /// How far the velocity can be from it, m/s (acceleration bound × elapsed time + uncertainties).
+    pub tolerance_mps: f64,
+}
+
+/// One least-squares fit on a set of points.
+#[derive(Debug, Clone, Copy)]
+struct Fit {
+    v: [f64; 2],
+    count: usize,
+    sse: f64,
+    inv: [f64; 4],
+    /// Mean SNR of the inliers, dB.
+    snr_db: f64,
+}
+
 /// The Doppler ego-velocity estimator. Keep one and call [`estimate_into`](Self::estimate_into) every
 /// frame: it reuses its buffers and those of the output.
 #[derive(Debug, Clone)]
@@ -194,6 +264,7 @@ pub struct DopplerEgo {
     params: DopplerParams,
     iterations: usize,
     gated: Vec<usize>,
+    pool: Vec<usize>,
     abs_velocity: Vec<f64>,
     labels: Vec<PointClass>,
 }
@@ -205,6 +276,7 @@ impl DopplerEgo {
             iterations: params.ransac_iterations(),
             params,
             gated: Vec::new(),
+            pool: Vec::new(),
             abs_velocity: Vec::new(),
             labels: Vec::new(),
         }
@@ -242,6 +314,23 @@ impl DopplerEgo {
         points: &[Point],
         out: &mut EgoVelocity,
     ) -> Result<(), NoEstimate> {
+        self.estimate_with_prior(points, None, out)
+    }
+
+    /// As [`estimate_into`](Self::estimate_into), with a temporal prior that chooses between two rigid
+    /// sets of similar support when exactly one of them agrees with it (a group of people walking
+    /// together, a passing vehicle). Without a prior (a first frame, a restart) such a frame has no
+    /// estimate ([`NoEstimate::RivalConsensus`]), unless the weaker set is the IQ image of the other.
+    ///
+    /// # Errors
+    ///
+    /// A [`NoEstimate`] saying why there is none.
+    pub fn estimate_with_prior(
+        &mut self,
+        points: &[Point],
+        prior: Option<VelocityPrior>,
+        out: &mut EgoVelocity,
+    ) -> Result<(), NoEstimate> {
         out.clear();
         self.gate(points);
         let needed = self.params.min_inliers.max(3);
@@ -251,7 +340,7 @@ impl DopplerEgo {
         if self.standstill(points, out) {
             return Ok(());
         }
-        let result = self.ransac(points).and_then(|best| self.refine(points, best, out));
+        let result = self.consensus(points, prior).and_then(|fit| self.commit(points, &fit, out));
         if result.is_err() {
             // No fit: nothing is known to be static.
             out.clear();
@@ -272,13 +361,32 @@ impl DopplerEgo {
                 && pt.snr_db >= p.min_snr_db
                 && pt.azimuth_rad.abs() <= p.max_azimuth_rad
                 && pt.radial_velocity_mps.is_finite()
+                && pt.radial_velocity_mps.abs() <= p.max_radial_velocity_mps
                 && !(pt.range_m < p.leakage_range_m
-                    && pt.radial_velocity_mps.abs() < p.leakage_velocity_mps);
+                    && pt.radial_velocity_mps.abs() < p.leakage_velocity_mps)
+                && !self.is_image(points, pt);
             self.labels.push(if keep { PointClass::Moving } else { PointClass::Gated });
             if keep {
                 self.gated.push(i);
             }
         }
+    }
+
+    /// Whether `pt` is the IQ-imbalance image of a stronger point: range bin `N − k` (± 1), negated
+    /// radial velocity, mirrored azimuth, and at least `image_weaker_db` weaker.
+    fn is_image(&self, points: &[Point], pt: &Point) -> bool {
+        let p = &self.params;
+        let n = p.range_bins;
+        if n == 0 || pt.range_bin == 0 {
+            return false;
+        }
+        let mirror = n - pt.range_bin.min(n);
+        points.iter().any(|q| {
+            q.range_bin.abs_diff(mirror) <= 1
+                && (q.radial_velocity_mps + pt.radial_velocity_mps).abs() <= p.image_velocity_mps
+                && (q.azimuth_rad + pt.azimuth_rad).abs() <= p.image_azimuth_rad
+                && q.snr_db - pt.snr_db >= p.image_weaker_db
+        })
     }
 
     /// REVE's zero-velocity test: the (1 − outlier fraction) quantile of |v_r| under the threshold.
@@ -308,46 +416,112 @@ impl DopplerEgo {
         true
     }
 
-    /// MSAC over minimal sets of two points: each draw's velocity is scored by Σ min(e², τ²).
-    fn ransac(&self, points: &[Point]) -> Result<[f64; 2], NoEstimate> {
+    /// The best rigid set of the gated points, checked against a rival set among the rest.
+    fn consensus(
+        &mut self,
+        points: &[Point],
+        prior: Option<VelocityPrior>,
+    ) -> Result<Fit, NoEstimate> {
+        let p = self.params;
+        let needed = p.min_inliers.max(3);
+        let v = self.ransac(points, &self.gated)?;
+        let best = self.fit_set(points, &self.gated, v)?;
+        // The points the best set leaves out, and the best rigid set among them.
+        let mut pool = std::mem::take(&mut self.pool);
+        pool.clear();
+        pool.extend(
+            self.gated
+                .iter()
+                .copied()
+                .filter(|&i| fit::residual(&points[i], best.v).abs() >= p.inlier_threshold_mps),
+        );
+        let min_rival = needed.max((p.rival_fraction * best.count as f64).ceil() as usize);
+        let rival = if pool.len() >= min_rival.max(2) {
+            self.ransac(points, &pool).ok().and_then(|v| self.fit_set(points, &pool, v).ok())
+        } else {
+            None
+        };
+        self.pool = pool;
+        let Some(rival) = rival.filter(|r| {
+            r.count >= min_rival
+                && (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps
+        }) else {
+            return Ok(best);
+        };
+        // The IQ image set: the forward part reversed, (v_x, −v_y), and much weaker.
+        let mirrors = |a: &Fit, b: &Fit| {
+            (a.v[0] - b.v[0]).abs() <= 2.0 * p.inlier_threshold_mps
+                && (a.v[1] + b.v[1]).abs() <= 2.0 * p.inlier_threshold_mps
+        };
+        if mirrors(&best, &rival) {
+            if best.snr_db - rival.snr_db >= p.image_weaker_db {
+                return Ok(best);
+            }
+            if rival.snr_db - best.snr_db >= p.image_weaker_db {
+                return self.fit_set(points, &self.gated, rival.v);
+            }
+        }
+        if let Some(prior) = prior {
+            let agrees = |f: &Fit| {
+                (f.v[0] - prior.velocity_mps[0]).hypot(f.v[1] - prior.velocity_mps[1])
+                    <= prior.tolerance_mps
+            };
+            match (agrees(&best), agrees(&rival)) {
+                (true, false) => return Ok(best),
+                (false, true) => return self.fit_set(points, &self.gated, rival.v),
+                _ => {}
+            }
+        }
+        Err(NoEstimate::RivalConsensus {
+            best: best.count,
+            best_mps: best.v,
+            rival: rival.count,
+            rival_mps: rival.v,
+        })
+    }
+
+    /// MSAC over minimal sets of two points of `pool`: each draw's velocity is scored by Σ min(e², τ²).
+    fn ransac(&self, points: &[Point], pool: &[usize]) -> Result<[f64; 2], NoEstimate> {
         let thr2 = self.params.inlier_threshold_mps.powi(2);
-        let n = self.gated.len();
+        let n = pool.len();
         let mut rng = Rng::new(self.params.seed);
         let mut best: Option<([f64; 2], f64)> = None;
-        for _ in 0..self.iterations {
-            let a = rng.below(n);
-            let b = (a + 1 + rng.below(n - 1)) % n;
-            let mut normal = Normal::default();
-            normal.add(&points[self.gated[a]]);
-            normal.add(&points[self.gated[b]]);
-            let Some(v) = normal.solve(self.params.max_condition) else { continue };
-            let cost: f64 =
-                self.gated.iter().map(|&i| fit::residual(&points[i], v).powi(2).min(thr2)).sum();
-            if best.is_none_or(|(_, c)| cost < c) {
-                best = Some((v, cost));
+        if n >= 2 {
+            for _ in 0..self.iterations {
+                let a = rng.below(n);
+                let b = (a + 1 + rng.below(n - 1)) % n;
+                let mut normal = Normal::default();
+                normal.add(&points[pool[a]]);
+                normal.add(&points[pool[b]]);
+                let Some(v) = normal.solve(self.params.max_condition) else { continue };
+                let cost: f64 =
+                    pool.iter().map(|&i| fit::residual(&points[i], v).powi(2).min(thr2)).sum();
+                if best.is_none_or(|(_, c)| cost < c) {
+                    best = Some((v, cost));
+                }
             }
         }
         best.map(|(v, _)| v).ok_or_else(|| {
             let mut all = Normal::default();
-            self.gated.iter().for_each(|&i| all.add(&points[i]));
+            pool.iter().for_each(|&i| all.add(&points[i]));
             NoEstimate::IllConditioned { condition: all.condition() }
         })
     }
 
-    /// Least squares on the inliers of `v`, re-selecting the inliers until they settle (at most 4
-    /// rounds), then the covariance and the σ gate.
-    fn refine(
-        &mut self,
+    /// Least squares on the inliers of `v` among `pool`, re-selecting the inliers until they settle (at
+    /// most 4 rounds).
+    fn fit_set(
+        &self,
         points: &[Point],
+        pool: &[usize],
         mut v: [f64; 2],
-        out: &mut EgoVelocity,
-    ) -> Result<(), NoEstimate> {
+    ) -> Result<Fit, NoEstimate> {
         let p = self.params;
         let needed = p.min_inliers.max(3);
         let mut previous = usize::MAX;
         for _ in 0..4 {
             let mut normal = Normal::default();
-            for &i in &self.gated {
+            for &i in pool {
                 if fit::residual(&points[i], v).abs() < p.inlier_threshold_mps {
                     normal.add(&points[i]);
                 }
@@ -363,33 +537,56 @@ impl DopplerEgo {
             }
             previous = normal.count;
         }
-        let mut sse = 0.0;
-        for &i in &self.gated {
+        let mut normal = Normal::default();
+        let (mut sse, mut snr_sum) = (0.0, 0.0);
+        for &i in pool {
             let e = fit::residual(&points[i], v);
             if e.abs() < p.inlier_threshold_mps {
                 sse += e * e;
+                normal.add(&points[i]);
+                snr_sum += points[i].snr_db;
+            }
+        }
+        if normal.count < needed {
+            return Err(NoEstimate::TooFewInliers { inliers: normal.count, needed });
+        }
+        let inv =
+            normal.inverse().ok_or(NoEstimate::IllConditioned { condition: normal.condition() })?;
+        Ok(Fit { v, count: normal.count, sse, inv, snr_db: snr_sum / normal.count as f64 })
+    }
+
+    /// Labels the points by `fit`, fills `out`, and applies the σ and unambiguous-speed gates.
+    fn commit(
+        &mut self,
+        points: &[Point],
+        fit: &Fit,
+        out: &mut EgoVelocity,
+    ) -> Result<(), NoEstimate> {
+        let p = self.params;
+        let v = fit.v;
+        for &i in &self.gated {
+            if fit::residual(&points[i], v).abs() < p.inlier_threshold_mps {
                 self.labels[i] = PointClass::Static;
                 out.inliers.push(i);
             } else {
                 out.outliers.push(i);
             }
         }
-        let n = out.inliers.len();
-        if n < needed {
-            return Err(NoEstimate::TooFewInliers { inliers: n, needed });
-        }
-        let mut inlier_normal = Normal::default();
-        out.inliers.iter().for_each(|&i| inlier_normal.add(&points[i]));
-        let inv = inlier_normal
-            .inverse()
-            .ok_or(NoEstimate::IllConditioned { condition: inlier_normal.condition() })?;
-        let var = sse / (n - 2) as f64;
+        let n = fit.count;
+        let var = fit.sse / (n - 2).max(1) as f64;
+        let inv = fit.inv;
         let offset = p.sigma_offset_mps.powi(2);
         out.covariance = [var * inv[0] + offset, var * inv[1], var * inv[2], var * inv[3] + offset];
         out.velocity_mps = v;
         out.speed_mps = v[0].hypot(v[1]);
         out.heading_rad = v[0].atan2(v[1]);
-        out.residual_rms_mps = (sse / n as f64).sqrt();
+        out.residual_rms_mps = (fit.sse / n as f64).sqrt();
+        if out.speed_mps > p.max_radial_velocity_mps {
+            return Err(NoEstimate::BeyondUnambiguous {
+                speed_mps: out.speed_mps,
+                limit_mps: p.max_radial_velocity_mps,
+            });
+        }
         let sigma = out.sigma_mps();
         if sigma > p.max_sigma_mps {
             return Err(NoEstimate::SigmaTooLarge { sigma_mps: sigma, max_mps: p.max_sigma_mps });

@@ -4,22 +4,24 @@ mod cloud;
 mod doppler;
 mod dsp;
 mod estimate;
+mod iq;
 pub mod phase;
 mod pipeline;
 
 pub use crate::{
     cloud::Point,
     doppler::{
-        DopplerEgo, DopplerParams, EgoVelocity, NoEstimate, PointClass, SplitCounts,
+        DopplerEgo, DopplerParams, EgoVelocity, NoEstimate, PointClass, SplitCounts, VelocityPrior,
         rep103_from_radar, split_kde, split_mad,
     },
     dsp::{
         AzimuthElement, CfarMode, CfarParams, DspError, DspOutput, DspParams, DspPlan,
         HANN_COHERENT_GAIN, RangeCube,
     },
-    estimate::SpeedEstimate,
+    estimate::{EstimateSummary, Reason, SpeedEstimate},
+    iq::MIN_IMAGE_RATIO,
     phase::{
         PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector,
     },
-    pipeline::{Estimators, Pipeline, PipelineOptions},
+    pipeline::{Estimators, IF_EDGE_FRACTION, Pipeline, PipelineOptions},
 };

@@ -97,7 +97,7 @@ use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
     aggregate::{Aggregate, Sample, aggregate},
-    series::{SeriesGeometry, slope, unwrap},
+    series::{SeriesGeometry, mean_slope_cubic, slope, unwrap},
     spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
     velocity::fit_velocity,
@@ -259,6 +259,11 @@ pub struct PhaseSpeed {
     /// Loops (chirps per TX) the phases span: all of them, or the longest complete run of an
     /// incomplete frame.
     pub loops_used: usize,
+    /// Motion within the frame the phases showed, m/s: the difference between the uniform mean speed
+    /// over the chirps and the linear-slope speed (which weights the middle of the chirp train most),
+    /// when significant; the speed is then the uniform mean and `sigma_mps` includes a quarter of it.
+    /// 0 when not significant. A shake or jolt biases a Doppler peak alike.
+    pub within_frame_mps: f64,
 }
 
 /// Why a frame has no phase speed.
@@ -325,6 +330,8 @@ pub enum PhaseNoEstimate {
 #[derive(Debug, Clone, Copy)]
 struct Candidate {
     position_m: [f64; 3],
+    /// Range at the frame start in bins, and its drift in bins per loop (the platform's motion).
+    migration: (f64, f64),
     bin: usize,
     power: f64,
     /// |peak bin − reflector range in bins|.
@@ -363,6 +370,8 @@ pub struct PhaseEstimator {
     seen: Vec<bool>,
     antennas_seen: Vec<bool>,
     last_frame: Option<(u64, [f64; 3])>,
+    velocity_hint: Option<[f64; 3]>,
+    migration: Vec<(f64, f64)>,
 }
 
 impl PhaseEstimator {
@@ -413,6 +422,8 @@ impl PhaseEstimator {
             seen: vec![false; max_bins],
             antennas_seen: vec![false; antennas],
             last_frame: None,
+            velocity_hint: None,
+            migration: Vec::with_capacity(max_bins),
             options,
         }
     }
@@ -426,6 +437,16 @@ impl PhaseEstimator {
     pub fn reset(&mut self) {
         self.tracker.clear();
         self.last_frame = None;
+        self.velocity_hint = None;
+    }
+
+    /// The platform's velocity in this frame as another stage measured it (x right, y forward, m/s:
+    /// the Doppler fit), used for the next [`estimate`](Self::estimate) only, to follow each reflector
+    /// through range migration (at 1 m/s a reflector crosses 0.9 range bins in the RadarTrack
+    /// profile's chirp train, at 3.5 m/s 3.2). Without a hint the last phase speed along the heading
+    /// is used.
+    pub fn set_velocity_hint(&mut self, velocity_mps: Option<[f64; 2]>) {
+        self.velocity_hint = velocity_mps.map(|[x, y]| [x, y, 0.0]);
     }
 
     /// The phase speed of one frame.
@@ -588,11 +609,21 @@ impl PhaseEstimator {
                 reflectors: self.tracker.tracks().len(),
             });
         }
-        self.spectrum.extract(source, &self.bins, self.loops_used, &mut self.series);
+        self.migration.clear();
+        self.migration.extend(self.candidates.iter().map(|c| c.migration));
+        self.spectrum.extract_following(
+            source,
+            &self.bins,
+            &self.migration,
+            self.loops_used,
+            &mut self.series,
+        );
         let near_limit = self.series_speeds(heading);
         if near_limit > self.samples.len() {
             return Err(PhaseNoEstimate::BeyondUnambiguous { limit_mps: self.max_radial_mps });
         }
+        let within_frame_mps = self.within_frame_motion();
+        let model_sigma_mps = 0.25 * within_frame_mps;
         let agg = aggregate(
             &mut self.samples,
             self.options.mode_width_abs_mps,
@@ -605,7 +636,7 @@ impl PhaseEstimator {
         let stationary = agg.speed_mps.abs() <= self.options.stationary_sigmas * agg.sigma_mps;
         let mut speed = PhaseSpeed {
             speed_mps: if stationary { 0.0 } else { agg.speed_mps },
-            sigma_mps: agg.sigma_mps,
+            sigma_mps: agg.sigma_mps.hypot(model_sigma_mps),
             reflectors_used: agg.reflectors,
             antennas_used: agg.antennas,
             series_used: agg.samples,
@@ -614,16 +645,23 @@ impl PhaseEstimator {
             heading_rad,
             heading_refined: false,
             loops_used: self.loops_used.1 - self.loops_used.0,
+            within_frame_mps,
         };
         if !stationary && self.options.refine_heading && self.options.method == PhaseMethod::Slope {
-            self.refine_heading(&agg, heading_rad, &mut speed);
+            self.refine_heading(&agg, heading_rad, model_sigma_mps, &mut speed);
         }
         Ok(speed)
     }
 
     /// Replaces the fixed-heading speed by the fitted velocity vector when the fit is well posed and
     /// agrees with the given heading to within [`PhaseOptions::max_heading_correction_rad`].
-    fn refine_heading(&mut self, agg: &Aggregate, heading_rad: f64, speed: &mut PhaseSpeed) {
+    fn refine_heading(
+        &mut self,
+        agg: &Aggregate,
+        heading_rad: f64,
+        model_sigma_mps: f64,
+        speed: &mut PhaseSpeed,
+    ) {
         let (sh, ch) = heading_rad.sin_cos();
         // Pass 1: the series within ±30 % of the modal speed. A wrong heading spreads the per-series
         // speeds by tan(θ − α)·δα, so the modal bin alone would hold only reflectors at similar
@@ -692,7 +730,7 @@ impl PhaseEstimator {
         };
         *speed = PhaseSpeed {
             speed_mps: again.speed_mps,
-            sigma_mps: again.sigma_mps,
+            sigma_mps: again.sigma_mps.hypot(model_sigma_mps),
             reflectors_used: again.reflectors,
             antennas_used: again.antennas,
             series_used: again.samples,
@@ -700,6 +738,43 @@ impl PhaseEstimator {
             heading_refined: true,
             ..*speed
         };
+    }
+
+    /// Motion within the frame: the common difference between each series' uniform-mean speed (cubic
+    /// phase fit) and its linear-slope speed, which weights the middle of the chirp train most. When that
+    /// difference is significant (a shake, a jolt) the uniform-mean speeds replace the linear ones (the
+    /// truth of a frame is the mean velocity over its chirps); the returned model error, m/s, is added to
+    /// the σ in quadrature as a quarter of the difference (the cubic's residual model error). Returns
+    /// the difference's magnitude when it is taken, else 0 (it is then within the reflectors' spread,
+    /// which the σ already has).
+    fn within_frame_motion(&mut self) -> f64 {
+        let n = self.samples.len();
+        let mut m = 0;
+        for s in &self.samples {
+            let d = s.mean_speed_mps - s.speed_mps;
+            if d.is_finite() {
+                self.scratch[m] = d;
+                m += 1;
+            }
+        }
+        let Some(med) = series::median(&mut self.scratch[..m]) else { return 0.0 };
+        for v in &mut self.scratch[..m] {
+            *v = (*v - med).abs();
+        }
+        let mad = series::median(&mut self.scratch[..m]).unwrap_or(0.0);
+        let reflectors = self.candidates.len().max(1) as f64;
+        let standard_error = 1.4826 * mad / reflectors.sqrt();
+        if m * 2 < n || med.abs() <= 3.0 * standard_error {
+            return 0.0;
+        }
+        for s in &mut self.samples {
+            if s.mean_speed_mps.is_finite() {
+                s.speed_mps = s.mean_speed_mps;
+                s.radial_mps = s.mean_radial_mps;
+            }
+        }
+        self.samples.retain(|s| s.mean_speed_mps.is_finite());
+        med.abs()
     }
 
     /// Picks the bins of this frame's followed reflectors from the range profile (Algorithm 1).
@@ -719,6 +794,9 @@ impl PhaseEstimator {
         };
         let min_cos = self.options.max_off_heading_rad.cos();
         let search = self.options.peak_search_bins;
+        let velocity =
+            self.velocity_hint.take().or(self.last_frame.map(|(_, v)| v)).unwrap_or([0.0; 3]);
+        let bins_per_loop = self.geometry_base.loop_period_s / self.range_resolution_m;
         self.candidates.clear();
         for track in self.tracker.tracks() {
             let p = track.position_m;
@@ -738,8 +816,11 @@ impl PhaseEstimator {
                 })
                 .max_by(|&a, &b| profile[a].total_cmp(&profile[b]));
             if let Some(bin) = peak {
+                // A static reflector's range rate is −p̂·v.
+                let rate = -(p[0] * velocity[0] + p[1] * velocity[1] + p[2] * velocity[2]) / r;
                 self.candidates.push(Candidate {
                     position_m: p,
+                    migration: (centre, rate * bins_per_loop),
                     bin,
                     power: profile[bin],
                     offset_bins: (bin as f64 - centre).abs(),
@@ -802,6 +883,11 @@ impl PhaseEstimator {
                 if let Some(speed_mps) = speed {
                     let radial_mps =
                         geometry.mps_per_rad_per_s * slope_rad / geometry.loop_period_s;
+                    let mean_slope = mean_slope_cubic(&self.phase[..loops]).unwrap_or(slope_rad);
+                    let mean_radial_mps =
+                        geometry.mps_per_rad_per_s * mean_slope / geometry.loop_period_s;
+                    let mean_speed_mps =
+                        geometry.speed_from_slope(mean_slope, loops).unwrap_or(f64::NAN);
                     let time_s = geometry.slot_offset_s
                         + 0.5 * (loops as f64 - 1.0) * geometry.loop_period_s;
                     self.samples.push(Sample {
@@ -809,6 +895,8 @@ impl PhaseEstimator {
                         reflector_idx: bin_idx,
                         antenna_idx,
                         radial_mps,
+                        mean_speed_mps,
+                        mean_radial_mps,
                         position_m: rel,
                         time_s,
                     });

@@ -4,9 +4,14 @@ use radar_hal::{AdcFrame, FrameMeta, FrameSource, RadarConfig};
 
 use crate::{
     DopplerEgo, DopplerParams, DspError, DspOutput, DspParams, DspPlan, EgoVelocity, NoEstimate,
-    PhaseEstimator, PhaseNoEstimate, PhaseOptions, Point, PointClass, SpeedEstimate,
-    StaticReflector,
+    PhaseEstimator, PhaseNoEstimate, PhaseOptions, Point, PointClass, Reason, SpeedEstimate,
+    StaticReflector, VelocityPrior, iq::IqCorrector,
 };
+
+/// The IF anti-aliasing filter rolls off in the last tenth of the band: shaped noise, spurs with
+/// random Doppler and the IQ images of near reflectors sit there, so points beyond this fraction of
+/// the maximum range never join the static set.
+pub const IF_EDGE_FRACTION: f64 = 0.9;
 
 /// Which estimators a [`Pipeline`] runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,6 +36,16 @@ pub struct PipelineOptions {
     pub phase: PhaseOptions,
     /// Which speeds to report.
     pub estimators: Estimators,
+    /// The temporal prior's acceleration bound, m/s²: a velocity change since the last estimate larger
+    /// than this times the elapsed time (plus three σ) is refused as [`Reason::ImplausibleJump`], and a
+    /// rival rigid set is resolved by it. Default 10 m/s². Infinite turns the prior off.
+    pub max_acceleration_mps2: f64,
+    /// The prior is forgotten after this long without an estimate, s (and after a restart: a frame
+    /// index or timestamp that goes backwards). Default 1 s.
+    pub prior_max_age_s: f64,
+    /// The phase speed is refused ([`Reason::MethodsDisagree`]) when it differs from the Doppler speed
+    /// of the same frame by more than this many combined σ plus 2 mm/s. Default 5.
+    pub max_disagreement_sigmas: f64,
 }
 
 impl Default for PipelineOptions {
@@ -40,6 +55,9 @@ impl Default for PipelineOptions {
             doppler: DopplerParams::default(),
             phase: PhaseOptions::default(),
             estimators: Estimators::Both,
+            max_acceleration_mps2: 10.0,
+            prior_max_age_s: 1.0,
+            max_disagreement_sigmas: 5.0,
         }
     }
 }
@@ -49,10 +67,17 @@ impl Default for PipelineOptions {
 ///
 /// Incomplete frames (zero-filled byte ranges) are handled per estimator, and the estimate says which
 /// (`complete: false`):
-/// - the **Doppler** speed is absent with the reason `"frame incomplete"`: a zero-filled chirp smears
-///   every Doppler bin of its range bins;
+/// - the **Doppler** speed is absent with the reason [`Reason::FrameIncomplete`]: a zero-filled chirp
+///   smears every Doppler bin of its range bins;
 /// - the **phase** speed is estimated from the longest run of loops that arrived whole, on the
 ///   reflectors followed from earlier frames and the last heading (see [`PhaseEstimator::estimate`]).
+///
+/// Integrity: an estimate is either right within its σ or absent with a [`Reason`]. On a complete frame
+/// the phase speed needs this frame's Doppler fit (its static set and heading): when the Doppler stage
+/// finds none, or finds the static world ambiguous, the phase speed is absent with the same reason
+/// rather than measured on reflectors that may no longer be there. Both speeds pass a temporal prior
+/// (bounded acceleration, [`PipelineOptions::max_acceleration_mps2`]) when an earlier estimate is recent,
+/// and the phase speed must agree with the Doppler speed within their σ.
 ///
 /// The phase estimator reads its phases from the DSP's range-FFT cube, so the range FFT is done once.
 ///
@@ -82,6 +107,40 @@ pub struct Pipeline {
     phase: PhaseEstimator,
     reflectors: Vec<StaticReflector>,
     last_heading_rad: f64,
+    doppler_prior: Prior<[f64; 2]>,
+    phase_prior: Prior<f64>,
+    iq: IqCorrector,
+}
+
+/// The last accepted estimate of one method, for the temporal prior.
+#[derive(Debug, Clone, Copy, Default)]
+struct Prior<T> {
+    /// Frame index, timestamp (s), value, σ.
+    last: Option<(u64, f64, T, f64)>,
+    /// Consecutive frames refused as jumps.
+    refused: u32,
+}
+
+impl<T: Copy> Prior<T> {
+    /// The last value, its σ and the time since it, if recent and in the past.
+    fn recent(&self, frame: u64, timestamp_s: f64, max_age_s: f64) -> Option<(T, f64, f64)> {
+        let (f, t, v, s) = self.last?;
+        let dt = timestamp_s - t;
+        (frame > f && dt > 0.0 && dt <= max_age_s).then_some((v, s, dt))
+    }
+
+    fn accept(&mut self, frame: u64, timestamp_s: f64, value: T, sigma: f64) {
+        self.last = Some((frame, timestamp_s, value, sigma));
+        self.refused = 0;
+    }
+
+    /// Counts a refusal; after three in a row the prior itself is suspect and is forgotten.
+    fn refuse(&mut self) {
+        self.refused += 1;
+        if self.refused >= 3 {
+            *self = Self { last: None, refused: 0 };
+        }
+    }
 }
 
 impl Pipeline {
@@ -102,8 +161,20 @@ impl Pipeline {
     pub fn with_options(config: &RadarConfig, options: PipelineOptions) -> Result<Self, DspError> {
         let dsp = DspPlan::with_params(config, options.dsp)?;
         let out = DspOutput::new(&dsp);
+        let doppler = DopplerParams {
+            max_radial_velocity_mps: options
+                .doppler
+                .max_radial_velocity_mps
+                .min(config.max_radial_velocity_mps()),
+            range_bins: dsp.range_bins(),
+            max_range_m: options.doppler.max_range_m.min(IF_EDGE_FRACTION * config.max_range_m()),
+            ..options.doppler
+        };
         Ok(Self {
-            doppler: DopplerEgo::new(options.doppler),
+            doppler: DopplerEgo::new(doppler),
+            doppler_prior: Prior::default(),
+            phase_prior: Prior::default(),
+            iq: IqCorrector::new(&AdcFrame::new(config.layout())),
             phase: PhaseEstimator::with_options(config, options.phase.clone()),
             options,
             dsp,
@@ -123,20 +194,35 @@ impl Pipeline {
             ..SpeedEstimate::default()
         };
         if frame.layout() != self.dsp.layout() {
-            e.phase_absent = Some("frame layout does not match the configuration");
-            e.doppler_absent = e.phase_absent;
+            e.phase_reason = Some(Reason::LayoutMismatch);
+            e.doppler_reason = e.phase_reason;
             return e;
         }
-        self.dsp.process(frame, &mut self.out);
+        let input = self.iq.correct(frame);
+        self.dsp.process(input, &mut self.out);
         self.reflectors.clear();
-        if meta.is_complete() {
-            self.fit_doppler(&mut e);
+        let doppler_fit = if !meta.is_complete() {
+            e.doppler_reason = Some(Reason::FrameIncomplete);
+            None
+        } else if self.out.points().is_empty() {
+            e.doppler_reason = Some(Reason::NoDetections);
+            Some(Reason::NoDetections)
         } else {
-            e.doppler_absent = Some("frame incomplete");
-        }
+            self.fit_doppler(meta, &mut e).err()
+        };
         if self.options.estimators == Estimators::Doppler {
             return e;
         }
+        // On a complete frame the phase needs this frame's static set: without one it would measure
+        // reflectors that may have gone (or the wrong rigid set).
+        if let Some(reason) = doppler_fit {
+            e.phase_reason = Some(reason);
+            self.phase.reset();
+            return e;
+        }
+        let hint =
+            (e.velocity_mps.is_some() && !self.ego.zero_velocity).then_some(self.ego.velocity_mps);
+        self.phase.set_velocity_hint(hint);
         let cube = self.out.range_cube();
         match self.phase.estimate_range_fft(
             cube.as_slice(),
@@ -144,43 +230,129 @@ impl Pipeline {
             &self.reflectors,
             self.last_heading_rad,
         ) {
-            Ok(p) => {
-                e.phase_speed_mps = Some(p.speed_mps.abs());
-                e.phase_sigma_mps = Some(p.sigma_mps);
-                e.stationary = p.stationary;
-                e.reflectors_used = p.reflectors_used;
-            }
-            Err(why) => e.phase_absent = Some(phase_reason(&why)),
+            Ok(p) => self.accept_phase(meta, &p, &mut e),
+            Err(why) => e.phase_reason = Some(phase_reason(&why)),
         }
         e
     }
 
-    /// Fits the Doppler ego-velocity to the last DSP output and collects its static reflectors.
-    fn fit_doppler(&mut self, e: &mut SpeedEstimate) {
-        match self.doppler.estimate_into(self.out.points(), &mut self.ego) {
-            Ok(()) => {
-                e.static_points = self.ego.inliers.len();
-                e.dynamic_points = self.ego.outliers.len();
-                if !self.ego.zero_velocity {
-                    self.last_heading_rad = self.ego.heading_rad;
-                }
-                e.heading_rad = Some(self.last_heading_rad);
-                e.velocity_mps = Some(self.ego.velocity_mps);
-                e.velocity_covariance = Some(self.ego.covariance);
-                if self.options.estimators != Estimators::Phase {
-                    e.doppler_speed_mps = Some(self.ego.speed_mps);
-                    e.doppler_sigma_mps = Some(self.ego.sigma_mps());
-                }
-                let points = self.out.points();
-                self.reflectors.extend(
-                    self.ego
-                        .inliers
-                        .iter()
-                        .map(|&i| StaticReflector::new(points[i].range_m, points[i].azimuth_rad)),
-                );
+    /// Checks the phase speed against the Doppler speed and the temporal prior, and fills `e`.
+    fn accept_phase(&mut self, meta: &FrameMeta, p: &crate::PhaseSpeed, e: &mut SpeedEstimate) {
+        let speed = p.speed_mps.abs();
+        let sigma = p.sigma_mps;
+        if p.within_frame_mps > 0.0 && e.velocity_mps.is_some() {
+            // The Doppler peak is a window-weighted mean velocity too: the within-frame motion the
+            // phases saw is its model error (1.5 times it: the Hann weights are narrower than the
+            // linear slope's).
+            let extra = (1.5 * p.within_frame_mps).powi(2);
+            self.ego.covariance[0] += extra;
+            self.ego.covariance[3] += extra;
+            e.velocity_covariance = Some(self.ego.covariance);
+            if e.doppler_sigma_mps.is_some() {
+                e.doppler_sigma_mps = Some(self.ego.sigma_mps());
             }
-            Err(why) => e.doppler_absent = Some(doppler_reason(why)),
         }
+        if let (Some(v), true) = (e.velocity_mps, meta.is_complete()) {
+            let doppler_speed = v[0].hypot(v[1]);
+            let doppler_sigma = self.ego.sigma_mps();
+            let allowed = self.options.max_disagreement_sigmas * doppler_sigma.hypot(sigma) + 0.002;
+            if (speed - doppler_speed).abs() > allowed {
+                e.phase_reason = Some(Reason::MethodsDisagree);
+                return;
+            }
+        }
+        if let Some((last, last_sigma, dt)) =
+            self.phase_prior.recent(meta.index, meta.timestamp_s, self.options.prior_max_age_s)
+        {
+            let allowed = self.options.max_acceleration_mps2 * dt + 3.0 * last_sigma.hypot(sigma);
+            if (speed - last).abs() > allowed {
+                self.phase_prior.refuse();
+                e.phase_reason = Some(Reason::ImplausibleJump);
+                return;
+            }
+        }
+        self.phase_prior.accept(meta.index, meta.timestamp_s, speed, sigma);
+        e.phase_speed_mps = Some(speed);
+        e.phase_sigma_mps = Some(sigma);
+        e.stationary = p.stationary;
+        e.reflectors_used = p.reflectors_used;
+        let (sh, ch) = p.heading_rad.sin_cos();
+        let signed = p.speed_mps;
+        e.phase_velocity_mps = Some([signed * sh, signed * ch]);
+        // Along the heading the phase σ; across it the Doppler fit's cross-track variance (the heading's
+        // uncertainty times the speed), or the phase σ at standstill.
+        let across = if p.stationary {
+            sigma * sigma
+        } else {
+            let c = &self.ego.covariance;
+            let (ux, uy) = (ch, -sh);
+            (ux * ux * c[0] + ux * uy * (c[1] + c[2]) + uy * uy * c[3]).max(sigma * sigma)
+        };
+        let along = sigma * sigma;
+        // R·diag(along, across)·Rᵀ with the heading unit (sh, ch) and its normal (ch, −sh).
+        e.phase_velocity_covariance = Some([
+            along * sh * sh + across * ch * ch,
+            (along - across) * sh * ch,
+            (along - across) * sh * ch,
+            along * ch * ch + across * sh * sh,
+        ]);
+    }
+
+    /// Fits the Doppler ego-velocity to the last DSP output and collects its static reflectors; the
+    /// reason when there is no fit.
+    fn fit_doppler(&mut self, meta: &FrameMeta, e: &mut SpeedEstimate) -> Result<(), Reason> {
+        let recent =
+            self.doppler_prior.recent(meta.index, meta.timestamp_s, self.options.prior_max_age_s);
+        let prior = recent.map(|(v, s, dt)| VelocityPrior {
+            velocity_mps: v,
+            tolerance_mps: self.options.max_acceleration_mps2 * dt + 3.0 * s,
+        });
+        if let Err(why) = self.doppler.estimate_with_prior(self.out.points(), prior, &mut self.ego)
+        {
+            let reason = doppler_reason(why);
+            e.doppler_reason = Some(reason);
+            e.dynamic_points =
+                self.doppler.labels().iter().filter(|l| **l == PointClass::Moving).count();
+            return Err(reason);
+        }
+        let sigma = self.ego.sigma_mps();
+        if let Some((v, s, dt)) = recent {
+            let jump = (self.ego.velocity_mps[0] - v[0]).hypot(self.ego.velocity_mps[1] - v[1]);
+            if jump > self.options.max_acceleration_mps2 * dt + 3.0 * s.hypot(sigma) {
+                self.doppler_prior.refuse();
+                e.doppler_reason = Some(Reason::ImplausibleJump);
+                return Err(Reason::ImplausibleJump);
+            }
+        }
+        self.doppler_prior.accept(meta.index, meta.timestamp_s, self.ego.velocity_mps, sigma);
+        e.static_points = self.ego.inliers.len();
+        e.dynamic_points = self.ego.outliers.len();
+        if !self.ego.zero_velocity {
+            self.last_heading_rad = self.ego.heading_rad;
+        }
+        e.heading_rad = Some(self.last_heading_rad);
+        e.velocity_mps = Some(self.ego.velocity_mps);
+        e.velocity_covariance = Some(self.ego.covariance);
+        if self.options.estimators != Estimators::Phase {
+            e.doppler_speed_mps = Some(self.ego.speed_mps);
+            e.doppler_sigma_mps = Some(sigma);
+        } else {
+            e.doppler_reason = None;
+        }
+        let points = self.out.points();
+        self.reflectors.extend(
+            self.ego
+                .inliers
+                .iter()
+                .map(|&i| StaticReflector::new(points[i].range_m, points[i].azimuth_rad)),
+        );
+        Ok(())
+    }
+
+    /// The last frame's estimated IQ image ratio `|ν/μ*|` per RX (see [`MIN_IMAGE_RATIO`](crate::MIN_IMAGE_RATIO): frames
+    /// above it are corrected before the DSP).
+    pub fn iq_image_ratios(&self) -> impl Iterator<Item = f64> + '_ {
+        self.iq.ratios().iter().map(|w| w.norm())
     }
 
     /// The last frame's point cloud.
@@ -230,25 +402,29 @@ impl Pipeline {
     }
 }
 
-fn doppler_reason(why: NoEstimate) -> &'static str {
+fn doppler_reason(why: NoEstimate) -> Reason {
     match why {
-        NoEstimate::TooFewPoints { .. } => "too few points",
-        NoEstimate::IllConditioned { .. } => "static points ill-conditioned",
-        NoEstimate::TooFewInliers { .. } => "too few static points",
-        NoEstimate::SigmaTooLarge { .. } => "sigma too large",
+        NoEstimate::TooFewPoints { gated: 0, .. } => Reason::NoDetections,
+        NoEstimate::TooFewPoints { .. } => Reason::TooFewPoints,
+        NoEstimate::IllConditioned { .. } => Reason::IllConditioned,
+        NoEstimate::TooFewInliers { .. } => Reason::TooFewStatic,
+        NoEstimate::SigmaTooLarge { .. } => Reason::SigmaTooLarge,
+        NoEstimate::RivalConsensus { .. } => Reason::RivalConsensus,
+        NoEstimate::BeyondUnambiguous { .. } => Reason::BeyondUnambiguous,
     }
 }
 
-fn phase_reason(why: &PhaseNoEstimate) -> &'static str {
+fn phase_reason(why: &PhaseNoEstimate) -> Reason {
     match why {
         PhaseNoEstimate::LayoutMismatch { .. } | PhaseNoEstimate::RangeFftLength { .. } => {
-            "frame layout does not match the configuration"
+            Reason::LayoutMismatch
         }
-        PhaseNoEstimate::FrameIncomplete { .. } => "frame incomplete",
-        PhaseNoEstimate::InvalidHeading { .. } => "no heading",
-        PhaseNoEstimate::InvalidReflector { .. } => "invalid static reflector",
-        PhaseNoEstimate::NoStaticReflector => "no static reflector",
-        PhaseNoEstimate::NoUsableReflector { .. } => "no usable static reflector",
-        PhaseNoEstimate::BeyondUnambiguous { .. } => "speed beyond the unambiguous limit",
+        PhaseNoEstimate::FrameIncomplete { .. } => Reason::FrameIncomplete,
+        PhaseNoEstimate::InvalidHeading { .. } | PhaseNoEstimate::InvalidReflector { .. } => {
+            Reason::InvalidInput
+        }
+        PhaseNoEstimate::NoStaticReflector => Reason::NoStaticReflector,
+        PhaseNoEstimate::NoUsableReflector { .. } => Reason::NoUsableReflector,
+        PhaseNoEstimate::BeyondUnambiguous { .. } => Reason::BeyondUnambiguous,
     }
 }

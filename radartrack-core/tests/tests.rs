@@ -9,3 +9,5 @@
 
 mod accuracy;
 mod alloc;
+mod integrity;
+mod worlds;

@@ -23,7 +23,7 @@ fn estimate_prints_both_speeds_per_frame_in_the_design_columns() {
     assert_eq!(
         lines.next(),
         Some(
-            "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete"
+            "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete,phase_reason,doppler_reason"
         )
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
@@ -33,7 +33,13 @@ fn estimate_prints_both_speeds_per_frame_in_the_design_columns() {
         let doppler: f64 = r[3].parse().expect("a Doppler speed on oblique");
         assert!((phase - 0.5).abs() < 0.02 && (doppler - 0.5).abs() < 0.05, "{r:?}");
         assert_eq!(r[9], "true");
+        assert_eq!((r[10], r[11]), ("", ""), "no reason when both speeds are there: {r:?}");
     }
+    let summary = stderr(&res);
+    assert!(
+        summary.contains("6 frames: phase 6, Doppler 6"),
+        "the closing summary line: {summary}"
+    );
 }
 
 #[test]

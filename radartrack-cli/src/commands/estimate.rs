@@ -39,6 +39,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     let progress = progress_bar(input.frames, args.out.is_some());
     let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
+    let mut summary = radartrack_core::EstimateSummary::default();
     let interrupted = loop {
         if stop.is_set() {
             break true;
@@ -51,6 +52,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         let estimate = pipeline.process(&frame, &meta);
         reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
+        summary.add(&estimate);
         match &mut output {
             Output::Text(w) => w.write(&estimate)?,
             Output::Mcap(w) => w.write(&estimate)?,
@@ -68,7 +70,13 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         Output::Mcap(w) => (*w).finish()?,
     }
     tracing::info!("{frames} frames estimated, {incomplete} incomplete");
+    summary_line(&summary);
     Ok(None)
+}
+
+#[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]
+fn summary_line(summary: &radartrack_core::EstimateSummary) {
+    eprintln!("radartrack: {summary}");
 }
 
 fn progress_bar(frames: Option<u64>, to_file: bool) -> indicatif::ProgressBar {

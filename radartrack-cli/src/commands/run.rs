@@ -58,5 +58,11 @@ pub(crate) fn run(args: &RunArgs) -> anyhow::Result<Option<u8>> {
     let stats = result?;
     stopped?;
     tracing::info!("{} frames, {} incomplete", stats.frames, stats.incomplete_frames);
+    summary_line(&stats.summary);
     Ok(stop.exit_code())
+}
+
+#[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]
+fn summary_line(summary: &radartrack_core::EstimateSummary) {
+    eprintln!("radartrack: {summary}");
 }

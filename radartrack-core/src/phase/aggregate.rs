@@ -14,6 +14,10 @@ pub(crate) struct Sample {
     pub(crate) antenna_idx: usize,
     /// The series' mean range rate (receding positive), m/s.
     pub(crate) radial_mps: f64,
+    /// Speed from the uniform mean phase rate (cubic fit), m/s (NaN when not computed).
+    pub(crate) mean_speed_mps: f64,
+    /// Range rate from the uniform mean phase rate, m/s.
+    pub(crate) mean_radial_mps: f64,
     /// The reflector's frame-start position relative to the antenna's phase centre, m.
     pub(crate) position_m: [f64; 3],
     /// Time the range rate refers to (middle of this TX's chirp train), s after the frame start.
@@ -126,6 +130,8 @@ mod tests {
                 reflector_idx,
                 antenna_idx: i % 3,
                 radial_mps: 0.0,
+                mean_speed_mps: f64::NAN,
+                mean_radial_mps: 0.0,
                 position_m: [0.0; 3],
                 time_s: 0.0,
             })

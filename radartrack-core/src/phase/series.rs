@@ -94,6 +94,39 @@ pub(crate) fn slope(phase: &[f64]) -> Option<(f64, f64)> {
     Some((b, (rss / (n as f64 - 2.0) / sxx).sqrt()))
 }
 
+/// The mean phase rate over the series, rad per loop, from a least-squares cubic: `(P(end) − P(start))
+/// / (n − 1)` of the fitted polynomial. Unlike the linear slope, which weights the middle of the chirp
+/// train most (a parabolic kernel on the velocity), this is the uniform mean of the velocity whenever the
+/// velocity is a quadratic in time within the frame (a shake at 12 Hz over a 39 ms chirp train, braking),
+/// at about 1.6 times the linear slope's noise. `None` for fewer than five points.
+pub(crate) fn mean_slope_cubic(phase: &[f64]) -> Option<f64> {
+    let n = phase.len();
+    if n < 5 {
+        return None;
+    }
+    let c = (n as f64 - 1.0) / 2.0;
+    // Normal equations on x ∈ [−1, 1]; odd and even powers decouple (symmetric abscissae).
+    let (mut s2, mut s4, mut s6) = (0.0, 0.0, 0.0);
+    let (mut b1, mut b3) = (0.0, 0.0);
+    for (l, &p) in phase.iter().enumerate() {
+        let x = (l as f64 - c) / c;
+        let x2 = x * x;
+        s2 += x2;
+        s4 += x2 * x2;
+        s6 += x2 * x2 * x2;
+        b1 += x * p;
+        b3 += x * x2 * p;
+    }
+    // [s2 s4; s4 s6]·[a1; a3] = [b1; b3].
+    let det = s2 * s6 - s4 * s4;
+    if det.abs() <= f64::EPSILON * s2 * s6 {
+        return None;
+    }
+    let a1 = (b1 * s6 - b3 * s4) / det;
+    let a3 = (s2 * b3 - s4 * b1) / det;
+    Some(2.0 * (a1 + a3) / (n as f64 - 1.0))
+}
+
 /// The geometry of one (reflector, virtual antenna) pair and the timing of its TX.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SeriesGeometry {

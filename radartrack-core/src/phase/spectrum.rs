@@ -120,10 +120,28 @@ impl RangeSpectrum {
     ///
     /// If `series` is shorter than `bins.len() × antennas × loops`, a bin is outside the spectrum, or
     /// the loop range is empty or outside the frame.
+    #[cfg(test)]
     pub(crate) fn extract(
         &mut self,
         source: Source<'_>,
         bins: &[usize],
+        (first_loop, end_loop): (usize, usize),
+        series: &mut [Complex<f32>],
+    ) {
+        self.extract_following(source, bins, &[], (first_loop, end_loop), series);
+    }
+
+    /// As [`extract`](Self::extract), following each reflector through range migration: with a
+    /// `migration` entry `(range at the frame start in bins, drift in bins per loop)` for bin `i` whose
+    /// drift over the loops reaches half a bin, loop `l` reads the bin nearest the reflector's range at
+    /// that loop, and the bin change's phase (`2π·Δk·c/N` for a window symmetric about `c = (N−1)/2`) is
+    /// removed, so the series' phase stays `φ₀ + 4π·r(t)/λ` while the reflector crosses bins. Bins
+    /// without an entry, or drifting less, are read where they are.
+    pub(crate) fn extract_following(
+        &mut self,
+        source: Source<'_>,
+        bins: &[usize],
+        migration: &[(f64, f64)],
         (first_loop, end_loop): (usize, usize),
         series: &mut [Complex<f32>],
     ) {
@@ -132,18 +150,30 @@ impl RangeSpectrum {
         let antennas = self.layout.slots * self.layout.rx;
         assert!(series.len() >= bins.len() * antennas * loops, "series buffer too short");
         assert!(first_loop < end_loop && end_loop <= loops, "loop range outside the frame");
+        let span = (end_loop - first_loop) as f64;
+        let centre = (n as f64 - 1.0) / 2.0;
         for loop_idx in first_loop..end_loop {
             let spectra = self.loop_spectra(source, loop_idx);
             for (bin_idx, &bin) in bins.iter().enumerate() {
+                let (read, rotate) = match migration.get(bin_idx) {
+                    Some(&(start, drift)) if (drift * span).abs() >= 0.5 => {
+                        let at = (start + drift * loop_idx as f64).round();
+                        let at = at.clamp(1.0, (n - 2) as f64) as usize;
+                        let dk = at as f64 - bin as f64;
+                        let angle = std::f64::consts::TAU * dk * centre / n as f64;
+                        (at, Some(Complex::from_polar(1.0f32, angle as f32)))
+                    }
+                    _ => (bin, None),
+                };
                 for antenna_idx in 0..antennas {
+                    let z = spectra[antenna_idx * n + read];
                     series[(bin_idx * antennas + antenna_idx) * loops + loop_idx - first_loop] =
-                        spectra[antenna_idx * n + bin];
+                        rotate.map_or(z, |r| z * r);
                 }
             }
         }
     }
 
-    /// Buffer addresses and capacities, for the no-allocation test.
     #[cfg(test)]
     pub(crate) fn buffer_fingerprint(&self) -> [(usize, usize); 3] {
         [

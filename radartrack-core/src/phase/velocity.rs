@@ -66,7 +66,16 @@ mod tests {
         ];
         let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         let radial_mps = -(p[0] * velocity[0] + p[1] * velocity[1]) / r;
-        Sample { speed_mps: 0.0, reflector_idx: 0, antenna_idx: 0, radial_mps, position_m, time_s }
+        Sample {
+            speed_mps: 0.0,
+            reflector_idx: 0,
+            antenna_idx: 0,
+            radial_mps,
+            mean_speed_mps: f64::NAN,
+            mean_radial_mps: radial_mps,
+            position_m,
+            time_s,
+        }
     }
 
     #[test]

@@ -1,0 +1,198 @@
+//! The integrity benchmark of issue 13: every named simulated scene (the ideal ones and the impaired
+//! ones) and an empty one (`tests/worlds.rs`), several noise seeds, the whole `Pipeline`, per method:
+//! availability, median / p95 / max speed error, share of estimates within 3σ + 1 mm/s, misleading frames
+//! (error > 0.05 m/s and > 5σ) and reversed frames (velocity more than 90° from the truth), and the
+//! reasons given for the frames without an estimate.
+//!
+//! `cargo run --release -p radartrack-core --example integrity -- [FRAMES] [SEEDS] [SCENE…]`
+//! (defaults 40 and 3, every scene). The truth of a frame is the radar's mean velocity over its chirps.
+
+#![allow(
+    clippy::expect_used,
+    clippy::panic,
+    clippy::unwrap_used,
+    clippy::print_stdout,
+    missing_docs,
+    dead_code,
+    reason = "a benchmark over built-in scenes: a failure is a failed run"
+)]
+
+#[path = "../tests/worlds.rs"]
+mod worlds;
+
+use std::collections::BTreeMap;
+
+use radar_hal::{AdcFrame, FrameSource as _};
+use radartrack_core::{Pipeline, SpeedEstimate};
+
+#[derive(Default)]
+struct Method {
+    frames: usize,
+    /// Frames with ≥ 8 static reflectors in view, and those of them with an estimate.
+    frames_in_view: usize,
+    estimated_in_view: usize,
+    errors: Vec<f64>,
+    within: usize,
+    misleading: usize,
+    reversed: usize,
+    reasons: BTreeMap<&'static str, usize>,
+}
+
+impl Method {
+    fn add(
+        &mut self,
+        value: Option<(f64, f64, Option<[f64; 2]>)>,
+        reason: Option<&'static str>,
+        truth: [f64; 2],
+        in_view: bool,
+    ) {
+        self.frames += 1;
+        self.frames_in_view += usize::from(in_view);
+        let truth_speed = truth[0].hypot(truth[1]);
+        let Some((speed, sigma, velocity)) = value else {
+            *self.reasons.entry(reason.unwrap_or("?")).or_default() += 1;
+            return;
+        };
+        self.estimated_in_view += usize::from(in_view);
+        let err = (speed - truth_speed).abs();
+        self.errors.push(err);
+        self.within += usize::from(err <= 3.0 * sigma + 0.001);
+        self.misleading += usize::from(err > 0.05 && err > 5.0 * sigma);
+        if let Some(v) = velocity
+            && truth_speed > 0.05
+            && v[0].hypot(v[1]) > 0.05
+            && v[0] * truth[0] + v[1] * truth[1] < 0.0
+        {
+            self.reversed += 1;
+        }
+    }
+
+    fn row(&mut self) -> String {
+        let n = self.errors.len();
+        self.errors.sort_by(f64::total_cmp);
+        let pct = |p: f64| {
+            if n == 0 { f64::NAN } else { 1e3 * self.errors[((n - 1) as f64 * p).round() as usize] }
+        };
+        let avail = if self.frames_in_view > 0 {
+            format!(
+                "{:.0} % ({:.0} %)",
+                100.0 * n as f64 / self.frames as f64,
+                100.0 * self.estimated_in_view as f64 / self.frames_in_view as f64
+            )
+        } else {
+            format!("{:.0} % (–)", 100.0 * n as f64 / self.frames as f64)
+        };
+        let reasons: Vec<String> = self.reasons.iter().map(|(r, c)| format!("{r} {c}")).collect();
+        format!(
+            "{avail} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {}",
+            pct(0.5),
+            pct(0.95),
+            pct(1.0),
+            if n == 0 {
+                "–".into()
+            } else {
+                format!("{:.0} %", 100.0 * self.within as f64 / n as f64)
+            },
+            self.misleading,
+            self.reversed,
+            reasons.join(", ")
+        )
+    }
+}
+
+fn phase_of(e: &SpeedEstimate) -> Option<(f64, f64, Option<[f64; 2]>)> {
+    Some((e.phase_speed_mps?, e.phase_sigma_mps?, e.phase_velocity_mps))
+}
+
+fn doppler_of(e: &SpeedEstimate) -> Option<(f64, f64, Option<[f64; 2]>)> {
+    Some((e.doppler_speed_mps?, e.doppler_sigma_mps?, e.velocity_mps))
+}
+
+fn run(name: &str, frames: u64, seeds: u64) -> (Method, Method) {
+    let (mut phase, mut doppler) = (Method::default(), Method::default());
+    for seed in 1..=seeds {
+        let mut sim = worlds::radar(name, seed, frames);
+        let config = sim.config().clone();
+        let mut pipeline = Pipeline::new(&config).expect("valid");
+        let mut frame = AdcFrame::new(config.layout());
+        while let Ok(meta) = sim.read_frame(&mut frame) {
+            let truth = sim.truth(meta.index).velocity_mps;
+            let in_view = worlds::static_in_view(&sim, meta.index) >= 8;
+            let e = pipeline.process(&frame, &meta);
+            if std::env::var_os("INTEGRITY_TRACE").is_some() {
+                let iq: Vec<String> =
+                    pipeline.iq_image_ratios().map(|w| format!("{w:.4}")).collect();
+                println!(
+                    "{} seed {seed} frame {}: iq {iq:?} truth {:.4} phase {:?}±{:?} {:?} doppler {:?}±{:?} {:?} static {} moving {}",
+                    name,
+                    meta.index,
+                    truth[0].hypot(truth[1]),
+                    e.phase_speed_mps,
+                    e.phase_sigma_mps,
+                    e.phase_reason,
+                    e.doppler_speed_mps,
+                    e.doppler_sigma_mps,
+                    e.doppler_reason,
+                    e.static_points,
+                    e.dynamic_points
+                );
+            }
+            if std::env::var("INTEGRITY_POINTS").ok().and_then(|v| v.parse::<u64>().ok())
+                == Some(meta.index)
+            {
+                for (p, l) in pipeline.points().iter().zip(pipeline.labels()) {
+                    println!(
+                        "  r {:.3} bin {} az {:.1} vr {:.4} snr {:.1} {:?}",
+                        p.range_m,
+                        p.range_bin,
+                        p.azimuth_rad.to_degrees(),
+                        p.radial_velocity_mps,
+                        p.snr_db,
+                        l
+                    );
+                }
+            }
+            phase.add(phase_of(&e), e.phase_reason.map(|r| r.as_str()), truth, in_view);
+            doppler.add(doppler_of(&e), e.doppler_reason.map(|r| r.as_str()), truth, in_view);
+        }
+    }
+    (phase, doppler)
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let frames: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(40);
+    let seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(3);
+    let only: Vec<String> = args.collect();
+    let mut all = worlds::names();
+    all.retain(|w| only.is_empty() || only.iter().any(|o| o == w));
+    println!(
+        "{frames} frames × {seeds} seeds per scene; errors in mm/s; availability: all frames (frames with ≥ 8 static reflectors in view)"
+    );
+    println!();
+    println!(
+        "| scene | method | availability | median | p95 | max | within 3σ+1 mm/s | misleading | reversed | reasons (frames without) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut results: Vec<(usize, (Method, Method))> = std::thread::scope(|s| {
+        let work = || {
+            let mut done = Vec::new();
+            loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(w) = all.get(i) else { return done };
+                done.push((i, run(w, frames, seeds)));
+            }
+        };
+        let a = s.spawn(work);
+        let b = s.spawn(work);
+        let mut r = a.join().expect("scene thread");
+        r.extend(b.join().expect("scene thread"));
+        r
+    });
+    results.sort_by_key(|(i, _)| *i);
+    for (i, (mut p, mut d)) in results {
+        println!("| {} | phase | {} |", all[i], p.row());
+        println!("| {} | Doppler | {} |", all[i], d.row());
+    }
+}

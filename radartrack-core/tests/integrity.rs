@@ -1,0 +1,163 @@
+//! Issue 13's integrity contract, one test per failure class, through the whole [`Pipeline`] on the
+//! simulator's impaired scenes: an estimate is right within its σ or absent with a [`Reason`]. The
+//! benchmark over every scene with more seeds is `examples/integrity.rs` (BENCHMARKS.md).
+
+use radar_hal::{AdcFrame, FrameSource as _};
+use radartrack_core::{Pipeline, Reason, SpeedEstimate};
+
+use crate::worlds;
+
+/// One frame's truth and estimate.
+struct Frame {
+    truth: [f64; 2],
+    estimate: SpeedEstimate,
+}
+
+fn run(scene: &str, seed: u64, frames: u64) -> (Vec<Frame>, radar_hal::RadarConfig) {
+    let mut sim = worlds::radar(scene, seed, frames);
+    let config = sim.config().clone();
+    let mut pipeline = Pipeline::new(&config).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    let mut out = Vec::new();
+    while let Ok(meta) = sim.read_frame(&mut frame) {
+        let estimate = pipeline.process(&frame, &meta);
+        out.push(Frame { truth: sim.truth(meta.index).velocity_mps, estimate });
+    }
+    (out, config)
+}
+
+fn speed(v: [f64; 2]) -> f64 {
+    v[0].hypot(v[1])
+}
+
+/// Misleading: wrong by more than 5 cm/s and more than 5 σ.
+fn misleading(value: f64, sigma: f64, truth: f64) -> bool {
+    let err = (value - truth).abs();
+    err > 0.05 && err > 5.0 * sigma
+}
+
+/// Every estimate of both methods is not misleading; every absent one has a reason.
+fn assert_never_confidently_wrong(scene: &str, frames: &[Frame]) {
+    for (i, f) in frames.iter().enumerate() {
+        let e = &f.estimate;
+        let truth = speed(f.truth);
+        match (e.phase_speed_mps, e.phase_sigma_mps) {
+            (Some(v), Some(s)) => assert!(
+                !misleading(v, s, truth),
+                "{scene} frame {i}: phase {v:.4} ± {s:.4} m/s for a true {truth:.4}"
+            ),
+            _ => assert!(e.phase_reason.is_some(), "{scene} frame {i}: no phase speed, no reason"),
+        }
+        match (e.doppler_speed_mps, e.doppler_sigma_mps) {
+            (Some(v), Some(s)) => assert!(
+                !misleading(v, s, truth),
+                "{scene} frame {i}: Doppler {v:.4} ± {s:.4} m/s for a true {truth:.4}"
+            ),
+            _ => assert!(
+                e.doppler_reason.is_some(),
+                "{scene} frame {i}: no Doppler speed, no reason"
+            ),
+        }
+    }
+}
+
+/// Whether `v` points more than 90° away from `truth` (both clearly moving).
+fn reversed(v: [f64; 2], truth: [f64; 2]) -> bool {
+    speed(truth) > 0.05 && speed(v) > 0.05 && v[0] * truth[0] + v[1] * truth[1] < 0.0
+}
+
+#[test]
+fn the_mirrored_iq_image_set_never_wins() {
+    for scene in ["decel-iq", "fast-iq"] {
+        let (frames, _) = run(scene, 13, 16);
+        assert_never_confidently_wrong(scene, &frames);
+        for (i, f) in frames.iter().enumerate() {
+            for v in [f.estimate.velocity_mps, f.estimate.phase_velocity_mps].into_iter().flatten()
+            {
+                assert!(!reversed(v, f.truth), "{scene} frame {i}: {v:?} for a true {:?}", f.truth);
+            }
+        }
+        let doppler = frames.iter().filter(|f| f.estimate.doppler_speed_mps.is_some()).count();
+        assert!(
+            doppler * 10 >= frames.len() * 9,
+            "{scene}: only {doppler}/{} Doppler estimates",
+            frames.len()
+        );
+    }
+}
+
+#[test]
+fn a_group_walking_together_never_becomes_the_ego_velocity_unflagged() {
+    let (frames, _) = run("group-hall", 13, 24);
+    assert_never_confidently_wrong("group-hall", &frames);
+    for f in &frames {
+        // The walkers' rigid set, taken for the static world, would read far from the truth.
+        if let Some(v) = f.estimate.velocity_mps {
+            assert!((speed(v) - speed(f.truth)).abs() < 0.05, "{:?} for {:?}", v, f.truth);
+        }
+    }
+}
+
+#[test]
+fn no_detection_gives_no_estimate_and_says_so() {
+    let (frames, _) = run("empty", 13, 4);
+    for f in &frames {
+        let e = &f.estimate;
+        assert_eq!((e.phase_speed_mps, e.doppler_speed_mps), (None, None), "{e:?}");
+        assert_eq!(e.phase_reason, Some(Reason::NoDetections), "{e:?}");
+        assert_eq!(e.doppler_reason, Some(Reason::NoDetections), "{e:?}");
+    }
+}
+
+#[test]
+fn running_out_of_reflectors_gives_no_confident_estimate() {
+    let (frames, _) = run("turn-open", 13, 40);
+    assert_never_confidently_wrong("turn-open", &frames);
+    let (frames, _) = run("sparse", 13, 16);
+    assert_never_confidently_wrong("sparse", &frames);
+}
+
+#[test]
+fn doppler_never_reports_beyond_the_unambiguous_speed() {
+    let (frames, config) = run("fast", 13, 40);
+    let limit = config.max_radial_velocity_mps();
+    for (i, f) in frames.iter().enumerate() {
+        if let Some(v) = f.estimate.doppler_speed_mps {
+            assert!(v <= limit, "frame {i}: Doppler {v:.3} m/s beyond ±{limit:.3} m/s");
+        }
+        if f.estimate.doppler_speed_mps.is_none() && speed(f.truth) > limit {
+            assert!(f.estimate.doppler_reason.is_some());
+        }
+    }
+    assert_never_confidently_wrong("fast", &frames);
+}
+
+#[test]
+fn a_still_radar_in_real_clutter_reads_zero_with_an_estimate() {
+    let (frames, _) = run("still-clutter", 13, 12);
+    for (i, f) in frames.iter().enumerate() {
+        let e = &f.estimate;
+        let phase = e.phase_speed_mps.unwrap_or_else(|| panic!("frame {i}: no phase speed: {e:?}"));
+        let doppler =
+            e.doppler_speed_mps.unwrap_or_else(|| panic!("frame {i}: no Doppler speed: {e:?}"));
+        assert!(
+            phase < 0.002 && doppler < 0.005,
+            "frame {i}: {phase} / {doppler} m/s at standstill"
+        );
+    }
+}
+
+#[test]
+fn sigma_covers_the_error_under_vibration() {
+    let (frames, _) = run("legged", 13, 30);
+    let (mut within, mut n) = (0, 0);
+    for f in &frames {
+        if let (Some(v), Some(s)) = (f.estimate.phase_speed_mps, f.estimate.phase_sigma_mps) {
+            n += 1;
+            within += usize::from((v - speed(f.truth)).abs() <= 3.0 * s + 0.001);
+        }
+    }
+    assert!(n * 10 >= frames.len() * 9, "only {n}/{} phase estimates", frames.len());
+    assert!(within * 10 >= n * 8, "only {within}/{n} phase errors within 3σ + 1 mm/s");
+    assert_never_confidently_wrong("legged", &frames);
+}
