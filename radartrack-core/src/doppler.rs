@@ -71,6 +71,11 @@ pub struct DopplerParams {
     pub image_velocity_mps: f64,
     /// Azimuth tolerance of the mirror-pair gate, rad. Default 8°.
     pub image_azimuth_rad: f64,
+    /// A point within one range bin of a point at least this much stronger is dropped, dB: a strong
+    /// reflector's row of the range–Doppler map carries a skirt along Doppler (LO phase noise, its
+    /// migration through the bin) that CFAR's range-axis test passes as many points with random Doppler,
+    /// which RANSAC would draw rival sets from. Default 25 dB (`range_bins` must be set).
+    pub skirt_db: f64,
     /// A second rigid set among the points the best fit leaves out, with at least this fraction of the
     /// best set's inliers (and `min_inliers`), makes the frame ambiguous unless it is recognised as the
     /// IQ image set or the temporal prior picks one. Default 0.5.
@@ -107,6 +112,7 @@ impl Default for DopplerParams {
             image_velocity_mps: 0.1,
             image_azimuth_rad: 8f64.to_radians(),
             rival_fraction: 0.5,
+            skirt_db: 25.0,
         }
     }
 }
@@ -364,7 +370,8 @@ impl DopplerEgo {
                 && pt.radial_velocity_mps.abs() <= p.max_radial_velocity_mps
                 && !(pt.range_m < p.leakage_range_m
                     && pt.radial_velocity_mps.abs() < p.leakage_velocity_mps)
-                && !self.is_image(points, pt);
+                && !self.is_image(points, pt)
+                && !self.is_skirt(points, pt);
             self.labels.push(if keep { PointClass::Moving } else { PointClass::Gated });
             if keep {
                 self.gated.push(i);
@@ -387,6 +394,15 @@ impl DopplerEgo {
                 && (q.azimuth_rad + pt.azimuth_rad).abs() <= p.image_azimuth_rad
                 && q.snr_db - pt.snr_db >= p.image_weaker_db
         })
+    }
+
+    /// Whether `pt` sits on the Doppler skirt of a much stronger point in its range bin (± 1).
+    fn is_skirt(&self, points: &[Point], pt: &Point) -> bool {
+        let p = &self.params;
+        p.range_bins > 0
+            && points.iter().any(|q| {
+                q.range_bin.abs_diff(pt.range_bin) <= 1 && q.snr_db - pt.snr_db >= p.skirt_db
+            })
     }
 
     /// REVE's zero-velocity test: the (1 − outlier fraction) quantile of |v_r| under the threshold.

@@ -16,12 +16,18 @@
 //!    one whose range is closest to it, and the [`PhaseOptions::max_bins`] strongest bins are used.
 //! 2. **Phase.** At each bin and virtual antenna, the complex range spectrum on the loops of that TX
 //!    (Hann window, unnormalised FFT: see [Range spectrum](#range-spectrum)), unwrapped symmetrically (π threshold).
+//!    A reflector whose range drifts by half a bin or more within the frame (the platform's velocity from
+//!    [`PhaseEstimator::set_velocity_hint`] or the last estimate) is followed: each loop reads the bin
+//!    nearest its range then, with the bin change's phase removed.
 //! 3. **Speed per (bin, antenna)** by [`PhaseMethod`]: a least-squares phase slope fed to the kinematic
 //!    relation, or the paper's per-chirp-pair quartic. Both pick the physically consistent root
 //!    (the root of the unsquared relation `ṙ·r(t) = v·(v·t − K)`, not the smallest-magnitude root,
 //!    which is a biased spurious one) and account for each virtual antenna's phase centre and each TX's slot time.
 //! 4. **Aggregate** (Algorithm 2): binned mode over all (bin, antenna) speeds, then the median of the
-//!    speeds in and next to the modal bin; uncertainty `1.4826·MAD/√reflectors`.
+//!    speeds in and next to the modal bin; uncertainty `1.4826·MAD/√reflectors`. When the series' uniform
+//!    mean speeds (a cubic phase fit) differ significantly from their linear-slope speeds (a shake or jolt
+//!    within the frame) the uniform means are used and a quarter of the difference joins the σ
+//!    ([`PhaseSpeed::within_frame_mps`]).
 //! 5. **Stationary**: when the aggregate is within [`PhaseOptions::stationary_sigmas`] uncertainties of
 //!    zero, the platform is reported stationary with speed exactly 0.
 //! 6. **Heading refinement** ([`PhaseOptions::refine_heading`], slope method): the horizontal velocity

@@ -10,4 +10,5 @@
 mod accuracy;
 mod alloc;
 mod integrity;
+#[allow(dead_code, reason = "examples/integrity.rs includes this file too and uses the rest of it")]
 mod worlds;
