@@ -18,6 +18,10 @@
 //! imbalance, DC offsets, LO phase noise, TX→RX leakage, spurs and shaped noise at the IF edge and
 //! multipath ghosts. The phase sign is the TI convention: a receding reflector's phase increases.
 //!
+//! The tones of one chirp on one RX (every path, spur and noise-like tone) are summed by Gaussian
+//! gridding and one FFT of twice the chirp's samples (the `gridder` module), exact to a small fraction
+//! of an ADC count, instead of rotating each tone sample by sample.
+//!
 //! Everything random is drawn from the seed and the frame index, so [`SimRadar::synthesize`] gives the
 //! same frame for the same seed, in any order and with any number of threads.
 //!
@@ -43,6 +47,7 @@
 
 mod catalogue;
 mod faulty;
+mod gridder;
 mod impairments;
 mod rng;
 mod scene;
@@ -52,13 +57,16 @@ use std::f64::consts::TAU;
 
 use num_complex::Complex;
 
-use self::rng::Rng;
 pub use self::{
     catalogue::{BUILTIN_SCENES, still_capture_config},
     faulty::{FaultCounts, FaultPlan, Faulty},
     impairments::{DcOffset, IfEdge, Impairments, IqImbalance, Leakage, Multipath},
     scene::{DEFAULT_NOISE_STD_COUNTS, Scene, SimTarget},
     trajectory::{Knot, RadarState, Trajectory, Vibration},
+};
+use self::{
+    gridder::{GridPlan, Gridder},
+    rng::Rng,
 };
 use crate::{
     AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfig, RadarControl,
@@ -112,6 +120,8 @@ pub struct SimRadar {
     target_amplitude: Vec<f64>,
     /// The current frame's draws, shared by the threads.
     frame_draws: FrameDraws,
+    /// How a chirp's tones are summed.
+    grid_plan: GridPlan,
 }
 
 /// What one frame draws before its loops are shared among threads: the radar's state and the common
@@ -154,7 +164,6 @@ impl SimRadar {
             .map(|t| REFERENCE_AMPLITUDE_COUNTS * 10f64.powf(t.rcs_dbsm / 20.0))
             .collect();
         Ok(Self {
-            config,
             scene,
             seed,
             next_frame: 0,
@@ -163,6 +172,8 @@ impl SimRadar {
             threads,
             target_amplitude,
             frame_draws: FrameDraws::default(),
+            grid_plan: GridPlan::new(config.samples_per_chirp),
+            config,
         })
     }
 
@@ -348,7 +359,7 @@ impl SimRadar {
         let d = &self.frame_draws;
         let sigma = self.scene.noise_std_counts;
         let n = layout.samples;
-        let mut acc = Accumulator::new(n);
+        let mut acc = self.grid_plan.gridder();
         let mut paths = Vec::with_capacity(self.scene.targets.len() * 4);
         let mut noise = vec![0.0; 2 * n];
         let mut chirps = out.chunks_exact_mut(layout.rx * n);
@@ -391,7 +402,7 @@ impl SimRadar {
                         }
                     }
                     if sigma > 0.0 {
-                        noise.iter_mut().for_each(|x| *x = sigma * g.normal());
+                        g.fill_normal(&mut noise, sigma);
                     }
                     let (mu, nu) = imp
                         .iq_imbalance
@@ -399,7 +410,7 @@ impl SimRadar {
                             iq.mu_nu(rx_idx)
                         });
                     let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
-                    receive(&acc, mu, nu, dc, &noise, out_rx);
+                    receive(acc.finish(), mu, nu, dc, &noise, out_rx);
                 }
             }
         }
@@ -483,7 +494,7 @@ struct Path {
 
 /// The receiver after the mixer: `μ·s + ν·conj(s) + dc + noise`, quantised into `out`.
 fn receive(
-    acc: &Accumulator,
+    signal: &[Complex<f32>],
     mu: Complex<f64>,
     nu: Complex<f64>,
     dc: [f64; 2],
@@ -491,9 +502,9 @@ fn receive(
     out: &mut [Complex<i16>],
 ) {
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
-    let values = acc.re.iter().zip(&acc.im).zip(noise.chunks_exact(2));
-    for (dst, ((&acc_re, &acc_im), n)) in out.iter_mut().zip(values) {
-        let (sr, si) = (f64::from(acc_re), f64::from(acc_im));
+    let values = signal.iter().zip(noise.chunks_exact(2));
+    for (dst, (s, n)) in out.iter_mut().zip(values) {
+        let (sr, si) = (f64::from(s.re), f64::from(s.im));
         let (yr, yi) = if ideal {
             (sr, si)
         } else {
@@ -511,7 +522,7 @@ fn receive(
 ///
 /// `tx` and `rx` are the antenna positions in the radar frame.
 fn add_path(
-    acc: &mut Accumulator,
+    acc: &mut Gridder<'_>,
     c: &RadarConfig,
     path: &Path,
     extra_phase_rad: f64,
@@ -531,7 +542,7 @@ fn add_path(
         TAU * (f0 * tau_t + slope * tau_t * t - 0.5 * slope * tau_t * tau_t)
     };
     let t0 = c.adc_start_time_s;
-    let n = acc.re.len();
+    let n = c.samples_per_chirp;
     let t_mid = t0 + 0.5 * (n as f64 - 1.0) / fs;
     // The phase is quadratic in t only through S·τ̇·t² (a few millicycles over a chirp); take the exact
     // phase at the first sample and the exact slope at the window centre.
@@ -539,58 +550,6 @@ fn add_path(
         * (f0 * tau_rate + slope * (tau + 2.0 * tau_rate * t_mid)
             - slope * (tau + tau_rate * t_mid) * tau_rate);
     acc.add_tone(path.amplitude_counts, phase(t0) + extra_phase_rad, dphase_dt / fs);
-}
-
-/// Lanes of the vectorised rotation in [`Accumulator::add_tone`].
-const LANES: usize = 8;
-
-/// The sum of all paths for one chirp on one RX channel, as separate real and imaginary parts.
-#[derive(Debug, Clone)]
-struct Accumulator {
-    re: Vec<f32>,
-    im: Vec<f32>,
-}
-
-impl Accumulator {
-    fn new(samples: usize) -> Self {
-        Self { re: vec![0.0; samples], im: vec![0.0; samples] }
-    }
-
-    fn clear(&mut self) {
-        self.re.fill(0.0);
-        self.im.fill(0.0);
-    }
-
-    /// Adds `amplitude · exp(j(phase + step·n))` for n = 0, 1, …
-    fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
-        // Eight independent lanes z·stepᵏ in f32 (structure of arrays, so the compiler vectorises); the
-        // recurrence advances by step⁸ in f64 and is renormalised, so rounding never accumulates. f32
-        // keeps the sum of all paths to within 0.01 ADC counts, far below the quantisation step.
-        let step = Complex::from_polar(1.0, step_rad);
-        let mut lanes = [Complex::new(1.0, 0.0); LANES];
-        for k in 1..LANES {
-            lanes[k] = lanes[k - 1] * step;
-        }
-        let lane_re: [f32; LANES] = lanes.map(|l| l.re as f32);
-        let lane_im: [f32; LANES] = lanes.map(|l| l.im as f32);
-        let step8 = lanes[LANES - 1] * step;
-        let mut z = Complex::from_polar(amplitude, phase_rad);
-        let (re_chunks, re_rest) = self.re.as_chunks_mut::<LANES>();
-        let (im_chunks, im_rest) = self.im.as_chunks_mut::<LANES>();
-        for (re, im) in re_chunks.iter_mut().zip(im_chunks.iter_mut()) {
-            let (zr, zi) = (z.re as f32, z.im as f32);
-            for k in 0..LANES {
-                re[k] += zr * lane_re[k] - zi * lane_im[k];
-                im[k] += zr * lane_im[k] + zi * lane_re[k];
-            }
-            z *= step8;
-        }
-        let (zr, zi) = (z.re as f32, z.im as f32);
-        for (k, (re, im)) in re_rest.iter_mut().zip(im_rest).enumerate() {
-            *re += zr * lane_re[k] - zi * lane_im[k];
-            *im += zr * lane_im[k] + zi * lane_re[k];
-        }
-    }
 }
 
 /// One-way amplitude pattern of the patch antennas: cos θ in azimuth and in elevation.
@@ -605,8 +564,13 @@ fn antenna_m((x, z): (f64, f64)) -> [f64; 3] {
     [x * ELEMENT_SPACING_M, 0.0, z * ELEMENT_SPACING_M]
 }
 
+/// Rounds to the nearest count (ties to even) and saturates.
 fn quantize(x: f64) -> i16 {
-    x.round().clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16
+    // Adding and subtracting 1.5·2⁵² rounds in the FPU's default mode: far cheaper than `round`,
+    // which baseline x86-64 has no instruction for.
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    let clamped = x.clamp(f64::from(i16::MIN), f64::from(i16::MAX));
+    ((clamped + ROUNDER) - ROUNDER) as i16
 }
 
 fn norm(v: [f64; 3]) -> f64 {
@@ -660,6 +624,7 @@ impl RadarControl for SimRadar {
         check_antennas(config)?;
         config.check()?;
         self.config = config.clone();
+        self.grid_plan = GridPlan::new(config.samples_per_chirp);
         self.next_frame = 0;
         Ok(config.layout())
     }
@@ -677,3 +642,6 @@ impl RadarControl for SimRadar {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod impairment_tests;
