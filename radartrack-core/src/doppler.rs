@@ -442,6 +442,17 @@ impl DopplerEgo {
         let needed = p.min_inliers.max(3);
         let v = self.ransac(points, &self.gated)?;
         let best = self.fit_set(points, &self.gated, v)?;
+        // A set must beat chance: a random velocity collects about n·2τ/(2·v_max) of n points whose
+        // radial velocities spread over the unambiguous span; the best of many draws, about 3 times that.
+        let span = 2.0 * p.max_radial_velocity_mps;
+        let chance = if span.is_finite() && span > 0.0 {
+            (3.0 * self.gated.len() as f64 * 2.0 * p.inlier_threshold_mps / span).ceil() as usize
+        } else {
+            0
+        };
+        if best.count < needed + chance {
+            return Err(NoEstimate::TooFewInliers { inliers: best.count, needed: needed + chance });
+        }
         // The points the best set leaves out, and the best rigid set among them.
         let mut pool = std::mem::take(&mut self.pool);
         pool.clear();
