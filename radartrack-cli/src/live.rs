@@ -36,6 +36,9 @@ pub(crate) struct LiveStats {
     pub(crate) frame_interval_median_s: Option<f64>,
     /// How the frames' arrival disagrees with the configuration's frame period, if it does.
     pub(crate) pace_mismatch: Option<String>,
+    /// Estimates per method and the count of each reason, for the closing summary line.
+    #[serde(skip)]
+    pub(crate) summary: radartrack_core::EstimateSummary,
 }
 
 /// Everything the loop writes to.
@@ -108,6 +111,7 @@ pub(crate) fn run(
         stats.incomplete_frames += u64::from(!estimate.complete);
         stats.phase_estimates += u64::from(estimate.phase_speed_mps.is_some());
         stats.doppler_estimates += u64::from(estimate.doppler_speed_mps.is_some());
+        stats.summary.add(&estimate);
         if let Some(w) = out.writer.as_mut() {
             w.write(&estimate)?;
         }

@@ -9,3 +9,6 @@
 
 mod accuracy;
 mod alloc;
+mod integrity;
+#[allow(dead_code, reason = "examples/integrity.rs includes this file too and uses the rest of it")]
+mod worlds;

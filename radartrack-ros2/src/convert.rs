@@ -53,8 +53,15 @@ pub fn twists(
 /// Below this Doppler speed, m/s, its heading gives no direction for the phase speed.
 const MIN_DIRECTION_SPEED_MPS: f64 = 1e-3;
 
-/// The phase velocity and its 2 × 2 covariance in the radar frame (x right, y forward).
+/// The phase velocity and its 2 × 2 covariance in the radar frame (x right, y forward): the estimator's own
+/// (`phase_velocity_mps`, `phase_velocity_covariance`) where it gives them, else derived from the phase speed
+/// along the Doppler heading as [`twists`] describes.
 fn phase_velocity(e: &SpeedEstimate, speed: f64) -> ([f64; 2], [f64; 4]) {
+    if let (Some(v), Some(p)) = (e.phase_velocity_mps, e.phase_velocity_covariance) {
+        // Symmetric to the bit, as a covariance must be on the wire.
+        let off = 0.5 * (p[1] + p[2]);
+        return (v, [p[0], off, off, p[3]]);
+    }
     let along = e.phase_sigma_mps.map_or(UNKNOWN_VARIANCE, |s| s * s);
     let heading = e.heading_rad.unwrap_or(0.0);
     let (u, n) = ([heading.sin(), heading.cos()], [heading.cos(), -heading.sin()]);
@@ -338,12 +345,27 @@ mod tests {
     }
 
     #[test]
+    fn the_estimators_phase_velocity_and_covariance_are_published_as_given() {
+        let e = SpeedEstimate {
+            phase_velocity_mps: Some([0.1, 0.4]),
+            phase_velocity_covariance: Some([9e-6, 2e-6, 2e-6, 1e-6]),
+            ..estimate()
+        };
+        let p = twists(&e, "radar").0.unwrap().twist;
+        // Radar (right 0.1, forward 0.4) is REP-103 (x 0.4, y -0.1); the covariance turns with it.
+        assert!(close(p.twist.linear.x, 0.4) && close(p.twist.linear.y, -0.1), "{p:?}");
+        let c = p.covariance;
+        assert!(close(c[0], 1e-6) && close(c[7], 9e-6), "{c:?}");
+        assert!(close(c[1], -2e-6) && c[1].to_bits() == c[6].to_bits(), "{c:?}");
+    }
+
+    #[test]
     fn no_message_without_an_estimate() {
         let e = SpeedEstimate {
             phase_speed_mps: None,
             doppler_speed_mps: None,
-            phase_absent: Some("too few reflectors"),
-            doppler_absent: Some("too few points"),
+            phase_reason: Some(radartrack_core::Reason::TooFewStatic),
+            doppler_reason: Some(radartrack_core::Reason::TooFewPoints),
             ..estimate()
         };
         assert_eq!(twists(&e, "radar"), (None, None));

@@ -49,6 +49,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     let progress = progress_bar(input.frames, plan.is_file() && replay.is_none());
     let mut reader = Prefetch::start(input.source);
     let (mut frames, mut incomplete) = (0u64, 0u64);
+    let mut summary = radartrack_core::EstimateSummary::default();
     let interrupted = loop {
         if stop.is_set() {
             break true;
@@ -77,6 +78,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         }
         reader.recycle(frame);
         incomplete += u64::from(!estimate.complete);
+        summary.add(&estimate);
         output.write(&estimate)?;
         output.write_points(estimate.timestamp_s, pipeline.points(), pipeline.labels())?;
         if let Some(r) = ros2.as_mut() {
@@ -99,10 +101,16 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     }
     output.finish()?;
     tracing::info!("{frames} frames estimated, {incomplete} incomplete");
+    summary_line(&summary);
     if let Some(r) = replay {
         r.linger(&stop);
     }
     Ok(None)
+}
+
+#[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]
+fn summary_line(summary: &radartrack_core::EstimateSummary) {
+    eprintln!("radartrack: {summary}");
 }
 
 fn progress_bar(frames: Option<u64>, to_file: bool) -> indicatif::ProgressBar {
