@@ -28,7 +28,7 @@ step "rustdoc"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --document-private-items --all-features --locked
 
 step "package the library crates (nothing is uploaded)"
-# The five library crates packaged together, path dependencies resolved among them, exactly as the
+# The six library crates packaged together, path dependencies resolved among them, exactly as the
 # registry would receive them; this reads the registry's index but uploads nothing. --no-verify: the
 # verification build compiles every package and all its dependencies again from scratch in a target
 # directory of its own (minutes on a small CI machine); the workspace builds above already compile the

@@ -236,7 +236,10 @@ fn an_interrupted_simulate_leaves_files_that_agree() {
     assert_eq!(child.wait().unwrap().code(), Some(130));
     let frames = fs::read_to_string(out.join("frames.csv")).unwrap().lines().count() - 1;
     let truth = fs::read_to_string(out.join("truth.csv")).unwrap();
-    assert!(truth.starts_with("frame,timestamp_s,speed_mps,heading_deg\n"), "{truth}");
+    assert!(
+        truth.starts_with("frame,timestamp_s,speed_mps,heading_deg,vx_mps,vy_mps,yaw_rate_dps\n"),
+        "{truth}"
+    );
     assert_eq!(truth.lines().count() - 1, frames, "truth.csv has a row per frame");
     let toml: toml::Table = fs::read_to_string(out.join("capture.toml")).unwrap().parse().unwrap();
     assert_eq!(toml["frames"].as_integer(), Some(i64::try_from(frames).unwrap()), "{toml}");

@@ -134,7 +134,11 @@ fn estimate_replays_a_recording_into_the_dashboard_at_its_frame_period() {
             events.insert(frame, v);
         }
     }
-    let finished = next_line("end-of-replay line");
+    // The estimate's own summary line ("6 frames: phase 6, Doppler 6") may come first.
+    let finished = (0..3)
+        .map(|_| next_line("end-of-replay line"))
+        .find(|l| l.contains("replay finished"))
+        .unwrap_or_else(|| panic!("no end-of-replay line"));
     let elapsed = started.elapsed();
     assert!(finished.contains("replay finished after 6 frames"), "{finished}");
     // At its own pace: six frames 100 ms apart take at least 0.5 s however fast the machine.
