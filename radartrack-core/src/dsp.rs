@@ -197,7 +197,7 @@ struct Scratch {
 /// - **CFAR** ([`CfarParams`]) on that map; at most `max_points` strongest detections.
 /// - **Sub-bin refinement** of range and Doppler on the square root of the integrated power, exact for
 ///   one tone: Grandke's Hann interpolator along range, and its zero-padded generalisation along
-///   Doppler ([`window::HannInterpolator`]), so the radial velocity is not quantised to a bin.
+///   Doppler (`window::HannInterpolator`), so the radial velocity is not quantised to a bin.
 /// - **TDM-MIMO compensation**: slot s of a loop starts s·T_chirp after slot 0, so a reflector at
 ///   Doppler f (cycles per loop) adds 2π·f·s·T_chirp/T_loop to that slot's phase; it is removed (at the
 ///   refined f) before the angle is estimated.

@@ -17,8 +17,8 @@ const ZIG_R: f64 = 3.442_619_855_899;
 /// The area of each layer.
 const ZIG_V: f64 = 9.912_563_035_262_17e-3;
 
-/// The ziggurat's tables: the layers' right edges `x[i]` (x[0] the base's equivalent width,
-/// x[ZIG_LAYERS] = 0) and the density there `f[i]`.
+/// The ziggurat's tables: the layers' right edges `x[i]` (`x[0]` the base's equivalent width,
+/// `x[ZIG_LAYERS] = 0`) and the density there `f[i]`.
 struct Ziggurat {
     x: [f64; ZIG_LAYERS + 1],
     f: [f64; ZIG_LAYERS + 1],

@@ -131,7 +131,7 @@ impl RangeSpectrum {
         self.extract_following(source, bins, &[], (first_loop, end_loop), series);
     }
 
-    /// As [`extract`](Self::extract), following each reflector through range migration: with a
+    /// As `extract` (the test-only form without migration), following each reflector through range migration: with a
     /// `migration` entry `(range at the frame start in bins, drift in bins per loop)` for bin `i` whose
     /// drift over the loops reaches half a bin, loop `l` reads the bin nearest the reflector's range at
     /// that loop, and the bin change's phase (`2π·Δk·c/N` for a window symmetric about `c = (N−1)/2`) is
