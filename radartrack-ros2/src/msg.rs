@@ -101,6 +101,23 @@ pub struct TwistWithCovariance {
     pub covariance: [f64; 36],
 }
 
+/// The definitions of `std_msgs/Header` and `builtin_interfaces/Time`, which every stamped message's full
+/// definition (ROS 2's `.msg` text with its dependencies, as MCAP and rosbag2 store it) ends its own part with.
+macro_rules! header_definitions {
+    () => {
+        "\
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"
+    };
+}
+
 /// `geometry_msgs/msg/TwistWithCovarianceStamped`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TwistWithCovarianceStamped {
@@ -113,17 +130,13 @@ pub struct TwistWithCovarianceStamped {
 impl TypeName for TwistWithCovarianceStamped {
     const PACKAGE: &'static str = "geometry_msgs";
     const NAME: &'static str = "TwistWithCovarianceStamped";
-    const DEFINITION: &'static str = "\
+    const DEFINITION: &'static str = concat!(
+        "\
 std_msgs/Header header
 geometry_msgs/TwistWithCovariance twist
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
+",
+        header_definitions!(),
+        "\
 ================================================================================
 MSG: geometry_msgs/TwistWithCovariance
 geometry_msgs/Twist twist
@@ -137,7 +150,8 @@ MSG: geometry_msgs/Vector3
 float64 x
 float64 y
 float64 z
-";
+"
+    );
 }
 
 /// `sensor_msgs/msg/PointField`: one field of a [`PointCloud2`] point.
@@ -188,7 +202,8 @@ pub struct PointCloud2 {
 impl TypeName for PointCloud2 {
     const PACKAGE: &'static str = "sensor_msgs";
     const NAME: &'static str = "PointCloud2";
-    const DEFINITION: &'static str = "\
+    const DEFINITION: &'static str = concat!(
+        "\
 std_msgs/Header header
 uint32 height
 uint32 width
@@ -198,14 +213,9 @@ uint32  point_step
 uint32  row_step
 uint8[] data
 bool is_dense
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
+",
+        header_definitions!(),
+        "\
 ================================================================================
 MSG: sensor_msgs/PointField
 uint8 INT8    = 1
@@ -220,7 +230,8 @@ string name
 uint32 offset
 uint8  datatype
 uint32 count
-";
+"
+    );
 }
 
 /// `diagnostic_msgs/msg/KeyValue`.
@@ -270,17 +281,13 @@ pub struct DiagnosticArray {
 impl TypeName for DiagnosticArray {
     const PACKAGE: &'static str = "diagnostic_msgs";
     const NAME: &'static str = "DiagnosticArray";
-    const DEFINITION: &'static str = "\
+    const DEFINITION: &'static str = concat!(
+        "\
 std_msgs/Header header
 DiagnosticStatus[] status
-================================================================================
-MSG: std_msgs/Header
-builtin_interfaces/Time stamp
-string frame_id
-================================================================================
-MSG: builtin_interfaces/Time
-int32 sec
-uint32 nanosec
+",
+        header_definitions!(),
+        "\
 ================================================================================
 MSG: diagnostic_msgs/DiagnosticStatus
 byte OK=0
@@ -296,7 +303,8 @@ KeyValue[] values
 MSG: diagnostic_msgs/KeyValue
 string key
 string value
-";
+"
+    );
 }
 
 #[cfg(test)]
