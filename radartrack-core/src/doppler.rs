@@ -78,8 +78,16 @@ pub struct DopplerParams {
     pub skirt_db: f64,
     /// A second rigid set among the points the best fit leaves out, with at least this fraction of the
     /// best set's inliers (and `min_inliers`), makes the frame ambiguous unless it is recognised as the
-    /// IQ image set or the temporal prior picks one. Default 0.5.
+    /// IQ image set, the temporal prior picks one, or one is much wider spread in azimuth
+    /// ([`min_spread_ratio`](Self::min_spread_ratio)). Default 0.5.
     pub rival_fraction: f64,
+    /// Without a prior to choose between two rigid sets, the one whose lines of sight are spread at
+    /// least this many times wider in azimuth is taken for the static world (robust spread:
+    /// `1.4826·MAD` of the sets' azimuths). The static world surrounds the radar (walls, pillars,
+    /// furniture across the field of view), a group sharing one velocity is compact; a set confined
+    /// to a narrow sector also barely constrains the lateral velocity. Default 2; infinite turns the
+    /// rule off (such frames stay [`NoEstimate::RivalConsensus`]).
+    pub min_spread_ratio: f64,
 }
 
 impl Default for DopplerParams {
@@ -113,6 +121,7 @@ impl Default for DopplerParams {
             image_azimuth_rad: 8f64.to_radians(),
             rival_fraction: 0.5,
             skirt_db: 25.0,
+            min_spread_ratio: 2.0,
         }
     }
 }
@@ -326,7 +335,9 @@ impl DopplerEgo {
     /// As [`estimate_into`](Self::estimate_into), with a temporal prior that chooses between two rigid
     /// sets of similar support when exactly one of them agrees with it (a group of people walking
     /// together, a passing vehicle). Without a prior (a first frame, a restart) such a frame has no
-    /// estimate ([`NoEstimate::RivalConsensus`]), unless the weaker set is the IQ image of the other.
+    /// estimate ([`NoEstimate::RivalConsensus`]), unless the weaker set is the IQ image of the other
+    /// or one set's lines of sight are spread much wider than the other's
+    /// ([`DopplerParams::min_spread_ratio`]: the static world surrounds the radar, a group is compact).
     ///
     /// # Errors
     ///
@@ -499,12 +510,47 @@ impl DopplerEgo {
                 _ => {}
             }
         }
+        // Neither the image relation nor the prior tells them apart: the wider set is the world.
+        let best_spread = self.azimuth_spread(points, best.v);
+        let rival_spread = self.azimuth_spread(points, rival.v);
+        if best_spread >= p.min_spread_ratio * rival_spread {
+            return Ok(best);
+        }
+        if rival_spread >= p.min_spread_ratio * best_spread {
+            return self.fit_set(points, &self.gated, rival.v);
+        }
         Err(NoEstimate::RivalConsensus {
             best: best.count,
             best_mps: best.v,
             rival: rival.count,
             rival_mps: rival.v,
         })
+    }
+
+    /// Robust azimuth spread (`1.4826·MAD`, rad) of the gated points that are inliers of velocity `v`;
+    /// 0 for fewer than 3 of them.
+    fn azimuth_spread(&mut self, points: &[Point], v: [f64; 2]) -> f64 {
+        let tau = self.params.inlier_threshold_mps;
+        let scratch = &mut self.abs_velocity;
+        scratch.clear();
+        scratch.extend(
+            self.gated
+                .iter()
+                .filter(|&&i| fit::residual(&points[i], v).abs() < tau)
+                .map(|&i| points[i].azimuth_rad),
+        );
+        if scratch.len() < 3 {
+            return 0.0;
+        }
+        let median = |x: &mut [f64]| {
+            let mid = x.len() / 2;
+            *x.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
+        let centre = median(scratch);
+        for a in scratch.iter_mut() {
+            *a = (*a - centre).abs();
+        }
+        1.4826 * median(scratch)
     }
 
     /// MSAC over minimal sets of two points of `pool`: each draw's velocity is scored by Σ min(e², τ²).

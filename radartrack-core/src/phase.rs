@@ -15,7 +15,10 @@
 //!    [`PhaseOptions::peak_percentile`] of the profile; a bin claimed by several reflectors goes to the
 //!    one whose range is closest to it, and the [`PhaseOptions::max_bins`] strongest bins are used.
 //! 2. **Phase.** At each bin and virtual antenna, the complex range spectrum on the loops of that TX
-//!    (Hann window, unnormalised FFT: see [Range spectrum](#range-spectrum)), unwrapped symmetrically (π threshold).
+//!    (Hann window, unnormalised FFT: see [Range spectrum](#range-spectrum)), unwrapped around the
+//!    per-loop advance the platform's velocity predicts along the reflector's line of sight (π
+//!    threshold about it; the prediction is the velocity hint or the last estimate), so a series
+//!    advancing by more than π/2 per loop (above half the unambiguous speed) does not slip.
 //!    A reflector whose range drifts by half a bin or more within the frame (the platform's velocity from
 //!    [`PhaseEstimator::set_velocity_hint`] or the last estimate) is followed: each loop reads the bin
 //!    nearest its range then, with the bin change's phase removed.
@@ -90,6 +93,7 @@
 //! the quartic's 0.29 and 0.12), but it removes the given heading's error, which dominates otherwise.
 
 mod aggregate;
+mod heading;
 mod kinematics;
 mod series;
 mod spectrum;
@@ -103,7 +107,7 @@ use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
     aggregate::{Aggregate, Sample, aggregate},
-    series::{SeriesGeometry, mean_slope_cubic, slope, unwrap},
+    series::{SeriesGeometry, mean_slope_cubic, slope, unwrap_aided},
     spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
     velocity::fit_velocity,
@@ -338,6 +342,8 @@ struct Candidate {
     position_m: [f64; 3],
     /// Range at the frame start in bins, and its drift in bins per loop (the platform's motion).
     migration: (f64, f64),
+    /// Phase advance per loop the platform's velocity predicts for it, rad.
+    advance_rad: f64,
     bin: usize,
     power: f64,
     /// |peak bin − reflector range in bins|.
@@ -377,6 +383,8 @@ pub struct PhaseEstimator {
     antennas_seen: Vec<bool>,
     last_frame: Option<(u64, [f64; 3])>,
     velocity_hint: Option<[f64; 3]>,
+    /// σ of the heading given to the next estimate, rad ([`PhaseEstimator::set_heading_sigma`]).
+    heading_sigma_hint: Option<f64>,
     migration: Vec<(f64, f64)>,
 }
 
@@ -429,6 +437,7 @@ impl PhaseEstimator {
             antennas_seen: vec![false; antennas],
             last_frame: None,
             velocity_hint: None,
+            heading_sigma_hint: None,
             migration: Vec::with_capacity(max_bins),
             options,
         }
@@ -444,6 +453,7 @@ impl PhaseEstimator {
         self.tracker.clear();
         self.last_frame = None;
         self.velocity_hint = None;
+        self.heading_sigma_hint = None;
     }
 
     /// The platform's velocity in this frame as another stage measured it (x right, y forward, m/s:
@@ -453,6 +463,15 @@ impl PhaseEstimator {
     /// is used.
     pub fn set_velocity_hint(&mut self, velocity_mps: Option<[f64; 2]>) {
         self.velocity_hint = velocity_mps.map(|[x, y]| [x, y, 0.0]);
+    }
+
+    /// The one-sigma uncertainty of the heading given to the next [`estimate`](Self::estimate), rad
+    /// (the Doppler fit's cross-track σ over its speed), for the next estimate only. With it the
+    /// heading fitted to the phases ([`PhaseOptions::refine_heading`]) is combined with the given one
+    /// by their variances instead of replacing it, and the speed's σ carries the heading's
+    /// uncertainty (`|speed·mean tan(θ − α)|·σ_α`). Without it the fitted heading is used alone.
+    pub fn set_heading_sigma(&mut self, sigma_rad: Option<f64>) {
+        self.heading_sigma_hint = sigma_rad.filter(|s| s.is_finite() && *s > 0.0);
     }
 
     /// The phase speed of one frame.
@@ -541,6 +560,7 @@ impl PhaseEstimator {
             return Err(PhaseNoEstimate::NoStaticReflector);
         }
         let result = self.measure(source, heading_rad);
+        self.heading_sigma_hint = None;
         let (sh, ch) = heading_rad.sin_cos();
         let velocity = match &result {
             Ok(speed) => [speed.speed_mps * sh, speed.speed_mps * ch, 0.0],
@@ -713,6 +733,16 @@ impl PhaseEstimator {
         } else {
             fitted_heading
         };
+        self.seen.fill(false);
+        for s in &self.inliers {
+            if let Some(seen) = self.seen.get_mut(s.reflector_idx) {
+                *seen = true;
+            }
+        }
+        let reflectors = self.seen.iter().filter(|&&b| b).count();
+        let fitted_sigma = heading::fitted_heading_sigma_rad(&self.inliers, v, reflectors);
+        let (refined, heading_sigma) =
+            heading::combine(heading_rad, self.heading_sigma_hint, refined, fitted_sigma);
         // The fit fixes the heading; the speed along it comes from the same robust per-series route as
         // before (mode, then median), which shrugs off a few reflectors with bad azimuths where a least
         // squares fit would average them in.
@@ -734,9 +764,15 @@ impl PhaseEstimator {
         ) else {
             return;
         };
+        let heading_sigma_mps = heading::speed_sigma_mps(
+            &self.samples,
+            refined,
+            again.speed_mps,
+            heading_sigma.unwrap_or(0.0),
+        );
         *speed = PhaseSpeed {
             speed_mps: again.speed_mps,
-            sigma_mps: again.sigma_mps.hypot(model_sigma_mps),
+            sigma_mps: again.sigma_mps.hypot(model_sigma_mps).hypot(heading_sigma_mps),
             reflectors_used: again.reflectors,
             antennas_used: again.antennas,
             series_used: again.samples,
@@ -827,6 +863,8 @@ impl PhaseEstimator {
                 self.candidates.push(Candidate {
                     position_m: p,
                     migration: (centre, rate * bins_per_loop),
+                    advance_rad: rate * self.geometry_base.loop_period_s
+                        / self.geometry_base.mps_per_rad_per_s,
                     bin,
                     power: profile[bin],
                     offset_bins: (bin as f64 - centre).abs(),
@@ -857,11 +895,17 @@ impl PhaseEstimator {
             for antenna_idx in 0..antennas {
                 let start = (bin_idx * antennas + antenna_idx) * stride;
                 let series = &self.series[start..start + loops];
-                unwrap(series, &mut self.phase, &mut self.diffs);
+                let advance = candidate.advance_rad;
+                unwrap_aided(series, advance, &mut self.phase, &mut self.diffs);
                 let diffs = &mut self.diffs[..loops - 1];
-                // Most one-loop advances beyond ¾π: the radial speed is within 25 % of the limit λ/(4T),
-                // on either side of it; beyond that, aliasing cannot be told from the phase alone.
-                if diffs.iter().filter(|d| d.abs() > 0.75 * PI).count() * 2 > diffs.len() {
+                // Most one-loop advances more than ¾π from the predicted one (the platform's velocity
+                // along the line of sight): the prediction is off by most of the unambiguous span,
+                // and which alias is meant cannot be told from the phase alone. Without a
+                // prediction this is the radial speed within 25 % of the limit λ/(4T), either side.
+                if diffs.iter().filter(|d| (*d - advance).abs() > 0.75 * PI).count() * 2
+                    > diffs.len()
+                    || advance.abs() >= PI
+                {
                     near_limit += 1;
                     continue;
                 }

@@ -223,6 +223,7 @@ impl Pipeline {
         let hint =
             (e.velocity_mps.is_some() && !self.ego.zero_velocity).then_some(self.ego.velocity_mps);
         self.phase.set_velocity_hint(hint);
+        self.phase.set_heading_sigma(hint.and_then(|v| heading_sigma_rad(v, &self.ego.covariance)));
         let cube = self.out.range_cube();
         match self.phase.estimate_range_fft(
             cube.as_slice(),
@@ -400,6 +401,18 @@ impl Pipeline {
             }
         }
     }
+}
+
+/// The heading σ of a velocity `v` with covariance `c` (row-major 2×2): its cross-track σ over its
+/// speed, rad.
+fn heading_sigma_rad(v: [f64; 2], c: &[f64; 4]) -> Option<f64> {
+    let speed = v[0].hypot(v[1]);
+    if speed.is_nan() || speed <= 0.0 {
+        return None;
+    }
+    let (ux, uy) = (v[1] / speed, -v[0] / speed);
+    let var = ux * ux * c[0] + ux * uy * (c[1] + c[2]) + uy * uy * c[3];
+    (var > 0.0).then(|| var.sqrt() / speed)
 }
 
 fn doppler_reason(why: NoEstimate) -> Reason {

@@ -99,6 +99,36 @@ fn a_group_walking_together_never_becomes_the_ego_velocity_unflagged() {
 }
 
 #[test]
+fn a_group_walking_together_is_told_from_the_wider_static_world() {
+    for seed in [13, 14] {
+        let mut sim = worlds::radar("group-hall", seed, 24);
+        let config = sim.config().clone();
+        let mut pipeline = Pipeline::new(&config).unwrap();
+        let mut frame = AdcFrame::new(config.layout());
+        let (mut in_view, mut doppler, mut phase) = (0, 0, 0);
+        while let Ok(meta) = sim.read_frame(&mut frame) {
+            let e = pipeline.process(&frame, &meta);
+            let truth = speed(sim.truth(meta.index).velocity_mps);
+            for v in [e.doppler_speed_mps, e.phase_speed_mps].into_iter().flatten() {
+                assert!(
+                    (v - truth).abs() < 0.01,
+                    "seed {seed} frame {}: {v} for {truth}",
+                    meta.index
+                );
+            }
+            if worlds::static_in_view(&sim, meta.index) >= 8 {
+                in_view += 1;
+                doppler += usize::from(e.doppler_speed_mps.is_some());
+                phase += usize::from(e.phase_speed_mps.is_some());
+            }
+        }
+        assert!(in_view > 0);
+        assert!(doppler * 20 >= in_view * 19, "seed {seed}: Doppler {doppler}/{in_view}");
+        assert!(phase * 20 >= in_view * 19, "seed {seed}: phase {phase}/{in_view}");
+    }
+}
+
+#[test]
 fn no_detection_gives_no_estimate_and_says_so() {
     let (frames, _) = run("empty", 13, 4);
     for f in &frames {

@@ -203,3 +203,47 @@ fn sim_scenes_give_speed_within_two_cm_per_s_and_heading_within_three_degrees() 
         }
     }
 }
+
+/// Points of one rigid set: lines of sight at `azimuths_deg`, seen from velocity `v`.
+fn rigid(v: [f64; 2], azimuths_deg: &[f64], range_m: f64) -> Vec<Point> {
+    azimuths_deg
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| {
+            let az = a.to_radians();
+            point(range_m + 0.3 * i as f64, az, -(v[0] * az.sin() + v[1] * az.cos()))
+        })
+        .collect()
+}
+
+#[test]
+fn a_compact_group_loses_to_the_wide_static_world_without_a_prior() {
+    let world = [0.0, 0.5];
+    // Twelve static points across the field of view, eight walkers in a 30° sector whose common
+    // velocity makes them a second rigid set (the world as seen from (0.9, 0)).
+    let wide = [-55.0, -45.0, -35.0, -25.0, -15.0, -5.0, 5.0, 15.0, 25.0, 35.0, 45.0, 55.0];
+    let compact = [-20.0, -16.0, -12.0, -8.0, -4.0, 0.0, 4.0, 8.0];
+    let mut pts = rigid(world, &wide, 2.0);
+    pts.extend(rigid([0.9, 0.0], &compact, 3.5));
+    let ego = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!((ego.velocity_mps[0] - world[0]).abs() < 1e-3, "{:?}", ego.velocity_mps);
+    assert!((ego.velocity_mps[1] - world[1]).abs() < 1e-3, "{:?}", ego.velocity_mps);
+    // The group's set wins the RANSAC when it has more points, and still loses.
+    let mut pts = rigid(world, &wide[..9], 2.0);
+    pts.extend(rigid(
+        [0.9, 0.0],
+        &[-20.0, -17.0, -14.0, -11.0, -8.0, -5.0, -2.0, 1.0, 4.0, 7.0],
+        3.5,
+    ));
+    let ego = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!((ego.velocity_mps[1] - world[1]).abs() < 1e-3, "{:?}", ego.velocity_mps);
+}
+
+#[test]
+fn two_rigid_sets_of_like_spread_stay_ambiguous_without_a_prior() {
+    let a = rigid([0.0, 0.5], &[-50.0, -35.0, -20.0, -5.0, 10.0, 25.0, 40.0, 55.0], 2.0);
+    let b = rigid([0.9, 0.0], &[-52.0, -37.0, -22.0, -7.0, 8.0, 23.0, 38.0], 2.1);
+    let pts: Vec<Point> = a.into_iter().chain(b).collect();
+    let why = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap_err();
+    assert!(matches!(why, NoEstimate::RivalConsensus { .. }), "{why:?}");
+}

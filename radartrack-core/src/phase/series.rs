@@ -14,6 +14,7 @@ use super::kinematics::consistent_speed;
 /// # Panics
 ///
 /// If `phase` is shorter than `series` or `diffs` shorter than `series.len() − 1`.
+#[cfg(test)]
 pub(crate) fn unwrap(series: &[Complex<f32>], phase: &mut [f64], diffs: &mut [f64]) {
     let Some(first) = series.first() else { return };
     let mut acc = f64::from(first.im.atan2(first.re));
@@ -22,6 +23,37 @@ pub(crate) fn unwrap(series: &[Complex<f32>], phase: &mut [f64], diffs: &mut [f6
         let (a, b) = (widen(pair[0]), widen(pair[1]));
         let z = b * a.conj();
         let d = atan2(z.im, z.re);
+        diffs[l] = d;
+        acc += d;
+        phase[l + 1] = acc;
+    }
+}
+
+/// As [`unwrap`], around a predicted advance of `advance_rad` per loop (the range rate another
+/// stage measured, here the Doppler fit's velocity along the line of sight): each one-loop advance is
+/// taken within ±π of the prediction rather than of zero. A series advancing by more than π/2 per
+/// loop (radial speed beyond half the unambiguous `λ/(4·T_loop)`) is then unwrapped right as long as
+/// the prediction is within π of the truth (within the unambiguous speed), where the plain unwrap
+/// slips once noise pushes an advance across ±π. With `advance_rad = 0` it is [`unwrap`].
+///
+/// # Panics
+///
+/// As [`unwrap`].
+pub(crate) fn unwrap_aided(
+    series: &[Complex<f32>],
+    advance_rad: f64,
+    phase: &mut [f64],
+    diffs: &mut [f64],
+) {
+    let Some(first) = series.first() else { return };
+    let mut acc = f64::from(first.im.atan2(first.re));
+    phase[0] = acc;
+    for (l, pair) in series.windows(2).enumerate() {
+        let (a, b) = (widen(pair[0]), widen(pair[1]));
+        let z = b * a.conj();
+        let mut d = atan2(z.im, z.re) - advance_rad;
+        d -= std::f64::consts::TAU * (d / std::f64::consts::TAU).round();
+        let d = d + advance_rad;
         diffs[l] = d;
         acc += d;
         phase[l + 1] = acc;
@@ -226,6 +258,36 @@ mod tests {
             assert!((b - rate).abs() < 1e-5, "rate {rate}: slope {b}");
             assert!(se < 1e-5);
             assert!(diffs.iter().all(|d| (d - rate).abs() < 1e-5));
+        }
+    }
+
+    #[test]
+    fn aided_unwrap_follows_advances_beyond_pi_where_the_plain_one_slips() {
+        // 0.9π per loop with ±0.25π of phase jitter: some advances cross π and the plain unwrap
+        // takes them the wrong way; around a prediction 0.1π off the truth every one is right.
+        let rate = 0.9 * PI;
+        let jitter = |l: usize| {
+            0.25 * PI * ((l * 7919) % 13) as f64 / 12.0
+                * if l.is_multiple_of(2) { 1.0 } else { -1.0 }
+        };
+        let series: Vec<Complex<f32>> = (0..120)
+            .map(|l| {
+                Complex::from_polar(3.0f32, (rate * l as f64 + jitter(l)).rem_euclid(TAU) as f32)
+            })
+            .collect();
+        let (mut phase, mut diffs) = (vec![0.0; 120], vec![0.0; 119]);
+        unwrap(&series, &mut phase, &mut diffs);
+        let (plain, _) = slope(&phase).unwrap();
+        assert!((plain - rate).abs() > 0.05, "the plain unwrap did not slip: {plain}");
+        unwrap_aided(&series, 0.8 * PI, &mut phase, &mut diffs);
+        let (aided, _) = slope(&phase).unwrap();
+        assert!((aided - rate).abs() < 0.01, "{aided} for {rate}");
+        // With no prediction it is the plain unwrap.
+        let mut plain_phase = vec![0.0; 120];
+        unwrap(&series, &mut plain_phase, &mut diffs);
+        unwrap_aided(&series, 0.0, &mut phase, &mut diffs);
+        for (a, b) in phase.iter().zip(&plain_phase) {
+            assert!((a - b).abs() < 1e-12);
         }
     }
 

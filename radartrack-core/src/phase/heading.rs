@@ -1,0 +1,131 @@
+//! How far the phase-fitted heading can be trusted, and how it is combined with the heading the
+//! caller gives (the Doppler fit's), each weighted by its own uncertainty.
+//!
+//! The velocity fit of [`super::velocity`] fixes the heading from the phases' range rates; with few
+//! reflectors, or with reflectors whose range rates the straight-line model does not hold exactly (a
+//! multipath ghost's mixed Doppler, a turning platform whose lines of sight rotate within the frame),
+//! it can be off by a degree or two, and a heading error δα costs `tan(θ − α)·δα` of relative speed
+//! along it. The Doppler fit's heading is sometimes the better one (many points spread widely), and
+//! sometimes far worse (2° of noise): neither is always right, so both are weighted by their
+//! variances, and the speed's σ carries what remains of the heading's uncertainty.
+
+use super::aggregate::Sample;
+
+/// One-sigma uncertainty of the heading of the velocity `v` fitted to `samples`, rad: the
+/// cross-track part of the least-squares covariance `s²·(HᵀH)⁻¹`, inflated by the series per
+/// reflector (the antennas of one reflector share its noise and model error), over the speed.
+/// `None` when there are too few samples or the normal matrix is singular.
+pub(crate) fn fitted_heading_sigma_rad(
+    samples: &[Sample],
+    v: [f64; 2],
+    reflectors: usize,
+) -> Option<f64> {
+    let speed = v[0].hypot(v[1]);
+    let n = samples.len();
+    if n < 3 || reflectors < 2 || speed <= 0.0 {
+        return None;
+    }
+    let (mut sxx, mut sxy, mut syy, mut sse) = (0.0, 0.0, 0.0, 0.0);
+    for s in samples {
+        let p =
+            [s.position_m[0] - v[0] * s.time_s, s.position_m[1] - v[1] * s.time_s, s.position_m[2]];
+        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        if r <= 0.0 {
+            continue;
+        }
+        let (ux, uy) = (p[0] / r, p[1] / r);
+        sxx += ux * ux;
+        sxy += ux * uy;
+        syy += uy * uy;
+        let e = s.radial_mps + ux * v[0] + uy * v[1];
+        sse += e * e;
+    }
+    let det = sxx * syy - sxy * sxy;
+    if det.is_nan() || det <= 0.0 {
+        return None;
+    }
+    // Degrees of freedom: the distinct reflectors, not the series.
+    let dof = reflectors.saturating_sub(2).max(1) as f64;
+    let var = sse / n as f64 * reflectors as f64 / dof;
+    let inflate = n as f64 / reflectors as f64;
+    // Cross-track unit (cos α, −sin α) with α = atan2(vx, vy).
+    let (cx, cy) = (v[1] / speed, -v[0] / speed);
+    // (HᵀH)⁻¹ = [[syy, −sxy], [−sxy, sxx]] / det.
+    let quad = (cx * cx * syy - 2.0 * cx * cy * sxy + cy * cy * sxx) / det;
+    let sigma = (var * quad * inflate).sqrt() / speed;
+    sigma.is_finite().then_some(sigma)
+}
+
+/// The inverse-variance combination of the given heading (`given_rad`, σ `given_sigma_rad`) and the
+/// fitted one (`fitted_rad`, σ `fitted_sigma_rad`), with its σ. The fitted heading alone when the
+/// given one has no σ; the given one alone when the fitted one has none.
+pub(crate) fn combine(
+    given_rad: f64,
+    given_sigma_rad: Option<f64>,
+    fitted_rad: f64,
+    fitted_sigma_rad: Option<f64>,
+) -> (f64, Option<f64>) {
+    let usable = |s: Option<f64>| s.filter(|s| s.is_finite() && *s > 0.0);
+    match (usable(given_sigma_rad), usable(fitted_sigma_rad)) {
+        (Some(g), Some(f)) => {
+            let (wg, wf) = (1.0 / (g * g), 1.0 / (f * f));
+            let d = wrap(fitted_rad - given_rad);
+            (wrap(given_rad + d * wf / (wg + wf)), Some((wg + wf).sqrt().recip()))
+        }
+        (None, f) => (fitted_rad, f),
+        (Some(g), None) => (given_rad, Some(g)),
+    }
+}
+
+/// The speed's σ from a heading σ `sigma_rad`: `|speed|·|mean tan(θ − α)|·σ` over the samples'
+/// lines of sight (the per-series speeds move by `tan(θ − α)·δα` each; their median by about the
+/// mean).
+pub(crate) fn speed_sigma_mps(
+    samples: &[Sample],
+    heading_rad: f64,
+    speed_mps: f64,
+    sigma_rad: f64,
+) -> f64 {
+    if samples.is_empty() || !sigma_rad.is_finite() {
+        return 0.0;
+    }
+    let (sh, ch) = heading_rad.sin_cos();
+    let mut sum = 0.0;
+    for s in samples {
+        let p = s.position_m;
+        let along = p[0] * sh + p[1] * ch;
+        let across = p[0] * ch - p[1] * sh;
+        if along.abs() > 0.0 {
+            sum += across / along;
+        }
+    }
+    (speed_mps * sum / samples.len() as f64 * sigma_rad).abs()
+}
+
+/// `a` wrapped to (−π, π].
+fn wrap(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if w <= -PI { w + 2.0 * PI } else { w }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combination_follows_the_more_precise_heading() {
+        let (h, s) = combine(0.10, Some(0.001), 0.14, Some(0.01));
+        assert!((h - 0.1004).abs() < 1e-4, "{h}");
+        assert!(s.unwrap() < 0.001);
+        let (h, _) = combine(0.10, Some(0.03), 0.14, Some(0.003));
+        assert!((h - 0.1396).abs() < 1e-3, "{h}");
+        assert_eq!(combine(0.1, None, 0.2, Some(0.01)), (0.2, Some(0.01)));
+    }
+
+    #[test]
+    fn combination_wraps_across_pi() {
+        let (h, _) = combine(3.1, Some(0.01), -3.1, Some(0.01));
+        assert!((h.abs() - std::f64::consts::PI).abs() < 1e-9, "{h}");
+    }
+}
