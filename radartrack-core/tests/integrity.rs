@@ -129,6 +129,30 @@ fn a_group_walking_together_is_told_from_the_wider_static_world() {
 }
 
 #[test]
+fn phase_follows_fast_motion_up_to_the_unambiguous_speed() {
+    // The ramp from 1 to 4 m/s: from 3.4 m/s the phase advances by more than ¾π per loop along the
+    // heading, where the plain unwrap gave up (beyond_unambiguous) or slipped (methods_disagree).
+    let (frames, config) = run("fast", 13, 60);
+    assert_never_confidently_wrong("fast", &frames);
+    let fast: Vec<&Frame> = frames
+        .iter()
+        .filter(|f| speed(f.truth) >= 3.4 && speed(f.truth) < config.max_radial_velocity_mps())
+        .collect();
+    assert!(fast.len() >= 10, "{} fast frames", fast.len());
+    let available = fast.iter().filter(|f| f.estimate.phase_speed_mps.is_some()).count();
+    assert!(available * 10 >= fast.len() * 9, "phase in {available}/{} fast frames", fast.len());
+    // Over the whole ramp the σ covers the error as often as the benchmark's target asks.
+    let (mut n, mut within) = (0, 0);
+    for f in &frames {
+        if let (Some(v), Some(s)) = (f.estimate.phase_speed_mps, f.estimate.phase_sigma_mps) {
+            n += 1;
+            within += usize::from((v - speed(f.truth)).abs() <= 3.0 * s + 0.001);
+        }
+    }
+    assert!(within * 10 >= n * 8, "{within}/{n} phase errors within 3σ + 1 mm/s");
+}
+
+#[test]
 fn no_detection_gives_no_estimate_and_says_so() {
     let (frames, _) = run("empty", 13, 4);
     for f in &frames {
