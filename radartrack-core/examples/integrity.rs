@@ -23,7 +23,12 @@ mod worlds;
 use std::collections::BTreeMap;
 
 use radar_hal::{AdcFrame, FrameSource as _};
-use radartrack_core::{Pipeline, SpeedEstimate};
+use radartrack_core::{
+    DopplerEgo, DopplerParams, IF_EDGE_FRACTION, Pipeline, Point, SpeedEstimate,
+};
+
+/// One estimate: speed, σ, velocity vector (m/s).
+type Value = (f64, f64, Option<[f64; 2]>);
 
 #[derive(Default)]
 struct Method {
@@ -108,12 +113,46 @@ fn doppler_of(e: &SpeedEstimate) -> Option<(f64, f64, Option<[f64; 2]>)> {
     Some((e.doppler_speed_mps?, e.doppler_sigma_mps?, e.velocity_mps))
 }
 
-fn run(name: &str, frames: u64, seeds: u64) -> (Method, Method) {
-    let (mut phase, mut doppler) = (Method::default(), Method::default());
+/// Scenes that also get the peer-style comparison row (`Doppler (peak bin)`).
+fn with_peak_bin_row(name: &str) -> bool {
+    name.starts_with("crawl")
+}
+
+/// The Doppler fit a peer without sub-bin refinement would make: every point's radial velocity
+/// rounded to the Doppler resolution λ/(2·loops·T_loop) (the peak bin of an unpadded Doppler FFT),
+/// then the same gated RANSAC fit as the pipeline's.
+fn peak_bin_doppler(
+    ego: &mut DopplerEgo,
+    points: &[Point],
+    resolution_mps: f64,
+    scratch: &mut Vec<Point>,
+) -> (Option<Value>, Option<&'static str>) {
+    scratch.clear();
+    scratch.extend(points.iter().map(|p| Point {
+        radial_velocity_mps: (p.radial_velocity_mps / resolution_mps).round() * resolution_mps,
+        ..*p
+    }));
+    match ego.estimate(scratch) {
+        Ok(v) => (Some((v.speed_mps, v.sigma_mps(), Some(v.velocity_mps))), None),
+        Err(_) => (None, Some("no_fit")),
+    }
+}
+
+fn run(name: &str, frames: u64, seeds: u64) -> (Method, Method, Method) {
+    let (mut phase, mut doppler, mut peak) =
+        (Method::default(), Method::default(), Method::default());
     for seed in 1..=seeds {
         let mut sim = worlds::radar(name, seed, frames);
         let config = sim.config().clone();
         let mut pipeline = Pipeline::new(&config).expect("valid");
+        let mut peak_ego = DopplerEgo::new(DopplerParams {
+            max_radial_velocity_mps: config.max_radial_velocity_mps(),
+            range_bins: config.layout().samples,
+            max_range_m: IF_EDGE_FRACTION * config.max_range_m(),
+            ..DopplerParams::default()
+        });
+        let resolution_mps = 2.0 * config.max_radial_velocity_mps() / config.layout().loops as f64;
+        let mut scratch = Vec::new();
         let mut frame = AdcFrame::new(config.layout());
         while let Ok(meta) = sim.read_frame(&mut frame) {
             let truth = sim.truth(meta.index).velocity_mps;
@@ -154,9 +193,18 @@ fn run(name: &str, frames: u64, seeds: u64) -> (Method, Method) {
             }
             phase.add(phase_of(&e), e.phase_reason.map(|r| r.as_str()), truth, in_view);
             doppler.add(doppler_of(&e), e.doppler_reason.map(|r| r.as_str()), truth, in_view);
+            if with_peak_bin_row(name) {
+                let (value, reason) = peak_bin_doppler(
+                    &mut peak_ego,
+                    pipeline.points(),
+                    resolution_mps,
+                    &mut scratch,
+                );
+                peak.add(value, reason, truth, in_view);
+            }
         }
     }
-    (phase, doppler)
+    (phase, doppler, peak)
 }
 
 fn main() {
@@ -175,7 +223,7 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut results: Vec<(usize, (Method, Method))> = std::thread::scope(|s| {
+    let mut results: Vec<(usize, (Method, Method, Method))> = std::thread::scope(|s| {
         let work = || {
             let mut done = Vec::new();
             loop {
@@ -191,8 +239,11 @@ fn main() {
         r
     });
     results.sort_by_key(|(i, _)| *i);
-    for (i, (mut p, mut d)) in results {
+    for (i, (mut p, mut d, mut k)) in results {
         println!("| {} | phase | {} |", all[i], p.row());
         println!("| {} | Doppler | {} |", all[i], d.row());
+        if with_peak_bin_row(all[i]) {
+            println!("| {} | Doppler (peak bin) | {} |", all[i], k.row());
+        }
     }
 }

@@ -215,3 +215,33 @@ fn sigma_covers_the_error_under_vibration() {
     assert!(within * 10 >= n * 8, "only {within}/{n} phase errors within 3σ + 1 mm/s");
     assert_never_confidently_wrong("legged", &frames);
 }
+
+#[test]
+fn sub_doppler_creep_among_extended_impaired_objects_keeps_the_phase_advantage() {
+    // crawl-real: 5 to 40 mm/s, below one Doppler bin, each object three scatterers and the receiver
+    // impaired. A fit of peak Doppler bins is wrong by the truth's distance to the nearest bin; the
+    // phase must be at least 10× better than that, and the refined Doppler fit no worse than it.
+    let (frames, config) = run("crawl-real", 13, 20);
+    assert_never_confidently_wrong("crawl-real", &frames);
+    let bin = 2.0 * config.max_radial_velocity_mps() / config.layout().loops as f64;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let truths: Vec<f64> = frames.iter().map(|f| speed(f.truth)).collect();
+    assert!(truths.iter().all(|&t| t < 0.5 * bin), "creep below half a Doppler bin");
+    let peak_bin = median(truths.iter().map(|t| (t - (t / bin).round() * bin).abs()).collect());
+    let errors = |pick: fn(&SpeedEstimate) -> Option<f64>| -> Vec<f64> {
+        frames
+            .iter()
+            .map(|f| {
+                let v = pick(&f.estimate).expect("an estimate in every crawl-real frame");
+                (v - speed(f.truth)).abs()
+            })
+            .collect()
+    };
+    let phase = median(errors(|e| e.phase_speed_mps));
+    let doppler = median(errors(|e| e.doppler_speed_mps));
+    assert!(phase * 10.0 <= peak_bin, "phase {phase:.5} m/s vs peak bin {peak_bin:.5}");
+    assert!(doppler <= peak_bin, "Doppler {doppler:.5} m/s vs peak bin {peak_bin:.5}");
+}

@@ -58,6 +58,10 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
         "multipath",
         "corridor at 0.5 m/s beside a reflecting wall: ghosts beyond it with mixed Doppler; all impairments",
     ),
+    (
+        "crawl-real",
+        "crawl's 0.005 to 0.04 m/s creep among extended objects (three scatterers each) with every receiver impairment",
+    ),
 ];
 
 /// The configuration of the real capture that failed: 2 TX (TX1, TX3) × 4 RX, 128 complex samples at
@@ -257,6 +261,23 @@ fn hard(name: &str, g: &mut Rng, impaired: Impairments) -> Option<Parts> {
             };
             (t, Trajectory::piecewise(&k), imp)
         }
+        "crawl-real" => {
+            // The crawl scene's room and trajectory, but each object is extended: three scatterers
+            // within a few centimetres (several per range cell, 4.4 cm), and the receiver impaired.
+            let mut t = room(g, 3.0, 8.0);
+            for object in clutter(g, 10, 2.5, 1.5, 7.0) {
+                for _ in 0..3 {
+                    let mut part = object.clone();
+                    for (p, d) in part.position_m.iter_mut().zip([0.06, 0.06, 0.1]) {
+                        *p += g.range(-d, d);
+                    }
+                    part.rcs_dbsm -= g.range(3.0, 8.0);
+                    t.push(part);
+                }
+            }
+            let k = [(0.0, 0.005, 0.0), (8.0, 0.04, 0.0)];
+            (t, Trajectory::piecewise(&k), impaired)
+        }
         "multipath" => {
             // The left wall is smooth (a mirror) and carries few scatterers of its own.
             let mut t = walls(g, 1.5, 0.3, 14.0, 0.5);
@@ -419,6 +440,17 @@ mod tests {
             assert!(s.static_targets().count() >= 20, "{name}");
             assert_eq!(s.impairments, Impairments::leakage_only(), "{name}");
         }
+    }
+
+    #[test]
+    fn crawl_real_is_crawl_with_extended_objects_and_every_impairment() {
+        let crawl = Scene::builtin("crawl").unwrap();
+        let real = Scene::builtin("crawl-real").unwrap();
+        assert_eq!(real.trajectory, crawl.trajectory);
+        assert!(real.targets.iter().all(|t| t.is_static()));
+        // The room is the same; each of the 10 clutter objects became three scatterers.
+        assert_eq!(real.targets.len(), crawl.targets.len() + 2 * 10);
+        assert_ne!(real.impairments, Impairments::leakage_only());
     }
 
     #[test]
