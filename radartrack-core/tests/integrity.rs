@@ -99,6 +99,60 @@ fn a_group_walking_together_never_becomes_the_ego_velocity_unflagged() {
 }
 
 #[test]
+fn a_group_walking_together_is_told_from_the_wider_static_world() {
+    for seed in [13, 14] {
+        let mut sim = worlds::radar("group-hall", seed, 24);
+        let config = sim.config().clone();
+        let mut pipeline = Pipeline::new(&config).unwrap();
+        let mut frame = AdcFrame::new(config.layout());
+        let (mut in_view, mut doppler, mut phase) = (0, 0, 0);
+        while let Ok(meta) = sim.read_frame(&mut frame) {
+            let e = pipeline.process(&frame, &meta);
+            let truth = speed(sim.truth(meta.index).velocity_mps);
+            for v in [e.doppler_speed_mps, e.phase_speed_mps].into_iter().flatten() {
+                assert!(
+                    (v - truth).abs() < 0.01,
+                    "seed {seed} frame {}: {v} for {truth}",
+                    meta.index
+                );
+            }
+            if worlds::static_in_view(&sim, meta.index) >= 8 {
+                in_view += 1;
+                doppler += usize::from(e.doppler_speed_mps.is_some());
+                phase += usize::from(e.phase_speed_mps.is_some());
+            }
+        }
+        assert!(in_view > 0);
+        assert!(doppler * 20 >= in_view * 19, "seed {seed}: Doppler {doppler}/{in_view}");
+        assert!(phase * 20 >= in_view * 19, "seed {seed}: phase {phase}/{in_view}");
+    }
+}
+
+#[test]
+fn phase_follows_fast_motion_up_to_the_unambiguous_speed() {
+    // The ramp from 1 to 4 m/s: from 3.4 m/s the phase advances by more than ¾π per loop along the
+    // heading, where the plain unwrap gave up (beyond_unambiguous) or slipped (methods_disagree).
+    let (frames, config) = run("fast", 13, 60);
+    assert_never_confidently_wrong("fast", &frames);
+    let fast: Vec<&Frame> = frames
+        .iter()
+        .filter(|f| speed(f.truth) >= 3.4 && speed(f.truth) < config.max_radial_velocity_mps())
+        .collect();
+    assert!(fast.len() >= 10, "{} fast frames", fast.len());
+    let available = fast.iter().filter(|f| f.estimate.phase_speed_mps.is_some()).count();
+    assert!(available * 10 >= fast.len() * 9, "phase in {available}/{} fast frames", fast.len());
+    // Over the whole ramp the σ covers the error as often as the benchmark's target asks.
+    let (mut n, mut within) = (0, 0);
+    for f in &frames {
+        if let (Some(v), Some(s)) = (f.estimate.phase_speed_mps, f.estimate.phase_sigma_mps) {
+            n += 1;
+            within += usize::from((v - speed(f.truth)).abs() <= 3.0 * s + 0.001);
+        }
+    }
+    assert!(within * 10 >= n * 8, "{within}/{n} phase errors within 3σ + 1 mm/s");
+}
+
+#[test]
 fn no_detection_gives_no_estimate_and_says_so() {
     let (frames, _) = run("empty", 13, 4);
     for f in &frames {
@@ -160,4 +214,34 @@ fn sigma_covers_the_error_under_vibration() {
     assert!(n * 10 >= frames.len() * 9, "only {n}/{} phase estimates", frames.len());
     assert!(within * 10 >= n * 8, "only {within}/{n} phase errors within 3σ + 1 mm/s");
     assert_never_confidently_wrong("legged", &frames);
+}
+
+#[test]
+fn sub_doppler_creep_among_extended_impaired_objects_keeps_the_phase_advantage() {
+    // crawl-real: 5 to 40 mm/s, below one Doppler bin, each object three scatterers and the receiver
+    // impaired. A fit of peak Doppler bins is wrong by the truth's distance to the nearest bin; the
+    // phase must be at least 10× better than that, and the refined Doppler fit no worse than it.
+    let (frames, config) = run("crawl-real", 13, 20);
+    assert_never_confidently_wrong("crawl-real", &frames);
+    let bin = 2.0 * config.max_radial_velocity_mps() / config.layout().loops as f64;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let truths: Vec<f64> = frames.iter().map(|f| speed(f.truth)).collect();
+    assert!(truths.iter().all(|&t| t < 0.5 * bin), "creep below half a Doppler bin");
+    let peak_bin = median(truths.iter().map(|t| (t - (t / bin).round() * bin).abs()).collect());
+    let errors = |pick: fn(&SpeedEstimate) -> Option<f64>| -> Vec<f64> {
+        frames
+            .iter()
+            .map(|f| {
+                let v = pick(&f.estimate).expect("an estimate in every crawl-real frame");
+                (v - speed(f.truth)).abs()
+            })
+            .collect()
+    };
+    let phase = median(errors(|e| e.phase_speed_mps));
+    let doppler = median(errors(|e| e.doppler_speed_mps));
+    assert!(phase * 10.0 <= peak_bin, "phase {phase:.5} m/s vs peak bin {peak_bin:.5}");
+    assert!(doppler <= peak_bin, "Doppler {doppler:.5} m/s vs peak bin {peak_bin:.5}");
 }
