@@ -25,12 +25,19 @@ pub const MIN_IMAGE_RATIO: f64 = 0.005;
 #[derive(Debug, Clone)]
 pub(crate) struct IqCorrector {
     ratios: Vec<Complex<f64>>,
+    /// `[Σ dr², Σ di², Σ dr·di]` per RX of the last frame (see [`difference_moments`]).
+    moments: Vec<[f64; 3]>,
     corrected: AdcFrame,
 }
 
 impl IqCorrector {
     pub(crate) fn new(frame: &AdcFrame) -> Self {
-        Self { ratios: vec![Complex::new(0.0, 0.0); frame.layout().rx], corrected: frame.clone() }
+        let rx = frame.layout().rx;
+        Self {
+            ratios: vec![Complex::new(0.0, 0.0); rx],
+            moments: vec![[0.0; 3]; rx],
+            corrected: frame.clone(),
+        }
     }
 
     /// The last frame's estimated `w = ν/μ*` per RX.
@@ -45,21 +52,17 @@ impl IqCorrector {
             return frame;
         }
         let mut any = false;
-        for rx in 0..layout.rx {
-            let (mut s2, mut p) = (Complex::new(0.0f64, 0.0), 0.0f64);
-            for l in 0..layout.loops {
-                for s in 0..layout.slots {
-                    let chirp = frame.chirp(l, s, rx);
-                    for pair in chirp.windows(2) {
-                        let d = Complex::new(
-                            f64::from(pair[1].re) - f64::from(pair[0].re),
-                            f64::from(pair[1].im) - f64::from(pair[0].im),
-                        );
-                        s2 += d * d;
-                        p += d.norm_sqr();
-                    }
-                }
+        // Σ dr², Σ di², Σ dr·di per RX over every chirp's first differences.
+        self.moments.fill([0.0; 3]);
+        for (c, chirp) in frame.samples().chunks_exact(layout.samples.max(1)).enumerate() {
+            let m = difference_moments(chirp);
+            for (acc, v) in self.moments[c % layout.rx].iter_mut().zip(m) {
+                *acc += v;
             }
+        }
+        for (rx, &[a, b, cross]) in self.moments.iter().enumerate() {
+            // E[d²] = Σ(dr² − di²) + 2i·Σ dr·di, E[|d|²] = Σ(dr² + di²).
+            let (s2, p) = (Complex::new(a - b, 2.0 * cross), a + b);
             let c = if p > 0.0 { s2 / p } else { Complex::new(0.0, 0.0) };
             // The small root of c = 2w/(1 + |w|²).
             let w = c / (1.0 + (1.0 - c.norm_sqr()).max(0.0).sqrt());
@@ -85,6 +88,46 @@ impl IqCorrector {
         }
         &self.corrected
     }
+}
+
+/// `[Σ dr², Σ di², Σ dr·di]` over the first differences `d[n] = y[n+1] − y[n]` of one chirp.
+///
+/// Every term is an integer of magnitude below 2³², so while an RX's sums stay below 2⁵³ (always for
+/// fewer than 2²⁰ sample pairs per RX and frame; the RadarTrack profile has 139,000) every f64 addition
+/// is exact and the sums do not depend on the order of the additions: they are split over independent
+/// lanes, which the compiler vectorises, and give the same bits as one running sum in sample order.
+fn difference_moments(chirp: &[Complex<i16>]) -> [f64; 3] {
+    const LANES: usize = 4;
+    let (mut a, mut b, mut c) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+    let (head, rest) = chirp.split_at(1.min(chirp.len()));
+    let Some(first) = head.first() else { return [0.0; 3] };
+    let mut prev = (f64::from(first.re), f64::from(first.im));
+    let mut blocks = rest.chunks_exact(LANES);
+    for block in &mut blocks {
+        let mut re = [0.0f64; LANES + 1];
+        let mut im = [0.0f64; LANES + 1];
+        (re[0], im[0]) = prev;
+        for (k, y) in block.iter().enumerate() {
+            re[k + 1] = f64::from(y.re);
+            im[k + 1] = f64::from(y.im);
+        }
+        for k in 0..LANES {
+            let (dr, di) = (re[k + 1] - re[k], im[k + 1] - im[k]);
+            a[k] += dr * dr;
+            b[k] += di * di;
+            c[k] += dr * di;
+        }
+        prev = (re[LANES], im[LANES]);
+    }
+    for y in blocks.remainder() {
+        let (re, im) = (f64::from(y.re), f64::from(y.im));
+        let (dr, di) = (re - prev.0, im - prev.1);
+        a[0] += dr * dr;
+        b[0] += di * di;
+        c[0] += dr * di;
+        prev = (re, im);
+    }
+    [a.iter().sum(), b.iter().sum(), c.iter().sum()]
 }
 
 fn quantize(v: f64) -> i16 {
