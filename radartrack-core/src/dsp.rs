@@ -550,22 +550,31 @@ impl Transforms {
             let profile = &mut profile[rb..rb + width];
             let offset = v * n + first_bin + rb;
             if let Ok(profile) = <&mut [f32; DOPPLER_BLOCK]>::try_from(&mut *profile) {
-                // A whole block: fixed-size loops over one cache line of the cube, which the
-                // compiler vectorises, then the 8 stores into the columns.
-                for (l, &w) in self.doppler_window.iter().enumerate() {
-                    let base = l * virt * n + offset;
-                    let Ok(x) = <&[Complex<f32>; DOPPLER_BLOCK]>::try_from(
-                        &cube[base..base + DOPPLER_BLOCK],
-                    ) else {
+                // A whole block: one cache line of the cube per loop, stored windowed into the 8
+                // columns, each cut to the loops so the stores need no bounds checks.
+                let mut column_iter = columns.chunks_exact_mut(m);
+                let mut cols: [&mut [Complex<f32>]; DOPPLER_BLOCK] = std::array::from_fn(|_| {
+                    column_iter.next().map_or(&mut [][..], |c| &mut c[..loops])
+                });
+                let window = &self.doppler_window[..loops];
+                let rows = cube[offset..].chunks(virt * n).take(loops);
+                for (l, (&w, row)) in window.iter().zip(rows).enumerate() {
+                    let Ok(x) = <&[Complex<f32>; DOPPLER_BLOCK]>::try_from(&row[..DOPPLER_BLOCK])
+                    else {
                         continue;
                     };
-                    let mut windowed = [Complex::default(); DOPPLER_BLOCK];
+                    // Interleaved re, im as plain f32 lanes.
+                    let f: [f32; 2 * DOPPLER_BLOCK] =
+                        std::array::from_fn(|k| if k % 2 == 0 { x[k / 2].re } else { x[k / 2].im });
+                    let sq = f.map(|v| v * v);
+                    let windowed = f.map(|v| v * w);
                     for b in 0..DOPPLER_BLOCK {
-                        profile[b] += x[b].norm_sqr();
-                        windowed[b] = x[b] * w;
+                        profile[b] += sq[2 * b] + sq[2 * b + 1];
                     }
-                    for (b, y) in windowed.into_iter().enumerate() {
-                        columns[b * m + l] = y;
+                    for (b, col) in cols.iter_mut().enumerate() {
+                        if let Some(c) = col.get_mut(l) {
+                            *c = Complex::new(windowed[2 * b], windowed[2 * b + 1]);
+                        }
                     }
                 }
             } else {
