@@ -16,14 +16,23 @@ use super::kinematics::consistent_speed;
 /// If `phase` is shorter than `series` or `diffs` shorter than `series.len() − 1`.
 pub(crate) fn unwrap(series: &[Complex<f32>], phase: &mut [f64], diffs: &mut [f64]) {
     let Some(first) = series.first() else { return };
-    let mut acc = f64::from(first.im.atan2(first.re));
-    phase[0] = acc;
-    for (l, pair) in series.windows(2).enumerate() {
+    let pairs = series.len() - 1;
+    // First every pair's advance, independent of each other (so the compiler can vectorise the
+    // branch-free arctangent); NaN marks the rare pair that needs the library call.
+    for (d, pair) in diffs[..pairs].iter_mut().zip(series.windows(2)) {
         let (a, b) = (widen(pair[0]), widen(pair[1]));
         let z = b * a.conj();
-        let d = atan2(z.im, z.re);
-        diffs[l] = d;
-        acc += d;
+        *d = atan2_finite(z.im, z.re);
+    }
+    let mut acc = f64::from(first.im.atan2(first.re));
+    phase[0] = acc;
+    for (l, (d, pair)) in diffs[..pairs].iter_mut().zip(series.windows(2)).enumerate() {
+        if d.is_nan() {
+            let (a, b) = (widen(pair[0]), widen(pair[1]));
+            let z = b * a.conj();
+            *d = z.im.atan2(z.re);
+        }
+        acc += *d;
         phase[l + 1] = acc;
     }
 }
@@ -38,7 +47,15 @@ fn widen(z: Complex<f32>) -> Complex<f64> {
 /// A polynomial in `t²` times `t` for `atan t` on `t ∈ [0, 1]` (coefficients fitted to minimise the
 /// maximum error, 5.8·10⁻⁹ rad), then the octant folds. The error is far below phase noise, and
 /// a constant per-pair error of 6·10⁻⁹ rad would bias a speed by under 10⁻⁸ m/s.
+#[cfg(test)]
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    let a = atan2_finite(y, x);
+    if a.is_nan() { y.atan2(x) } else { a }
+}
+
+/// [`atan2`] without its library fallback and without branches: NaN where the fallback is needed
+/// (both arguments zero, an infinite or a NaN one), else the same bits as [`atan2`].
+fn atan2_finite(y: f64, x: f64) -> f64 {
     const C: [f64; 9] = [
         0.999_999_886_385_474_9,
         -0.333_325_970_316_239_1,
@@ -51,20 +68,16 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
         0.002_456_713_894_470_941,
     ];
     let (ax, ay) = (x.abs(), y.abs());
-    let (num, den) = if ay > ax { (ax, ay) } else { (ay, ax) };
-    if den == 0.0 || !den.is_finite() {
-        return y.atan2(x);
-    }
-    let t = num / den;
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    let usable = den != 0.0 && den.is_finite();
+    let t = num / if usable { den } else { 1.0 };
     let t2 = t * t;
     let mut a = C.iter().rev().fold(0.0, |acc, &c| acc * t2 + c) * t;
-    if ay > ax {
-        a = std::f64::consts::FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = std::f64::consts::PI - a;
-    }
-    if y < 0.0 { -a } else { a }
+    a = if swap { std::f64::consts::FRAC_PI_2 - a } else { a };
+    a = if x < 0.0 { std::f64::consts::PI - a } else { a };
+    a = if y < 0.0 { -a } else { a };
+    if usable { a } else { f64::NAN }
 }
 
 /// Least-squares slope of `phase` against the loop index, rad per loop, and its standard error from the
