@@ -72,18 +72,15 @@ impl IqCorrector {
         if !any {
             return frame;
         }
-        for l in 0..layout.loops {
-            for s in 0..layout.slots {
-                for rx in 0..layout.rx {
-                    let w = self.ratios[rx];
-                    let src = frame.chirp(l, s, rx);
-                    let dst = self.corrected.chirp_mut(l, s, rx);
-                    for (o, y) in dst.iter_mut().zip(src) {
-                        let y = Complex::new(f64::from(y.re), f64::from(y.im));
-                        let z = y - w * y.conj();
-                        *o = Complex::new(quantize(z.re), quantize(z.im));
-                    }
-                }
+        let chirps = self.corrected.samples_mut().chunks_exact_mut(layout.samples.max(1));
+        for (c, (dst, src)) in
+            chirps.zip(frame.samples().chunks_exact(layout.samples.max(1))).enumerate()
+        {
+            let w = self.ratios[c % layout.rx];
+            for (o, y) in dst.iter_mut().zip(src) {
+                let y = Complex::new(f64::from(y.re), f64::from(y.im));
+                let z = y - w * y.conj();
+                *o = Complex::new(quantize(z.re), quantize(z.im));
             }
         }
         &self.corrected
@@ -130,6 +127,55 @@ fn difference_moments(chirp: &[Complex<i16>]) -> [f64; 3] {
     [a.iter().sum(), b.iter().sum(), c.iter().sum()]
 }
 
+/// `v` rounded half away from zero and saturated to `i16`, NaN to 0: the same as
+/// `v.round().clamp(-32768.0, 32767.0) as i16`, without the library call `round` needs on a CPU
+/// without SSE4.1 (the x86-64 baseline), where it cost more than the rest of the correction.
 fn quantize(v: f64) -> i16 {
-    v.round().clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16
+    // Clamping before rounding gives the same result: both ends are integers.
+    let v = v.clamp(f64::from(i16::MIN), f64::from(i16::MAX));
+    let t = v as i32; // towards zero; NaN gives 0
+    let frac = v - f64::from(t);
+    let r = t + i32::from(frac >= 0.5) - i32::from(frac <= -0.5);
+    r as i16
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantize_is_round_then_saturate() {
+        let reference = |v: f64| v.round().clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            32_766.5,
+            32_767.499_999,
+            32_767.5,
+            32_768.0,
+            -32_768.5,
+            -32_767.5,
+            -32_769.0,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+        ];
+        // A sweep in steps of 1/64 (exact halves among them) and odd fractions.
+        values.extend((-2_200_000..2_200_000).map(|k| f64::from(k) / 64.0));
+        values.extend((-40_000..40_000).map(|k| f64::from(k) * 0.823_456_7));
+        for v in values {
+            assert_eq!(quantize(v), reference(v), "{v}");
+        }
+    }
 }
