@@ -178,4 +178,50 @@ mod tests {
             assert_eq!(quantize(v), reference(v), "{v}");
         }
     }
+
+    #[test]
+    fn difference_moments_equal_one_running_sum_in_sample_order() {
+        let reference = |chirp: &[Complex<i16>]| {
+            let mut m = [0.0f64; 3];
+            for pair in chirp.windows(2) {
+                let dr = f64::from(pair[1].re) - f64::from(pair[0].re);
+                let di = f64::from(pair[1].im) - f64::from(pair[0].im);
+                m[0] += dr * dr;
+                m[1] += di * di;
+                m[2] += dr * di;
+            }
+            m
+        };
+        // A xorshift sequence, full-scale values and the extremes back to back, every length up to 21
+        // (each remainder of the 4-sample blocks) and a whole chirp.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 48) as u16 as i16
+        };
+        let mut chirps: Vec<Vec<Complex<i16>>> =
+            (0..=21).map(|n| (0..n).map(|_| Complex::new(next(), next())).collect()).collect();
+        chirps.push((0..256).map(|_| Complex::new(next(), next())).collect());
+        chirps.push(
+            (0..37)
+                .map(|k| {
+                    if k % 2 == 0 {
+                        Complex::new(i16::MIN, i16::MAX)
+                    } else {
+                        Complex::new(i16::MAX, i16::MIN)
+                    }
+                })
+                .collect(),
+        );
+        for chirp in &chirps {
+            assert_eq!(
+                difference_moments(chirp).map(f64::to_bits),
+                reference(chirp).map(f64::to_bits),
+                "{} samples",
+                chirp.len()
+            );
+        }
+    }
 }

@@ -90,34 +90,81 @@ pub(super) fn detect(
     out.clear();
     let scale = 10f64.powf(params.threshold_db / 10.0) as f32;
     let sidelobe = 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32;
+    let cell = Cell { map, range_bins, doppler_bins, params, scale, sidelobe };
     for r in first_range_bin..range_bins {
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
-        for d in 0..doppler_bins {
+        // Most cells fail against their Doppler neighbours: the cells 1 … n − 2 are tested against
+        // them 64 at a time into a bit mask, without branches or wrapped indices; the two edge cells
+        // (whose neighbours wrap) one by one, so the detections keep their order.
+        let doppler_neighbours_fail = |d: usize| {
             let p = row[d];
-            // Most cells fail against their Doppler neighbours; test those before the full 3 × 3.
             let prev = row[if d == 0 { doppler_bins - 1 } else { d - 1 }];
             let next = row[if d + 1 == doppler_bins { 0 } else { d + 1 }];
-            if prev >= p || next > p {
-                continue;
+            prev >= p || next > p
+        };
+        if doppler_bins < 3 {
+            for d in (0..doppler_bins).filter(|&d| !doppler_neighbours_fail(d)) {
+                cell.test(r, d, out);
             }
-            if !is_local_max(map, range_bins, doppler_bins, r, d) {
-                continue;
-            }
-            let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
-            let noise_d = doppler_noise(row, d, params);
-            let (pass_r, pass_d) = (p > scale * noise_r, p > scale * noise_d);
-            let (pass, noise) = if params.require_both {
-                (pass_r && pass_d, noise_r.max(noise_d))
-            } else {
-                (pass_r || pass_d, noise_r.min(noise_d))
-            };
-            if !pass
-                || is_sidelobe(map, range_bins, doppler_bins, r, d, sidelobe, params.sidelobe_cells)
-            {
-                continue;
-            }
-            out.push(Detection { range_bin: r, doppler_bin: d, power: p, noise });
+            continue;
         }
+        if !doppler_neighbours_fail(0) {
+            cell.test(r, 0, out);
+        }
+        let (left, middle, right) =
+            (&row[..doppler_bins - 2], &row[1..doppler_bins - 1], &row[2..]);
+        for (chunk, ((l, m), n)) in
+            left.chunks(64).zip(middle.chunks(64)).zip(right.chunks(64)).enumerate()
+        {
+            let mut mask = 0u64;
+            for (j, ((&prev, &p), &next)) in l.iter().zip(m).zip(n).enumerate() {
+                mask |= u64::from(!(prev >= p || next > p)) << j;
+            }
+            while mask != 0 {
+                let j = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                cell.test(r, 1 + 64 * chunk + j, out);
+            }
+        }
+        if !doppler_neighbours_fail(doppler_bins - 1) {
+            cell.test(r, doppler_bins - 1, out);
+        }
+    }
+}
+
+/// The rest of the CFAR for a cell that beats its two Doppler neighbours.
+struct Cell<'a> {
+    map: &'a [f32],
+    range_bins: usize,
+    doppler_bins: usize,
+    params: &'a CfarParams,
+    scale: f32,
+    sidelobe: f32,
+}
+
+impl Cell<'_> {
+    #[inline(always)]
+    fn test(&self, r: usize, d: usize, out: &mut Vec<Detection>) {
+        let Self { map, range_bins, doppler_bins, params, scale, sidelobe } = *self;
+        let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
+        let p = row[d];
+        if !is_local_max(map, range_bins, doppler_bins, r, d) {
+            return;
+        }
+        let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
+        let noise_d = doppler_noise(row, d, params);
+        let (pass_r, pass_d) = (p > scale * noise_r, p > scale * noise_d);
+        let (pass, noise) = if params.require_both {
+            (pass_r && pass_d, noise_r.max(noise_d))
+        } else {
+            (pass_r || pass_d, noise_r.min(noise_d))
+        };
+        if !pass
+            || is_sidelobe(map, range_bins, doppler_bins, r, d, sidelobe, params.sidelobe_cells)
+        {
+            return;
+        }
+        out.push(Detection { range_bin: r, doppler_bin: d, power: p, noise });
     }
 }
 
@@ -246,6 +293,57 @@ fn combine(lead: Side, lag: Side, mode: CfarMode) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_masked_scan_finds_what_a_cell_by_cell_scan_finds() {
+        // Noise with peaks and plateaus (ties), Doppler lengths around the 64-cell mask chunks.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for nd in [1, 2, 3, 4, 63, 64, 65, 66, 129, 192] {
+            let nr = 40;
+            let map: Vec<f32> = (0..nr * nd)
+                .map(|_| {
+                    let u = next();
+                    if u < 0.02 {
+                        400.0 * next()
+                    } else if u < 0.1 {
+                        1.0
+                    } else {
+                        u
+                    }
+                })
+                .collect();
+            let params = CfarParams::default();
+            let mut got = Vec::new();
+            detect(&map, nr, nd, 3, &params, &mut got);
+            let cell = Cell {
+                map: &map,
+                range_bins: nr,
+                doppler_bins: nd,
+                params: &params,
+                scale: 10f64.powf(params.threshold_db / 10.0) as f32,
+                sidelobe: 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32,
+            };
+            let mut want = Vec::new();
+            for r in 3..nr {
+                for d in 0..nd {
+                    let p = map[r * nd + d];
+                    let prev = map[r * nd + (d + nd - 1) % nd];
+                    let next = map[r * nd + (d + 1) % nd];
+                    if !(prev >= p || next > p) {
+                        cell.test(r, d, &mut want);
+                    }
+                }
+            }
+            assert!(nd < 64 || !want.is_empty(), "{nd}: the map has detections");
+            assert_eq!(got, want, "{nd} Doppler bins");
+        }
+    }
 
     #[test]
     fn finds_isolated_peaks_and_reports_their_snr() {
