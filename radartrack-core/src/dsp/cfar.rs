@@ -223,6 +223,14 @@ fn range_noise(
 ) -> f32 {
     let (g, t) = (params.guard_cells, params.training_cells);
     let (mut lead, mut lag) = (Side::default(), Side::default());
+    if r >= g + t && r + g + t < range_bins {
+        // Away from the map's edges every training cell exists: no tests per cell.
+        for k in g + 1..=g + t {
+            lead.add(map[(r - k) * doppler_bins + d]);
+            lag.add(map[(r + k) * doppler_bins + d]);
+        }
+        return combine(lead, lag, params.mode);
+    }
     for k in g + 1..=g + t {
         if let Some(rr) = r.checked_sub(k) {
             lead.add(map[rr * doppler_bins + d]);
@@ -238,6 +246,15 @@ fn doppler_noise(row: &[f32], d: usize, params: &CfarParams) -> f32 {
     let len = row.len();
     let (g, t) = (params.guard_cells, params.training_cells);
     let (mut lead, mut lag) = (Side::default(), Side::default());
+    let reach = g + t;
+    if 2 * reach < len && d >= reach && d + reach < len {
+        // No training cell wraps: the lead side nearest first, as below.
+        for (&a, &b) in row[d - reach..d - g].iter().rev().zip(&row[d + g + 1..=d + reach]) {
+            lead.add(a);
+            lag.add(b);
+        }
+        return combine(lead, lag, params.mode);
+    }
     for k in g + 1..=g + t {
         if 2 * k >= len {
             break;
@@ -293,6 +310,65 @@ fn combine(lead: Side, lag: Side, mode: CfarMode) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn training_sums_away_from_the_edges_equal_the_checked_ones() {
+        // The sums with every cell tested for the edges and the wrap, in the same order.
+        fn checked(
+            map: &[f32],
+            nr: usize,
+            nd: usize,
+            r: usize,
+            d: usize,
+            p: &CfarParams,
+        ) -> [f32; 2] {
+            let (g, t) = (p.guard_cells, p.training_cells);
+            let (mut lead, mut lag) = (Side::default(), Side::default());
+            for k in g + 1..=g + t {
+                if let Some(rr) = r.checked_sub(k) {
+                    lead.add(map[rr * nd + d]);
+                }
+                if r + k < nr {
+                    lag.add(map[(r + k) * nd + d]);
+                }
+            }
+            let range = combine(lead, lag, p.mode);
+            let (mut lead, mut lag) = (Side::default(), Side::default());
+            for k in g + 1..=g + t {
+                if 2 * k >= nd {
+                    break;
+                }
+                lead.add(map[r * nd + (d + nd - k) % nd]);
+                lag.add(map[r * nd + (d + k) % nd]);
+            }
+            [range, combine(lead, lag, p.mode)]
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32 * 1e3
+        };
+        for (nr, nd) in [(40, 192), (30, 21), (25, 20), (9, 7)] {
+            let map: Vec<f32> = (0..nr * nd).map(|_| next()).collect();
+            for mode in [CfarMode::SmallestOf, CfarMode::CellAveraging] {
+                let p = CfarParams { mode, ..CfarParams::default() };
+                for r in 0..nr {
+                    let row = &map[r * nd..(r + 1) * nd];
+                    for d in 0..nd {
+                        let got = [range_noise(&map, nr, nd, r, d, &p), doppler_noise(row, d, &p)];
+                        let want = checked(&map, nr, nd, r, d, &p);
+                        assert_eq!(
+                            got.map(f32::to_bits),
+                            want.map(f32::to_bits),
+                            "{nr}×{nd} ({r}, {d})"
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_masked_scan_finds_what_a_cell_by_cell_scan_finds() {
