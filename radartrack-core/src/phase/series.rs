@@ -55,16 +55,28 @@ pub(crate) fn unwrap_aided(
     diffs: &mut [f64],
 ) {
     let Some(first) = series.first() else { return };
-    let mut acc = f64::from(first.im.atan2(first.re));
-    phase[0] = acc;
-    for (l, pair) in series.windows(2).enumerate() {
+    let pairs = series.len() - 1;
+    // As in [`unwrap`]: every pair's advance first (branch-free, vectorisable), NaN where the library
+    // call is needed, then the wrap around the prediction and the running sum.
+    for (d, pair) in diffs[..pairs].iter_mut().zip(series.windows(2)) {
         let (a, b) = (widen(pair[0]), widen(pair[1]));
         let z = b * a.conj();
-        let mut d = atan2(z.im, z.re) - advance_rad;
-        d -= std::f64::consts::TAU * (d / std::f64::consts::TAU).round();
-        let d = d + advance_rad;
-        diffs[l] = d;
-        acc += d;
+        *d = atan2_finite(z.im, z.re);
+    }
+    let mut acc = f64::from(first.im.atan2(first.re));
+    phase[0] = acc;
+    for (l, (d, pair)) in diffs[..pairs].iter_mut().zip(series.windows(2)).enumerate() {
+        let wrapped = if d.is_nan() {
+            let (a, b) = (widen(pair[0]), widen(pair[1]));
+            let z = b * a.conj();
+            z.im.atan2(z.re)
+        } else {
+            *d
+        };
+        let mut e = wrapped - advance_rad;
+        e -= std::f64::consts::TAU * (e / std::f64::consts::TAU).round();
+        *d = e + advance_rad;
+        acc += *d;
         phase[l + 1] = acc;
     }
 }
