@@ -56,7 +56,7 @@ pub(crate) enum Command {
     Ports(crate::commands::ports::PortsArgs),
     /// Play the radar's UART CLI on a pseudo-terminal (prints its path), to try configure without hardware.
     EmulateRadar(crate::commands::emulate_radar::EmulateRadarArgs),
-    /// Draw an estimates file as SVG: phase and Doppler speed with their σ bands (and the truth), point counts.
+    /// Draw an estimates file as SVG or PNG: phase and Doppler speed with σ bands (and the truth), point counts.
     Plot(crate::commands::plot::PlotArgs),
 }
 

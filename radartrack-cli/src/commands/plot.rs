@@ -1,9 +1,11 @@
 //! `radartrack plot`: a picture of an estimates file: phase and Doppler speed against time with their
 //! ±σ bands (and the ground truth of a simulated capture), above the static and dynamic point counts.
 //!
-//! Drawn with plotters' SVG backend. Each series is one `<polyline>` (one per unbroken run: a frame
-//! without an estimate breaks the line) in its own colour, each band one `<polygon>`; the legend
-//! names them.
+//! Drawn with plotters, as SVG or PNG (by `--out`'s extension), the same picture in both. In the SVG
+//! each series is one `<polyline>` (one per unbroken run: a frame without an estimate breaks the
+//! line) in its own colour, each band one `<polygon>`; the legend names them. The PNG is an 8-bit RGB
+//! image of `--size` pixels drawn by plotters' bitmap backend; its text is set in DejaVu Sans, a
+//! subset embedded in the binary (`fonts/`), so no system font is needed at run time.
 
 use std::{
     fs,
@@ -15,9 +17,9 @@ use clap::Args;
 use plotters::{
     coord::Shift,
     prelude::{
-        BLACK, ChartBuilder, Color as _, DashedLineSeries, DrawingArea, DrawingAreaErrorKind,
-        IntoDrawingArea as _, LineSeries, PathElement, Polygon, RGBColor, SVGBackend,
-        SeriesLabelPosition, WHITE,
+        BLACK, BitMapBackend, ChartBuilder, Color as _, DashedLineSeries, DrawingArea,
+        DrawingAreaErrorKind, DrawingBackend, FontStyle, IntoDrawingArea as _, LineSeries,
+        PathElement, Polygon, RGBColor, SVGBackend, SeriesLabelPosition, WHITE,
     },
 };
 
@@ -29,7 +31,7 @@ pub(crate) struct PlotArgs {
     /// Estimates from `radartrack estimate`, `run` or `demo` (.csv or .jsonl).
     #[arg(value_name = "ESTIMATES")]
     pub(crate) input: PathBuf,
-    /// The picture to write (.svg).
+    /// The picture to write: .svg (vector) or .png (8-bit RGB, --size pixels, text in an embedded font).
     #[arg(long, value_name = "FILE")]
     pub(crate) out: PathBuf,
     /// Ground truth to draw: a simulated capture directory or its truth.csv.
@@ -74,18 +76,18 @@ pub(crate) struct Row {
 }
 
 pub(crate) fn run(args: &PlotArgs) -> anyhow::Result<()> {
-    match args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("svg") => {}
-        Some("png") => {
-            return Err(usage(format!(
-                "{}: PNG is not built in (it would need a raster font); write .svg and convert it, e.g. rsvg-convert -o speeds.png speeds.svg",
-                args.out.display()
-            )));
-        }
-        _ => {
-            return Err(usage(format!("--out {}: expected a .svg file name", args.out.display())));
-        }
-    }
+    let png =
+        match args.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref()
+        {
+            Some("svg") => false,
+            Some("png") => true,
+            _ => {
+                return Err(usage(format!(
+                    "--out {}: expected a .svg or .png file name",
+                    args.out.display()
+                )));
+            }
+        };
     if args.out.is_dir() {
         return Err(usage(format!("--out {} is a directory, expected a file", args.out.display())));
     }
@@ -105,11 +107,15 @@ pub(crate) fn run(args: &PlotArgs) -> anyhow::Result<()> {
     };
     let title =
         args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let svg = render_svg(&rows, truth.as_deref(), &title, args.size)?;
+    let picture = if png {
+        render_png(&rows, truth.as_deref(), &title, args.size)?
+    } else {
+        render_svg(&rows, truth.as_deref(), &title, args.size)?.into_bytes()
+    };
     let mut partial = args.out.as_os_str().to_owned();
     partial.push(".partial");
     let partial = PathBuf::from(partial);
-    fs::write(&partial, svg).with_context(|| format!("cannot write {}", partial.display()))?;
+    fs::write(&partial, picture).with_context(|| format!("cannot write {}", partial.display()))?;
     fs::rename(&partial, &args.out).with_context(|| {
         format!("cannot rename {} to {}", partial.display(), args.out.display())
     })?;
@@ -290,6 +296,36 @@ fn draw_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> a
     anyhow::anyhow!("cannot draw the plot: {e}")
 }
 
+/// DejaVu Sans (Bitstream Vera licence, `fonts/LICENSE-DejaVu.txt`), cut to Latin-1, Greek and
+/// the punctuation and maths signs the labels use; `fonts/README.md` has the command.
+static FONT: &[u8] = include_bytes!("../../fonts/DejaVuSans-subset.ttf");
+
+/// Registers the embedded font as plotters' "sans-serif" (once): both backends lay text out with it.
+fn register_font() -> anyhow::Result<()> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    anyhow::ensure!(ok, "cannot draw the plot: the embedded font does not parse");
+    Ok(())
+}
+
+/// Draws the whole picture (speeds above, point counts below) on `root`.
+fn render<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    rows: &[Row],
+    truth: Option<&[(u64, f64)]>,
+    title: &str,
+    size: (u32, u32),
+) -> anyhow::Result<()> {
+    register_font()?;
+    root.fill(&WHITE).map_err(draw_err)?;
+    let (top, bottom) = root.split_vertically(size.1 * 62 / 100);
+    draw_speeds(&top, rows, truth, title)?;
+    draw_points(&bottom, rows)?;
+    root.present().map_err(draw_err)
+}
+
 /// The SVG text of the picture.
 pub(crate) fn render_svg(
     rows: &[Row],
@@ -298,15 +334,35 @@ pub(crate) fn render_svg(
     size: (u32, u32),
 ) -> anyhow::Result<String> {
     let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(draw_err)?;
-        let (top, bottom) = root.split_vertically(size.1 * 62 / 100);
-        draw_speeds(&top, rows, truth, title)?;
-        draw_points(&bottom, rows)?;
-        root.present().map_err(draw_err)?;
-    }
+    render(&SVGBackend::with_string(&mut svg, size).into_drawing_area(), rows, truth, title, size)?;
     Ok(svg)
+}
+
+/// The PNG file of the picture: 8-bit RGB, `size` pixels.
+pub(crate) fn render_png(
+    rows: &[Row],
+    truth: Option<&[(u64, f64)]>,
+    title: &str,
+    size: (u32, u32),
+) -> anyhow::Result<Vec<u8>> {
+    let (w, h) = size;
+    let mut rgb = vec![0_u8; w as usize * h as usize * 3];
+    render(
+        &BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(),
+        rows,
+        truth,
+        title,
+        size,
+    )?;
+    let mut file = Vec::new();
+    let mut encoder = png::Encoder::new(&mut file, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let encode = |e: png::EncodingError| anyhow::anyhow!("cannot encode the PNG: {e}");
+    let mut writer = encoder.write_header().map_err(encode)?;
+    writer.write_image_data(&rgb).map_err(encode)?;
+    writer.finish().map_err(encode)?;
+    Ok(file)
 }
 
 fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -319,8 +375,8 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn draw_speeds(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
+fn draw_speeds<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     rows: &[Row],
     truth: Option<&[(u64, f64)]>,
     title: &str,
@@ -402,7 +458,10 @@ fn draw_speeds(
     Ok(())
 }
 
-fn draw_points(area: &DrawingArea<SVGBackend<'_>, Shift>, rows: &[Row]) -> anyhow::Result<()> {
+fn draw_points<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    rows: &[Row],
+) -> anyhow::Result<()> {
     let (t0, t1) = span(rows.iter().map(|r| r.timestamp_s));
     let top = rows.iter().map(|r| r.static_points.max(r.dynamic_points)).fold(1.0, f64::max);
     let mut chart = ChartBuilder::on(area)
