@@ -27,7 +27,8 @@ fn every_library_crate_carries_its_licences_and_registry_metadata() {
     let version = package["version"].as_str().unwrap();
     assert_ne!(version, "0.0.0");
     assert_eq!(package["license"].as_str(), Some("MIT OR Apache-2.0"));
-    assert!(package["repository"].as_str().is_some_and(|r| r.starts_with("https://")));
+    // The project has no public repository: no crate names one (an invented address would mislead).
+    assert!(!package.contains_key("repository"), "no invented repository address");
     assert!(package["rust-version"].as_str().is_some(), "the MSRV is stated");
     assert!(!package.contains_key("publish"), "the workspace does not forbid publishing");
     for licence in ["LICENSE-MIT", "LICENSE-APACHE"] {
@@ -42,7 +43,8 @@ fn every_library_crate_carries_its_licences_and_registry_metadata() {
             p["description"].as_str().is_some_and(|d| d.len() > 20),
             "{crate_dir}: description"
         );
-        for inherited in ["license", "repository", "rust-version", "version", "edition"] {
+        assert!(!p.contains_key("repository"), "{crate_dir}: no invented repository address");
+        for inherited in ["license", "rust-version", "version", "edition"] {
             assert_eq!(
                 p[inherited]["workspace"].as_bool(),
                 Some(true),
