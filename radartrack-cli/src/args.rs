@@ -177,12 +177,9 @@ pub(crate) struct EstimateArgs {
     /// leftover bytes are ignored); without it such a file is refused, as a sign of the wrong --cfg.
     #[arg(long)]
     pub(crate) allow_partial: bool,
-    /// Estimate incomplete frames (bytes lost and zero-filled, complete=false) too: the chirp loops that
-    /// lost bytes are rebuilt by interpolating between the nearest whole loops (when at most 10 % of the
-    /// loops were hit), then both methods run; the row stays complete=false. Without it an incomplete
-    /// frame gets no Doppler speed, and a phase speed only from a long run of whole loops. It helps at
-    /// light loss (a few packets per frame); at 1 % packet loss most frames still get no estimate.
-    #[arg(long)]
+    /// Accepted for compatibility and does nothing: incomplete frames are always estimated when they
+    /// lost little enough (see "complete=false" below).
+    #[arg(long, hide = true)]
     pub(crate) allow_incomplete: bool,
     /// Which speeds to estimate.
     #[arg(long, value_enum, default_value_t = Method::Both)]

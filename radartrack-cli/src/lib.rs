@@ -8,7 +8,6 @@ mod live;
 mod mcap_sink;
 mod output;
 mod readout;
-mod repair;
 mod ros2;
 mod session;
 mod sink;

@@ -23,5 +23,5 @@ pub use crate::{
     phase::{
         PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector,
     },
-    pipeline::{Estimators, IF_EDGE_FRACTION, Pipeline, PipelineOptions},
+    pipeline::{Estimators, IF_EDGE_FRACTION, Pipeline, PipelineOptions, lossy},
 };

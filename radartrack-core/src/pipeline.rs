@@ -8,6 +8,8 @@ use crate::{
     StaticReflector, VelocityPrior, iq::IqCorrector,
 };
 
+pub mod lossy;
+
 /// The IF anti-aliasing filter rolls off in the last tenth of the band: shaped noise, spurs with
 /// random Doppler and the IQ images of near reflectors sit there, so points beyond this fraction of
 /// the maximum range never join the static set.
@@ -110,6 +112,8 @@ pub struct Pipeline {
     doppler_prior: Prior<[f64; 2]>,
     phase_prior: Prior<f64>,
     iq: IqCorrector,
+    /// The copy of an incomplete frame that `lossy` repairs (kept to spare an allocation per frame).
+    repair: Option<AdcFrame>,
 }
 
 /// The last accepted estimate of one method, for the temporal prior.
@@ -182,11 +186,21 @@ impl Pipeline {
             ego: EgoVelocity::default(),
             reflectors: Vec::new(),
             last_heading_rad: 0.0,
+            repair: None,
         })
     }
 
     /// Estimates both speeds for one frame.
+    ///
+    /// An incomplete frame (bytes lost and zero-filled) is estimated from its repaired loops when it
+    /// lost little enough ([`lossy`]), flagged `complete: false` with widened σ.
     pub fn process(&mut self, frame: &AdcFrame, meta: &FrameMeta) -> SpeedEstimate {
+        if !meta.is_complete()
+            && frame.layout() == self.dsp.layout()
+            && let Some(e) = self.process_incomplete(frame, meta)
+        {
+            return e;
+        }
         let mut e = SpeedEstimate {
             frame: meta.index,
             timestamp_s: meta.timestamp_s,

@@ -15,7 +15,11 @@ Outputs (the --out file's extension decides: .csv, .jsonl, .mcap; --format only 
   .mcap: geometry_msgs/TwistWithCovarianceStamped in REP-103 axes (x forward, y left), frame_id
     \"radar\", stamped with timestamp_s; topics /radartrack/phase/twist (along the heading) and
     /radartrack/doppler/twist.
-  complete=false: some of the frame's bytes were lost and zero-filled. Such a frame gets no Doppler
-    speed (a zero chirp smears every Doppler bin); the phase speed is estimated from the frame's
-    longest run of whole chirp loops when that run holds at least half the loops. estimate
-    --allow-incomplete rebuilds the lost loops from their neighbours first, so both methods run.";
+  complete=false: some of the frame's bytes were lost and zero-filled (estimate, run and demo alike).
+    Such a frame is still estimated from its complete part, with no flag needed, when at most 40 % of
+    its chirp loops lost bytes and no more than 4 consecutive loops were lost: the lost loops are
+    rebuilt on the cubic through their whole neighbours and both methods run; the row keeps
+    complete=false and each σ is widened by √(loops / whole loops). A frame that lost more gets no
+    Doppler speed and reason frame_incomplete, and a phase speed only from a run of whole loops holding
+    at least half the frame. At 1 % packet loss (some 15 of a frame's 1536 packets) nearly every frame
+    of a platform at walking speed still gets both speeds, within their σ.";

@@ -11,10 +11,6 @@ use crate::{
     output::Plan,
 };
 
-/// With `--allow-incomplete`, an incomplete frame whose lost bytes hit at most this fraction of its loops
-/// has them rebuilt from their neighbours (`repair`); beyond it the frame is estimated as it is.
-const MAX_REBUILT_LOOPS_FRACTION: f64 = 0.1;
-
 pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     // Every output is checked before the work starts, so a wrong --out fails at once.
     let plan = Plan::new(args.out.as_deref(), args.format, args.force)?;
@@ -32,6 +28,11 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         Method::Both => Estimators::Both,
     };
     let options = PipelineOptions { estimators, ..PipelineOptions::default() };
+    if args.allow_incomplete {
+        tracing::info!(
+            "--allow-incomplete is no longer needed: incomplete frames are always estimated when they can be"
+        );
+    }
 
     let mut pipeline = Pipeline::with_options(&input.config, options)
         .map_err(|e| crate::exit::usage(format!("cannot process this configuration: {e}")))?;
@@ -60,19 +61,9 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
             Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
         };
         let started = std::time::Instant::now();
-        let (mut frame, meta) = (frame, meta);
-        let estimate = if args.allow_incomplete
-            && !meta.is_complete()
-            && crate::repair::fill_lost_loops(&mut frame, &meta, MAX_REBUILT_LOOPS_FRACTION)
-                .is_some()
-        {
-            let whole = radar_hal::FrameMeta { zero_filled: Vec::new(), ..meta };
-            let mut e = pipeline.process(&frame, &whole);
-            e.complete = false;
-            e
-        } else {
-            pipeline.process(&frame, &meta)
-        };
+        // An incomplete frame is repaired and estimated by the pipeline when it lost little enough
+        // (radartrack_core::lossy), with or without the old --allow-incomplete.
+        let estimate = pipeline.process(&frame, &meta);
         if let Some(r) = replay.as_mut() {
             r.publish(&estimate, &meta, &pipeline, &stop);
         }
