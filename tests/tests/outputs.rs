@@ -1,7 +1,8 @@
 //! Where estimates go, as a new user meets it (issue 17): the `--out` file's extension decides the format
 //! in every command, `--format` only speaks for standard output, outputs are checked before any work,
 //! existing files are replaced only with `--force`, an interrupted `simulate` leaves a consistent
-//! directory, and a simulated capture is stamped with the time it was made.
+//! directory, a simulated capture is stamped with the time it was made, and the MCAP file holds the ROS 2
+//! message model in its CDR encoding.
 
 use std::{
     fs,
@@ -11,6 +12,8 @@ use std::{
 };
 
 use nix::{sys::signal::Signal, unistd::Pid};
+
+use radartrack_ros2::{cdr, msg::TwistWithCovarianceStamped};
 
 use crate::util::{assert_one_line_error, radartrack, run, stderr};
 
@@ -253,4 +256,54 @@ fn an_interrupted_simulate_leaves_files_that_agree() {
     let res = run(&["estimate", p(&out)]);
     assert!(res.status.success(), "{}", stderr(&res));
     assert_eq!(String::from_utf8_lossy(&res.stdout).lines().count(), frames + 1);
+}
+
+#[test]
+fn the_mcap_twists_are_the_ros2_message_model_in_cdr_with_the_estimated_speeds() {
+    // Issue 17's "Reuse": the MCAP writer encodes the ROS 2 sink's message model with its serde CDR
+    // encoding (radartrack_ros2::{msg, cdr}), not CDR by hand. Decoded with that model, each twist
+    // carries the frame_id, and its planar speed is the estimate's.
+    let (d, cap) = simulated("oblique", "4");
+    let (mcap, jsonl) = (d.path().join("est.mcap"), d.path().join("est.jsonl"));
+    for out in [&mcap, &jsonl] {
+        let res = run(&["estimate", p(&cap), "--out", p(out)]);
+        assert!(res.status.success(), "{}", stderr(&res));
+    }
+    let rows: Vec<serde_json::Value> = fs::read_to_string(&jsonl)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 4);
+    let bytes = fs::read(&mcap).unwrap();
+    for (topic, speed) in [
+        ("/radartrack/phase/twist", "phase_speed_mps"),
+        ("/radartrack/doppler/twist", "doppler_speed_mps"),
+    ] {
+        let twists: Vec<(u64, TwistWithCovarianceStamped)> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(Result::unwrap)
+            .filter(|m| m.channel.topic == topic)
+            .map(|m| (m.log_time, cdr::decode(&m.data).unwrap()))
+            .collect();
+        assert!(!twists.is_empty(), "{topic}");
+        let mut matched = 0;
+        for (log_time, twist) in &twists {
+            assert_eq!(twist.header.frame_id, "radar", "{topic}");
+            let stamp = twist.header.stamp;
+            let stamp_ns =
+                u64::try_from(stamp.sec).unwrap() * 1_000_000_000 + u64::from(stamp.nanosec);
+            assert_eq!(stamp_ns, *log_time, "{topic}: the header stamp is the log time");
+            let row = rows
+                .iter()
+                .find(|r| (r["timestamp_s"].as_f64().unwrap() * 1e9 - *log_time as f64).abs() < 1e3)
+                .unwrap_or_else(|| panic!("{topic}: no estimate at {log_time} ns"));
+            if let Some(v) = row[speed].as_f64() {
+                let l = twist.twist.twist.linear;
+                assert!((l.x.hypot(l.y) - v).abs() < 1e-9, "{topic}: {l:?} vs {speed} {v}");
+                matched += 1;
+            }
+        }
+        assert!(matched >= 3, "{topic}: {matched} twists with a speed");
+    }
 }

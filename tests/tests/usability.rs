@@ -229,3 +229,51 @@ fn run_without_out_writes_its_speeds_to_standard_output() {
     assert_eq!(out.lines().count(), 6, "a header and 5 frames: {out}");
     drop(rig.emulator.shutdown());
 }
+
+#[test]
+fn the_readme_shows_every_command_the_help_lists() {
+    // Issue 17's "Done when": the README shows the new commands. Each command of `radartrack --help`
+    // (and each `cfg` subcommand) has a line of its own in the README's "Using it" block.
+    let readme = std::fs::read_to_string(workspace_root().join("README.md")).unwrap();
+    let block: Vec<&str> = readme
+        .split("## Using it")
+        .nth(1)
+        .expect("README has a \"Using it\" section")
+        .split("```sh")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("with a sh block")
+        .lines()
+        .collect();
+    let commands_of = |args: &[&str]| -> Vec<String> {
+        let res = run(args);
+        assert!(res.status.success(), "{}", stderr(&res));
+        String::from_utf8_lossy(&res.stdout)
+            .lines()
+            .skip_while(|l| !l.starts_with("Commands:"))
+            .skip(1)
+            .take_while(|l| l.starts_with("  "))
+            .filter_map(|l| l.split_whitespace().next().map(str::to_owned))
+            .filter(|name| name != "help")
+            .collect()
+    };
+    let top = commands_of(&["--help"]);
+    let cfg = commands_of(&["cfg", "--help"]);
+    assert!(top.len() >= 13 && cfg.len() == 3, "{top:?} {cfg:?}");
+    let wanted = top
+        .iter()
+        .map(|c| format!("radartrack {c} "))
+        .chain(cfg.iter().map(|c| format!("radartrack cfg {c} ")));
+    for line in wanted {
+        assert!(
+            block.iter().any(|l| format!("{l} ").starts_with(&line)),
+            "README's \"Using it\" shows `{}`",
+            line.trim_end()
+        );
+    }
+    // And the plot's PNG and the replay into the dashboard.
+    assert!(block.iter().any(|l| l.starts_with("radartrack plot") && l.contains(".png")));
+    assert!(
+        block.iter().any(|l| l.starts_with("radartrack estimate") && l.contains("--dashboard"))
+    );
+}
