@@ -21,5 +21,7 @@ Outputs (the --out file's extension decides: .csv, .jsonl, .mcap; --format only 
     rebuilt on the cubic through their whole neighbours and both methods run; the row keeps
     complete=false and each σ is widened by √(loops / whole loops). A frame that lost more gets no
     Doppler speed and reason frame_incomplete, and a phase speed only from a run of whole loops holding
-    at least half the frame. At 1 % packet loss (some 15 of a frame's 1536 packets) nearly every frame
-    of a platform at walking speed still gets both speeds, within their σ.";
+    at least half the frame. At 1 % packet loss (some 15 of a frame's 1536 packets) every frame at
+    0.5 m/s still gets both speeds within their σ; faster platforms get fewer (a quarter of the walk
+    scene's frames at 0.2 to 1.5 m/s get none, three quarters of the fast scene's at 1 to 4 m/s:
+    BENCHMARKS.md, \"Packet loss\").";
