@@ -38,16 +38,16 @@ pub(crate) fn unwrap(series: &[Complex<f32>], phase: &mut [f64], diffs: &mut [f6
     }
 }
 
-/// As [`unwrap`], around a predicted advance of `advance_rad` per loop (the range rate another
+/// As `unwrap` (test-only), around a predicted advance of `advance_rad` per loop (the range rate another
 /// stage measured, here the Doppler fit's velocity along the line of sight): each one-loop advance is
 /// taken within ±π of the prediction rather than of zero. A series advancing by more than π/2 per
 /// loop (radial speed beyond half the unambiguous `λ/(4·T_loop)`) is then unwrapped right as long as
 /// the prediction is within π of the truth (within the unambiguous speed), where the plain unwrap
-/// slips once noise pushes an advance across ±π. With `advance_rad = 0` it is [`unwrap`].
+/// slips once noise pushes an advance across ±π. With `advance_rad = 0` it is `unwrap`.
 ///
 /// # Panics
 ///
-/// As [`unwrap`].
+/// As `unwrap`.
 pub(crate) fn unwrap_aided(
     series: &[Complex<f32>],
     advance_rad: f64,
@@ -97,8 +97,8 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     if a.is_nan() { y.atan2(x) } else { a }
 }
 
-/// [`atan2`] without its library fallback and without branches: NaN where the fallback is needed
-/// (both arguments zero, an infinite or a NaN one), else the same bits as [`atan2`].
+/// `atan2` (test-only) without its library fallback and without branches: NaN where the fallback is needed
+/// (both arguments zero, an infinite or a NaN one), else the same bits as `atan2`.
 fn atan2_finite(y: f64, x: f64) -> f64 {
     const C: [f64; 9] = [
         0.999_999_886_385_474_9,
