@@ -8,6 +8,10 @@ pub struct Point {
     pub range_m: f64,
     /// Azimuth θ from the boresight (+y), positive towards +x (right), rad.
     pub azimuth_rad: f64,
+    /// Elevation φ above the horizontal plane, rad, from the elevated TX's elements (0 when the
+    /// configuration has none). A reflector above or below the radar has a smaller radial velocity,
+    /// `cos φ` of a horizontal one's at the same azimuth.
+    pub elevation_rad: f64,
     /// Radial velocity, m/s, **receding positive**, refined to a fraction of a Doppler bin.
     pub radial_velocity_mps: f64,
     /// Peak power over the CFAR noise estimate it passed (see [`CfarParams`](crate::CfarParams)), dB.
@@ -21,13 +25,26 @@ pub struct Point {
 }
 
 impl Point {
-    /// Lateral position x = r·sin θ, m.
+    /// Lateral position x = r·cos φ·sin θ, m.
     pub fn x_m(&self) -> f64 {
-        self.range_m * self.azimuth_rad.sin()
+        self.range_m * self.elevation_rad.cos() * self.azimuth_rad.sin()
     }
 
-    /// Forward position y = r·cos θ, m.
+    /// Forward position y = r·cos φ·cos θ, m.
     pub fn y_m(&self) -> f64 {
-        self.range_m * self.azimuth_rad.cos()
+        self.range_m * self.elevation_rad.cos() * self.azimuth_rad.cos()
+    }
+
+    /// Height z = r·sin φ, m.
+    pub fn z_m(&self) -> f64 {
+        self.range_m * self.elevation_rad.sin()
+    }
+
+    /// The horizontal components (x, y) of the unit line of sight: `cos φ·(sin θ, cos θ)`. A static
+    /// reflector's radial velocity is `−(v_x·x + v_y·y)` of them for a platform moving horizontally.
+    pub fn horizontal_direction(&self) -> (f64, f64) {
+        let (s, c) = self.azimuth_rad.sin_cos();
+        let ce = self.elevation_rad.cos();
+        (ce * s, ce * c)
     }
 }

@@ -560,17 +560,33 @@ impl DopplerEgo {
         let mut rng = Rng::new(self.params.seed);
         let mut best: Option<([f64; 2], f64)> = None;
         if n >= 2 {
-            for _ in 0..self.iterations {
+            // At least the draws the assumed outlier share needs; more while the best set so far holds
+            // a smaller share of the points than assumed (strong reflectors' Doppler skirts and
+            // range-migration sidelobes can outnumber the static points), up to 16 times as many.
+            let log_miss = (1.0 - self.params.ransac_success_probability).clamp(1e-12, 1.0).ln();
+            let (mut needed, cap) = (self.iterations, 16 * self.iterations);
+            let mut draw = 0;
+            while draw < needed.min(cap) {
+                draw += 1;
                 let a = rng.below(n);
                 let b = (a + 1 + rng.below(n - 1)) % n;
                 let mut normal = Normal::default();
                 normal.add(&points[pool[a]]);
                 normal.add(&points[pool[b]]);
                 let Some(v) = normal.solve(self.params.max_condition) else { continue };
-                let cost: f64 =
-                    pool.iter().map(|&i| fit::residual(&points[i], v).powi(2).min(thr2)).sum();
+                let (mut cost, mut inliers) = (0.0, 0usize);
+                for &i in pool {
+                    let r2 = fit::residual(&points[i], v).powi(2);
+                    cost += r2.min(thr2);
+                    inliers += usize::from(r2 < thr2);
+                }
                 if best.is_none_or(|(_, c)| cost < c) {
                     best = Some((v, cost));
+                    let good = (inliers as f64 / n as f64).powi(2);
+                    let adaptive =
+                        if good >= 1.0 { 1.0 } else { (log_miss / (1.0 - good).ln()).ceil() };
+                    let adaptive = if adaptive.is_finite() { adaptive as usize } else { cap };
+                    needed = self.iterations.max(adaptive.min(cap));
                 }
             }
         }

@@ -217,6 +217,15 @@ pub struct DspPlan {
     slot_delay_loops: Vec<f64>,
     doppler_interpolator: window::HannInterpolator,
     beam: BeamScan,
+    /// Lateral offset of the azimuth array's phase centre from the radar origin, m: the beam scan
+    /// measures the angle as seen from there (a reflector at range r straight ahead of the origin
+    /// appears `atan(x/r)` to the other side: 0.05° at 4 m on the IWR1843BOOST).
+    azimuth_centre_x_m: f64,
+    /// The elevated elements paired with azimuth ones, and their values at one detection.
+    elevation_pairs: Vec<angle::ElevationPair>,
+    elevation_values: Vec<Complex<f32>>,
+    /// `λ / (2π·z)`: sin φ per radian of the pairs' mean phase difference.
+    elevation_scale: f64,
     detections: Vec<Detection>,
     range_bin_m: f64,
     velocity_bin_mps: f64,
@@ -261,6 +270,9 @@ impl DspPlan {
             return Err(DspError::TooFewLoops { loops: layout.loops });
         }
         let elements = angle::azimuth_elements(config)?;
+        let elevation_pairs = angle::elevation_pairs(config, &elements);
+        let mean_z_m = elevation_pairs.iter().map(|p| p.z_m).sum::<f64>()
+            / elevation_pairs.len().max(1) as f64;
         let mut planner = FftPlanner::<f32>::new();
         let range_fft = planner.plan_fft_forward(layout.samples);
         let doppler_bins = doppler_fft_len(layout.loops);
@@ -297,6 +309,16 @@ impl DspPlan {
                 params.max_azimuth_rad,
                 params.azimuth_grid_len,
             ),
+            // Each element's phase centre is half its virtual position (TX + RX).
+            azimuth_centre_x_m: 0.5 * elements.iter().map(|e| e.x_m).sum::<f64>()
+                / elements.len().max(1) as f64,
+            elevation_values: vec![Complex::default(); elevation_pairs.len()],
+            elevation_scale: if mean_z_m > 0.0 {
+                config.wavelength_m() / (TAU * mean_z_m)
+            } else {
+                0.0
+            },
+            elevation_pairs,
             elements,
             slot_delay_loops,
             doppler_interpolator: window::HannInterpolator::new(layout.loops, doppler_bins),
@@ -425,10 +447,44 @@ impl DspPlan {
             let phase = -TAU * cycles_per_loop * self.slot_delay_loops[e.slot];
             *value = sum * Complex::from_polar(1.0, phase as f32);
         }
-        let azimuth_rad = self.beam.estimate(&self.element_values);
+        for (value, pair) in self.elevation_values.iter_mut().zip(&self.elevation_pairs) {
+            let v = pair.slot * rx + pair.rx_idx;
+            let mut sum = Complex::new(0.0f32, 0.0);
+            for (l, t) in self.doppler_twiddles.iter().enumerate() {
+                sum += out.range_cube[(l * virt + v) * n + r] * t;
+            }
+            let phase = -TAU * cycles_per_loop * self.slot_delay_loops[pair.slot];
+            *value = sum * Complex::from_polar(1.0, phase as f32);
+        }
+        // An element at height z sees the phase −2π·z·sin φ/λ relative to the one below it.
+        let across: Complex<f64> = self
+            .elevation_values
+            .iter()
+            .zip(&self.elevation_pairs)
+            .map(|(e, pair)| {
+                let below = self.element_values[pair.azimuth_idx];
+                Complex::new(f64::from(e.re), f64::from(e.im))
+                    * Complex::new(f64::from(below.re), -f64::from(below.im))
+            })
+            .sum();
+        let up = if self.elevation_pairs.is_empty() {
+            0.0
+        } else {
+            (-across.arg() * self.elevation_scale).clamp(-1.0, 1.0)
+        };
+        let range_m = (r as f64 + dr) * self.range_bin_m;
+        // The scan measures the direction cosine along x (sin θ·cos φ) as seen from the azimuth array's
+        // phase centre; the point's angles are from the radar origin.
+        let along_x = self.beam.estimate(&self.element_values).sin();
+        let forward = (1.0 - along_x * along_x - up * up).max(0.0).sqrt();
+        let x = self.azimuth_centre_x_m + range_m * along_x;
+        let (y, z) = (range_m * forward, range_m * up);
+        let azimuth_rad = x.atan2(y);
+        let elevation_rad = z.atan2(x.hypot(y));
         Point {
-            range_m: (r as f64 + dr) * self.range_bin_m,
+            range_m,
             azimuth_rad,
+            elevation_rad,
             radial_velocity_mps: signed_bin * self.velocity_bin_mps,
             snr_db: 10.0
                 * (f64::from(det.power) / f64::from(det.noise).max(f64::MIN_POSITIVE)).log10(),

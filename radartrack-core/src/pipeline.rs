@@ -108,12 +108,24 @@ pub struct Pipeline {
     ego: EgoVelocity,
     phase: PhaseEstimator,
     reflectors: Vec<StaticReflector>,
+    /// When, after the frame start, the points' positions hold, s: the centre of the chirp train. The
+    /// range–Doppler map integrates the whole train, so a point sits where its reflector was half way
+    /// through it (at 3.5 m/s the platform moves 7 cm by then, more than a range bin).
+    points_time_s: f64,
     last_heading_rad: f64,
     doppler_prior: Prior<[f64; 2]>,
     phase_prior: Prior<f64>,
     iq: IqCorrector,
     /// The copy of an incomplete frame that `lossy` repairs (kept to spare an allocation per frame).
     repair: Option<AdcFrame>,
+}
+
+/// The centre of the chirp train after the frame start, s: the mean of the chirps' ramp starts, where a
+/// range–Doppler map's detection sits in time.
+fn chirp_train_centre_s(config: &RadarConfig) -> f64 {
+    let layout = config.layout();
+    0.5 * layout.loops.saturating_sub(1) as f64 * config.loop_period_s()
+        + 0.5 * layout.slots.saturating_sub(1) as f64 * config.chirp_period_s()
 }
 
 /// The last accepted estimate of one method, for the temporal prior.
@@ -185,6 +197,7 @@ impl Pipeline {
             out,
             ego: EgoVelocity::default(),
             reflectors: Vec::new(),
+            points_time_s: chirp_train_centre_s(config),
             last_heading_rad: 0.0,
             repair: None,
         })
@@ -354,13 +367,16 @@ impl Pipeline {
         } else {
             e.doppler_reason = None;
         }
+        // The phase estimator wants each reflector where it was at the frame start; the points are
+        // where it was at the chirp train's centre, and a static reflector's position relative to the
+        // radar moves by −v·t.
         let points = self.out.points();
-        self.reflectors.extend(
-            self.ego
-                .inliers
-                .iter()
-                .map(|&i| StaticReflector::new(points[i].range_m, points[i].azimuth_rad)),
-        );
+        let [vx, vy] = self.ego.velocity_mps;
+        let t = self.points_time_s;
+        self.reflectors.extend(self.ego.inliers.iter().map(|&i| {
+            let p = &points[i];
+            StaticReflector::from_position([p.x_m() + vx * t, p.y_m() + vy * t, p.z_m()])
+        }));
         Ok(())
     }
 

@@ -129,7 +129,7 @@ fn a_group_walking_together_is_told_from_the_wider_static_world() {
 }
 
 #[test]
-fn phase_follows_fast_motion_up_to_the_unambiguous_speed() {
+fn phase_follows_fast_motion_up_to_the_unambiguous_speed_accurately() {
     // The ramp from 1 to 4 m/s: from 3.4 m/s the phase advances by more than ¾π per loop along the
     // heading, where the plain unwrap gave up (beyond_unambiguous) or slipped (methods_disagree).
     let (frames, config) = run("fast", 13, 60);
@@ -150,6 +150,27 @@ fn phase_follows_fast_motion_up_to_the_unambiguous_speed() {
         }
     }
     assert!(within * 10 >= n * 8, "{within}/{n} phase errors within 3σ + 1 mm/s");
+    // The accuracy over the ramp: median ≤ 2 mm/s. Above 3.4 m/s no error near the +40 mm/s
+    // of reflectors placed where they were half way through the chirp train (7 cm ahead of the frame
+    // start) and of elevations taken as 0.
+    let mut errors: Vec<f64> = frames
+        .iter()
+        .filter_map(|f| Some((f.estimate.phase_speed_mps? - speed(f.truth)).abs()))
+        .collect();
+    errors.sort_by(f64::total_cmp);
+    let median = errors[errors.len() / 2];
+    assert!(median <= 0.002, "median phase error {:.2} mm/s over the ramp", 1e3 * median);
+    for f in &fast {
+        if let Some(v) = f.estimate.phase_speed_mps {
+            let e = v - speed(f.truth);
+            assert!(
+                e.abs() <= 0.025,
+                "{:.3} m/s: phase error {:+.1} mm/s",
+                speed(f.truth),
+                1e3 * e
+            );
+        }
+    }
 }
 
 #[test]

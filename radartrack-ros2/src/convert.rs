@@ -1,8 +1,9 @@
 //! From radartrack's estimates, points and capture figures to ROS 2 messages.
 //!
 //! Axes: radartrack's radar frame is TI's (x right, y forward, z up); ROS messages use REP-103 axes of the
-//! same radar frame (x forward, y left, z up), so x' = y, y' = −x, z' = z. The radar resolves azimuth only,
-//! so every point lies in its z = 0 plane and a velocity's z component is not observed.
+//! same radar frame (x forward, y left, z up), so x' = y, y' = −x, z' = z. Points carry the elevation the
+//! elevated TX measures (z = 0 on configurations without it); the platform is taken to move horizontally, so
+//! a velocity's z component is not observed.
 
 use radartrack_core::{Point, PointClass, SpeedEstimate, rep103_from_radar};
 
@@ -121,7 +122,7 @@ pub const LABEL_DYNAMIC: u8 = 2;
 /// |-------:|-------------------|---------|----------------------------------------------------------|
 /// | 0      | `x`               | float32 | forward, m (REP-103)                                     |
 /// | 4      | `y`               | float32 | left, m                                                  |
-/// | 8      | `z`               | float32 | up, m (always 0: the radar resolves azimuth only)        |
+/// | 8      | `z`               | float32 | up, m (0 on configurations without the elevated TX)      |
 /// | 12     | `radial_velocity` | float32 | m/s along the line of sight, receding positive            |
 /// | 16     | `snr`             | float32 | dB over the CFAR noise estimate                          |
 /// | 20     | `label`           | uint8   | 0 unclassified, 1 static, 2 dynamic                       |
@@ -159,8 +160,13 @@ pub fn point_cloud(
             Some(PointClass::Gated) | None => LABEL_UNCLASSIFIED,
         };
         // float32, as every ROS point-cloud consumer expects.
-        let values =
-            [p.y_m() as f32, -p.x_m() as f32, 0.0, p.radial_velocity_mps as f32, p.snr_db as f32];
+        let values = [
+            p.y_m() as f32,
+            -p.x_m() as f32,
+            p.z_m() as f32,
+            p.radial_velocity_mps as f32,
+            p.snr_db as f32,
+        ];
         for v in values {
             data.extend_from_slice(&v.to_le_bytes());
         }
@@ -398,6 +404,7 @@ mod tests {
             Point {
                 range_m: 2.0,
                 azimuth_rad: std::f64::consts::FRAC_PI_6,
+                elevation_rad: 0.1,
                 radial_velocity_mps: -0.25,
                 snr_db: 17.5,
                 power: 1.0,
@@ -421,10 +428,12 @@ mod tests {
             let b = &cloud.data[p * 24 + offset..p * 24 + offset + 4];
             f32::from_le_bytes([b[0], b[1], b[2], b[3]])
         };
-        // 30° right of boresight at 2 m: 1.732 m forward, 1 m right = −1 m left.
-        assert_eq!(f(0, 0), (2.0 * std::f64::consts::FRAC_PI_6.cos()) as f32);
-        assert_eq!(f(0, 4), -(2.0 * std::f64::consts::FRAC_PI_6.sin()) as f32);
-        assert_eq!(f(0, 8), 0.0);
+        // 30° right of boresight and 0.1 rad up at 2 m: 1.723 m forward, 0.995 m right = −0.995 m
+        // left, 0.200 m up.
+        let horizontal = 2.0 * 0.1f64.cos();
+        assert_eq!(f(0, 0), (horizontal * std::f64::consts::FRAC_PI_6.cos()) as f32);
+        assert_eq!(f(0, 4), -(horizontal * std::f64::consts::FRAC_PI_6.sin()) as f32);
+        assert_eq!(f(0, 8), (2.0 * 0.1f64.sin()) as f32);
         assert_eq!(f(0, 12), -0.25);
         assert_eq!(f(0, 16), 17.5);
         assert_eq!(&cloud.data[20..24], &[LABEL_STATIC, 0, 0, 0]);

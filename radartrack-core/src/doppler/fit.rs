@@ -3,13 +3,13 @@
 use crate::cloud::Point;
 
 /// Radial-velocity residual of `point` against the platform velocity `v`: measured − predicted, with
-/// the static-reflector prediction −(v_x sin θ + v_y cos θ).
+/// the static-reflector prediction −cos φ·(v_x sin θ + v_y cos θ).
 pub(super) fn residual(point: &Point, v: [f64; 2]) -> f64 {
-    let (s, c) = point.azimuth_rad.sin_cos();
+    let (s, c) = point.horizontal_direction();
     point.radial_velocity_mps + v[0] * s + v[1] * c
 }
 
-/// Normal equations HᵀH·v = Hᵀy of the rows h = (sin θ, cos θ), y = −v_r.
+/// Normal equations HᵀH·v = Hᵀy of the rows h = cos φ·(sin θ, cos θ), y = −v_r.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Normal {
     a00: f64,
@@ -22,7 +22,7 @@ pub(super) struct Normal {
 
 impl Normal {
     pub(super) fn add(&mut self, point: &Point) {
-        let (s, c) = point.azimuth_rad.sin_cos();
+        let (s, c) = point.horizontal_direction();
         let y = -point.radial_velocity_mps;
         self.a00 += s * s;
         self.a01 += s * c;

@@ -90,7 +90,7 @@ fn normalised(
     let mut v_hat = Vec::with_capacity(points.len());
     let mut idx = Vec::with_capacity(points.len());
     for (i, p) in points.iter().enumerate() {
-        let c = (heading_rad - p.azimuth_rad).cos();
+        let c = (heading_rad - p.azimuth_rad).cos() * p.elevation_rad.cos();
         if c.abs() >= MIN_COS && p.radial_velocity_mps.is_finite() {
             v_hat.push(p.radial_velocity_mps / c);
             idx.push(i);

@@ -247,3 +247,35 @@ fn two_rigid_sets_of_like_spread_stay_ambiguous_without_a_prior() {
     let why = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap_err();
     assert!(matches!(why, NoEstimate::RivalConsensus { .. }), "{why:?}");
 }
+
+/// Static points a quarter of the cloud (the Doppler skirts of strong near reflectors outnumber them
+/// in fast scenes): the draws adapt to the share the best set shows, so the static set is still
+/// found in every one of 20 clouds (the fixed 33 draws for an assumed half of outliers miss it in some).
+#[test]
+fn ransac_finds_a_static_set_that_is_a_quarter_of_the_points() {
+    let v = [0.1, 1.6];
+    let params = DopplerParams::default();
+    let fixed = params.ransac_iterations();
+    for seed in 0..20 {
+        let (mut pts, truth) = cloud(v, 20, 0, 0.003, SEED + seed);
+        // 60 skirt points at a few ranges with random radial velocities over the unambiguous span.
+        let mut g = Gen(seed);
+        for i in 0..60 {
+            let az = (g.uniform() - 0.5) * 20f64.to_radians();
+            let vr = (g.uniform() - 0.5) * 2.0 * 4.0;
+            pts.push(point(0.8 + 0.4 * (i % 3) as f64, az, vr));
+        }
+        let ego = DopplerEgo::new(params)
+            .estimate(&pts)
+            .unwrap_or_else(|e| panic!("seed {seed} ({fixed} draws assumed): {e}"));
+        assert!(
+            // A wrong consensus is off by tenths of m/s; skirt points that happen to lie within the
+            // inlier threshold of the profile may pull the fit by a few cm/s.
+            (ego.velocity_mps[0] - v[0]).abs() < 0.05 && (ego.velocity_mps[1] - v[1]).abs() < 0.05,
+            "seed {seed}: {:?}",
+            ego.velocity_mps
+        );
+        let static_found = ego.inliers.iter().filter(|&&i| i < truth.len() && truth[i]).count();
+        assert!(static_found >= 18, "seed {seed}: {static_found} of 20 static points");
+    }
+}

@@ -21,6 +21,50 @@ pub struct AzimuthElement {
     pub x_m: f64,
 }
 
+/// An element of the elevated TX paired with the azimuth element at the same x: their phase
+/// difference is the elevation's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct ElevationPair {
+    /// Chirp slot of the elevated TX.
+    pub slot: usize,
+    /// Position of the RX in the frame's RX order.
+    pub rx_idx: usize,
+    /// Index of the azimuth element at the same x.
+    pub azimuth_idx: usize,
+    /// Virtual height z_tx + z_rx above that azimuth element, m.
+    pub z_m: f64,
+}
+
+/// The elevated elements of a configuration that have an azimuth element at the same x (on the
+/// IWR1843BOOST, TX1's four, over the azimuth row's x = 2..5 d); empty without the elevated TX.
+pub(super) fn elevation_pairs(
+    config: &RadarConfig,
+    elements: &[AzimuthElement],
+) -> Vec<ElevationPair> {
+    let mut pairs = Vec::new();
+    for (slot, &tx) in config.tx_of_slot.iter().enumerate() {
+        for (rx_idx, &rx) in config.rx_channels.iter().enumerate() {
+            if tx > 2 || rx > 3 {
+                continue;
+            }
+            let (x_d, z_d) = virtual_position_d(tx, rx);
+            if z_d.abs() < 0.5 {
+                continue;
+            }
+            let x_m = x_d * ELEMENT_SPACING_M;
+            if let Some(azimuth_idx) = elements.iter().position(|e| (e.x_m - x_m).abs() < 1e-9) {
+                pairs.push(ElevationPair {
+                    slot,
+                    rx_idx,
+                    azimuth_idx,
+                    z_m: z_d * ELEMENT_SPACING_M,
+                });
+            }
+        }
+    }
+    pairs
+}
+
 /// The elements of the azimuth row (the TX with z = 0) of a configuration, in slot then RX order.
 ///
 /// # Errors

@@ -471,3 +471,54 @@ fn zero_threads_is_rejected() {
     assert!(err.to_string().contains("threads"), "{err}");
     assert!((1..=DspParams::DEFAULT_MAX_THREADS).contains(&DspParams::default().threads));
 }
+
+/// A reflector above or below the radar, near enough that the azimuth array's offset from the origin
+/// shows: its point's azimuth is seen from the radar origin and its elevation comes from the elevated
+/// TX, both within 0.05° of the simulator's geometry (before, the azimuth was the x direction cosine
+/// seen from the array's phase centre: 0.05° off at 4 m, and the elevation was taken as 0).
+#[test]
+fn sim_reflectors_off_the_horizontal_plane_get_their_azimuth_from_the_origin_and_their_elevation() {
+    use radar_hal::sim::{Scene, SimRadar, SimTarget};
+    let config = RadarConfig::radartrack();
+    for &(x, y, z) in &[(0.0, 4.0, 0.0), (2.0, 3.4, 0.4), (-1.5, 2.5, -0.3), (1.2, 5.0, -0.6)] {
+        let mut scene = Scene::single(SimTarget::at(1.0, 0.0, 0.0));
+        scene.targets =
+            vec![SimTarget { position_m: [x, y, z], velocity_mps: [0.0; 3], rcs_dbsm: 0.0 }];
+        let mut sim = SimRadar::new(config.clone(), scene, SEED).unwrap();
+        let mut frame = AdcFrame::new(config.layout());
+        sim.synthesize(0, &mut frame);
+        let (_, out) = run(&config, &frame);
+        let p = out.points().iter().max_by(|a, b| a.power.total_cmp(&b.power)).unwrap();
+        let azimuth = f64::atan2(x, y).to_degrees();
+        let elevation = f64::atan2(z, x.hypot(y)).to_degrees();
+        assert!(
+            (p.azimuth_rad.to_degrees() - azimuth).abs() < 0.05,
+            "({x}, {y}, {z}): azimuth {:.3}° vs {azimuth:.3}°",
+            p.azimuth_rad.to_degrees()
+        );
+        assert!(
+            (p.elevation_rad.to_degrees() - elevation).abs() < 0.05,
+            "({x}, {y}, {z}): elevation {:.3}° vs {elevation:.3}°",
+            p.elevation_rad.to_degrees()
+        );
+        let r = (x * x + y * y + z * z).sqrt();
+        assert!((p.x_m() - x).abs() < 0.02 * r && (p.z_m() - z).abs() < 0.02 * r);
+    }
+}
+
+/// Without the elevated TX (a 2-TX azimuth-only configuration) every elevation is 0.
+#[test]
+fn without_the_elevated_tx_the_elevation_is_zero() {
+    use radar_hal::sim::{Scene, SimRadar, SimTarget};
+    let mut config = RadarConfig::radartrack();
+    config.tx_of_slot = vec![0, 2];
+    let mut scene = Scene::single(SimTarget::at(1.0, 0.0, 0.0));
+    scene.targets =
+        vec![SimTarget { position_m: [1.0, 3.0, 0.5], velocity_mps: [0.0; 3], rcs_dbsm: 0.0 }];
+    let mut sim = SimRadar::new(config.clone(), scene, SEED).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    sim.synthesize(0, &mut frame);
+    let (_, out) = run(&config, &frame);
+    assert!(!out.points().is_empty());
+    assert!(out.points().iter().all(|p| p.elevation_rad == 0.0));
+}
