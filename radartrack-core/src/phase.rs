@@ -183,6 +183,14 @@ pub struct PhaseOptions {
     /// Reflectors more than this off the heading are ignored, rad: the speed scales with
     /// `1/cos(θ − α)`, so an azimuth error δθ costs `tan(θ − α)·δθ` relative error. Default 60°.
     pub max_off_heading_rad: f64,
+    /// Reflectors within this of the heading are preferred, rad: when at least
+    /// [`min_preferred_reflectors`](Self::min_preferred_reflectors) of them have a peak, the others
+    /// (out to [`max_off_heading_rad`](Self::max_off_heading_rad)) are left out. An angle error costs
+    /// `tan(θ − α)` of it: 0.84 at 40°, 1.73 at 60°, and the points' angles are good to a few tenths of
+    /// a degree only where scatterers share a range–Doppler cell. Default 40°.
+    pub preferred_off_heading_rad: f64,
+    /// See [`preferred_off_heading_rad`](Self::preferred_off_heading_rad). Default 6.
+    pub min_preferred_reflectors: usize,
     /// Absolute floor of the modal-bin width, m/s. Default 2 mm/s.
     pub mode_width_abs_mps: f64,
     /// Modal-bin width relative to the median speed. Default 1 %.
@@ -226,6 +234,8 @@ impl Default for PhaseOptions {
             peak_percentile: 0.75,
             max_bins: 24,
             max_off_heading_rad: 60f64.to_radians(),
+            preferred_off_heading_rad: 40f64.to_radians(),
+            min_preferred_reflectors: 6,
             mode_width_abs_mps: 0.002,
             mode_width_rel: 0.01,
             quartic_trim: 0.1,
@@ -348,6 +358,8 @@ struct Candidate {
     power: f64,
     /// |peak bin − reflector range in bins|.
     offset_bins: f64,
+    /// |cos| of the angle between the line of sight and the heading.
+    cos_off: f64,
 }
 
 /// The phase-based ego-speed estimator for one radar configuration. Holds every buffer it needs and the
@@ -868,6 +880,7 @@ impl PhaseEstimator {
                     bin,
                     power: profile[bin],
                     offset_bins: (bin as f64 - centre).abs(),
+                    cos_off: cos_off.abs(),
                 });
             }
         }
@@ -876,6 +889,12 @@ impl PhaseEstimator {
             a.bin.cmp(&b.bin).then(a.offset_bins.total_cmp(&b.offset_bins))
         });
         self.candidates.dedup_by_key(|c| c.bin);
+        let preferred_cos = self.options.preferred_off_heading_rad.cos();
+        if self.candidates.iter().filter(|c| c.cos_off >= preferred_cos).count()
+            >= self.options.min_preferred_reflectors
+        {
+            self.candidates.retain(|c| c.cos_off >= preferred_cos);
+        }
         self.candidates.sort_unstable_by(|a, b| b.power.total_cmp(&a.power));
         self.candidates.truncate(self.options.max_bins.max(1));
         self.bins.clear();

@@ -160,6 +160,10 @@ fn phase_follows_fast_motion_up_to_the_unambiguous_speed_accurately() {
     errors.sort_by(f64::total_cmp);
     let median = errors[errors.len() / 2];
     assert!(median <= 0.002, "median phase error {:.2} mm/s over the ramp", 1e3 * median);
+    // And p95 ≤ 10 mm/s: reflectors far off the heading, whose angle errors cost tan(θ − α) of
+    // them, are left out when enough near it have a peak.
+    let p95 = errors[(errors.len() - 1) * 95 / 100];
+    assert!(p95 <= 0.010, "p95 phase error {:.2} mm/s over the ramp", 1e3 * p95);
     for f in &fast {
         if let Some(v) = f.estimate.phase_speed_mps {
             let e = v - speed(f.truth);

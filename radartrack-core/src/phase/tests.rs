@@ -356,3 +356,38 @@ fn range_fft_input_matches_adc_input() {
     let err = estimator.estimate_range_fft(&cube[1..], &meta, &reflectors, 0.15).unwrap_err();
     assert!(matches!(err, PhaseNoEstimate::RangeFftLength { .. }), "{err}");
 }
+
+/// Reflectors far off the heading turn an angle error δθ into a speed error `tan(θ − α)·δθ`; when
+/// enough reflectors lie within [`PhaseOptions::preferred_off_heading_rad`] the far ones are left
+/// out. Here the six far ones (46°–58° off) are reported 0.4° further out than they are (0.6–1.1 % of the speed each, inside the modal bin).
+#[test]
+fn reflectors_near_the_heading_are_preferred_over_far_ones_with_angle_errors() {
+    let deg = f64::to_radians;
+    let mut synth = Synthetic::new(3.0, 0.0);
+    let near = [(1.6, -30.0), (2.3, -12.0), (2.9, 5.0), (3.6, 18.0), (4.3, 33.0), (5.1, -22.0)];
+    let far = [(1.9, 46.0), (2.6, -50.0), (3.3, 53.0), (4.0, -55.0), (4.7, 58.0), (5.5, -48.0)];
+    synth.reflectors = near
+        .iter()
+        .chain(&far)
+        .map(|&(r, a): &(f64, f64)| ([r * deg(a).sin(), r * deg(a).cos(), 0.0], 250.0))
+        .collect();
+    let (frame, meta) = synth.frame(0);
+    let reported: Vec<StaticReflector> = near
+        .iter()
+        .map(|&(r, a)| StaticReflector::new(r, deg(a)))
+        .chain(
+            far.iter()
+                .map(|&(r, a): &(f64, f64)| StaticReflector::new(r, deg(a + 0.4 * a.signum()))),
+        )
+        .collect();
+    let preferring =
+        PhaseEstimator::new(&synth.config).estimate(&frame, &meta, &reported, 0.0).unwrap();
+    let options = PhaseOptions { min_preferred_reflectors: usize::MAX, ..PhaseOptions::default() };
+    let all = PhaseEstimator::with_options(&synth.config, options)
+        .estimate(&frame, &meta, &reported, 0.0)
+        .unwrap();
+    let (e_preferring, e_all) = ((preferring.speed_mps - 3.0).abs(), (all.speed_mps - 3.0).abs());
+    assert!(preferring.reflectors_used <= near.len(), "{preferring:?}");
+    assert!(e_preferring < 0.003, "{preferring:?}");
+    assert!(e_all > 2.0 * e_preferring, "{all:?} vs {preferring:?}");
+}
