@@ -361,7 +361,6 @@ impl SimRadar {
         let n = layout.samples;
         let mut acc = self.grid_plan.gridder();
         let mut paths = Vec::with_capacity(self.scene.targets.len() * 4);
-        let mut noise = vec![0.0; 2 * n];
         let mut chirps = out.chunks_exact_mut(layout.rx * n);
         for loop_idx in first_loop..layout.loops {
             let mut g = Rng::new(stream_seed(self.seed, frame, loop_idx as u64));
@@ -375,7 +374,6 @@ impl SimRadar {
                 for (&rx_id, out_rx) in c.rx_channels.iter().zip(chirp.chunks_exact_mut(n)) {
                     let rx_idx = usize::from(rx_id);
                     let rx = antenna_m(rx_position_d(rx_id));
-                    acc.clear();
                     for p in &paths {
                         add_path(&mut acc, c, p, lo, tx, rx);
                     }
@@ -401,16 +399,13 @@ impl SimRadar {
                             acc.add_tone(edge.noise_amplitude_counts, phase, TAU * bin / nf);
                         }
                     }
-                    if sigma > 0.0 {
-                        g.fill_normal(&mut noise, sigma);
-                    }
                     let (mu, nu) = imp
                         .iq_imbalance
                         .map_or((Complex::new(1.0, 0.0), Complex::new(0.0, 0.0)), |iq| {
                             iq.mu_nu(rx_idx)
                         });
                     let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
-                    receive(acc.finish(), mu, nu, dc, &noise, out_rx);
+                    receive(acc.finish(), mu, nu, dc, (&mut g, sigma), out_rx);
                 }
             }
         }
@@ -492,18 +487,19 @@ struct Path {
     rx_leg: ([f64; 3], [f64; 3]),
 }
 
-/// The receiver after the mixer: `μ·s + ν·conj(s) + dc + noise`, quantised into `out`.
+/// The receiver after the mixer: `μ·s + ν·conj(s) + dc + noise`, quantised into `out`; the noise is
+/// complex Gaussian with `sigma` counts per component, drawn from `rng` sample by sample (none when
+/// `sigma` is 0).
 fn receive(
     signal: &[Complex<f32>],
     mu: Complex<f64>,
     nu: Complex<f64>,
     dc: [f64; 2],
-    noise: &[f64],
+    (rng, sigma): (&mut Rng, f64),
     out: &mut [Complex<i16>],
 ) {
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
-    let values = signal.iter().zip(noise.chunks_exact(2));
-    for (dst, (s, n)) in out.iter_mut().zip(values) {
+    for (dst, s) in out.iter_mut().zip(signal) {
         let (sr, si) = (f64::from(s.re), f64::from(s.im));
         let (yr, yi) = if ideal {
             (sr, si)
@@ -514,6 +510,7 @@ fn receive(
                 mu.re * si + mu.im * sr + nu.im * sr - nu.re * si,
             )
         };
+        let n = if sigma > 0.0 { rng.normal_pair().map(|x| sigma * x) } else { [0.0; 2] };
         *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
     }
 }

@@ -81,7 +81,7 @@ impl GridPlan {
     }
 }
 
-/// The sum of the tones of one chirp, built up by [`add_tone`](Self::add_tone), read by
+/// The sum of the tones of one chirp, built up by [`add_tone`](Self::add_tone), read (and reset) by
 /// [`finish`](Self::finish).
 pub(crate) struct Gridder<'a> {
     plan: &'a GridPlan,
@@ -92,19 +92,15 @@ pub(crate) struct Gridder<'a> {
 }
 
 impl Gridder<'_> {
-    /// Starts a new sum.
-    pub(crate) fn clear(&mut self) {
-        self.grid.fill(Complex::new(0.0, 0.0));
-    }
-
     /// Adds `amplitude · exp(j(phase + step·n))` for n = 0 … N − 1.
     pub(crate) fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
         let p = self.plan;
         let tau = 2.0 * PI;
         // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's centre.
-        let x = step_rad - tau * (step_rad / tau).round();
+        let x = step_rad - tau * round_half_even(step_rad / tau);
         let phase = phase_rad + x * (p.samples / 2) as f64;
-        let c = Complex::from_polar(amplitude, phase - tau * (phase / tau).round());
+        let (sin, cos) = sin_cos_pi(phase - tau * round_half_even(phase / tau));
+        let c = Complex::new(amplitude * cos, amplitude * sin);
         let mut g = x * p.grid as f64 / tau;
         if g < 0.0 {
             g += p.grid as f64;
@@ -112,8 +108,9 @@ impl Gridder<'_> {
         if g >= p.grid as f64 {
             g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
         }
-        let floor = g.floor();
-        let frac = g - floor;
+        // g ≥ 0: truncation is the floor.
+        let floor = g as usize;
+        let frac = g - floor as f64;
         // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
         // e1·e2ⁱ·e3[i] with e1 = e^{−d0²/4t} = k1·e^{−frac·((SPREAD−1)/2t + frac/4t)} and
         // e2 = e^{−d0/2t} = k2·e^{frac/2t}: two exponentials of small arguments.
@@ -126,7 +123,7 @@ impl Gridder<'_> {
         }
         let (cr, ci) = (c.re as f32, c.im as f32);
         // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD margin.
-        let first = floor as usize + 1;
+        let first = floor + 1;
         let cells = &mut self.grid[first..first + 2 * SPREAD];
         for (cell, &w) in cells.iter_mut().zip(&w) {
             cell.re += cr * w;
@@ -134,25 +131,94 @@ impl Gridder<'_> {
         }
     }
 
-    /// The samples of the sum, n = 0 … N − 1.
+    /// The samples of the sum, n = 0 … N − 1; leaves the grid zero for the next sum.
     pub(crate) fn finish(&mut self) -> &[Complex<f32>] {
         let p = self.plan;
         let m = p.grid;
-        // Fold the margins onto the periodic grid.
+        let zero = Complex::new(0.0, 0.0);
+        // Fold the margins onto the periodic grid, and zero them.
         for j in 0..SPREAD {
-            let low = self.grid[j];
+            let low = std::mem::replace(&mut self.grid[j], zero);
             self.grid[j + m] += low;
-            let high = self.grid[m + SPREAD + j];
+            let high = std::mem::replace(&mut self.grid[m + SPREAD + j], zero);
             self.grid[SPREAD + j] += high;
         }
         let grid = &mut self.grid[SPREAD..SPREAD + m];
         p.fft.process_with_scratch(grid, &mut self.scratch);
         let half = p.samples / 2;
-        for (n, (out, &k)) in self.out.iter_mut().zip(&p.deconv).enumerate() {
-            let idx = if n < half { n + m - half } else { n - half };
-            *out = grid[idx] * k;
+        // The output is the grid's first and last N/2 points; the middle M − N are not read. Each point
+        // is zeroed as it is consumed, which is the clearing for the next sum.
+        let (low, rest) = grid.split_at_mut(half);
+        let (middle, high) = rest.split_at_mut(m - 2 * half);
+        let (out_low, out_high) = self.out.split_at_mut(half);
+        let (k_low, k_high) = p.deconv.split_at(half);
+        for ((out, g), &k) in out_low.iter_mut().zip(high.iter_mut()).zip(k_low) {
+            *out = std::mem::replace(g, zero) * k;
         }
+        for ((out, g), &k) in out_high.iter_mut().zip(low.iter_mut()).zip(k_high) {
+            *out = std::mem::replace(g, zero) * k;
+        }
+        let (quads, rest) = middle.as_chunks_mut::<4>();
+        for g in quads {
+            // Four at a time: not a `memset`, which for this size glibc does by `rep stosb`.
+            *g = [zero; 4];
+        }
+        rest.fill(zero);
         &self.out
+    }
+}
+
+/// Rounds to the nearest integer, ties to even, for |x| < 2⁵¹: adding and subtracting 1.5·2⁵² rounds in
+/// the FPU's default mode, a few instructions where `round` is a library call (baseline x86-64 has no
+/// rounding instruction).
+fn round_half_even(x: f64) -> f64 {
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    if x.abs() < 2_251_799_813_685_248.0 { (x + ROUNDER) - ROUNDER } else { x.round() }
+}
+
+/// `(sin x, cos x)` for |x| ≤ π (a few ulps beyond is fine): the quadrant by `round_half_even(2x/π)`,
+/// the remainder within ±π/4 by a two-part π/2, and the minimax polynomials of fdlibm's
+/// `__kernel_sin` and `__kernel_cos` (Sun Microsystems, 1993, freely redistributable; the Rust `libm`
+/// crate carries the same coefficients), each within one ulp. A library `sincos` is several times
+/// this cost.
+fn sin_cos_pi(x: f64) -> (f64, f64) {
+    // π/2 in two parts: the first has 33 significant bits, so q·PIO2_HI is exact for |q| ≤ 2.
+    const PIO2_HI: f64 = 1.570_796_326_734_125_6;
+    const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
+    const S: [f64; 6] = [
+        -0.166_666_666_666_666_32,
+        0.008_333_333_333_322_49,
+        -0.000_198_412_698_298_579_5,
+        2.755_731_370_707_006_8e-6,
+        -2.505_076_025_340_686_3e-8,
+        1.589_690_995_211_55e-10,
+    ];
+    const C: [f64; 6] = [
+        0.041_666_666_666_666_6,
+        -0.001_388_888_888_887_411,
+        2.480_158_728_947_673e-5,
+        -2.755_731_435_139_066_3e-7,
+        2.087_572_321_298_175e-9,
+        -1.135_964_755_778_819_5e-11,
+    ];
+    let q = round_half_even(x * std::f64::consts::FRAC_2_PI);
+    let r = (x - q * PIO2_HI) - q * PIO2_LO;
+    let z = r * r;
+    let sin = {
+        let p = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
+        r + r * z * (S[0] + z * p)
+    };
+    let cos = {
+        let p = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        w + (((1.0 - w) - hz) + z * p)
+    };
+    match (q as i64) & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
     }
 }
 
@@ -191,7 +257,6 @@ mod tests {
         for samples in [256, 128, 112, 64] {
             let plan = GridPlan::new(samples);
             let mut gridder = plan.gridder();
-            gridder.clear();
             let mut direct = vec![Complex::new(0.0f64, 0.0); samples];
             let mut total = 0.0;
             for k in 0..80 {
@@ -218,6 +283,33 @@ mod tests {
     }
 
     #[test]
+    fn sin_cos_pi_matches_the_library_within_two_epsilon() {
+        let mut g = Rng::new(5);
+        let edges =
+            [0.0, -0.0, PI, -PI, PI / 2.0, -PI / 2.0, PI / 4.0, -PI / 4.0, 1e-300, 3.0 * PI / 4.0];
+        let draws = (0..200_000).map(|_| g.range(-PI, PI));
+        for x in edges.into_iter().chain(draws) {
+            let (s, c) = sin_cos_pi(x);
+            // Absolute: the gridder scales both by the tone's amplitude.
+            for (got, want) in [(s, x.sin()), (c, x.cos())] {
+                assert!((got - want).abs() <= 2.0 * f64::EPSILON, "{x}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn round_half_even_rounds_like_the_library_off_ties() {
+        let mut g = Rng::new(9);
+        for _ in 0..100_000 {
+            let x = g.range(-1e6, 1e6);
+            assert_eq!(round_half_even(x).to_bits(), x.round().to_bits(), "{x}");
+        }
+        assert_eq!(round_half_even(2.5).to_bits(), 2f64.to_bits());
+        assert_eq!(round_half_even(-3.5).to_bits(), (-4f64).to_bits());
+        assert_eq!(round_half_even(1e300).to_bits(), 1e300f64.to_bits());
+    }
+
+    #[test]
     fn exp_small_matches_exp() {
         for i in -450..=450 {
             let x = f64::from(i) / 100.0;
@@ -227,13 +319,18 @@ mod tests {
     }
 
     #[test]
-    fn an_empty_sum_is_zero_and_clear_resets() {
-        let plan = GridPlan::new(64);
-        let mut gridder = plan.gridder();
-        gridder.clear();
-        gridder.add_tone(100.0, 0.3, 0.2);
-        let _ = gridder.finish();
-        gridder.clear();
-        assert!(gridder.finish().iter().all(|s| s.norm() == 0.0));
+    fn an_empty_sum_is_zero_and_finish_resets() {
+        for samples in [64, 90] {
+            let plan = GridPlan::new(samples);
+            let mut gridder = plan.gridder();
+            assert!(gridder.finish().iter().all(|s| s.norm() == 0.0));
+            // Tones near both ends of the grid, so the margins are used too.
+            for step in [0.2, -0.01, 3.1, -3.1, 1.0] {
+                gridder.add_tone(100.0, 0.3, step);
+            }
+            assert!(gridder.finish().iter().any(|s| s.norm() > 1.0));
+            assert!(gridder.finish().iter().all(|s| s.norm() == 0.0), "{samples} samples");
+            assert!(gridder.grid.iter().all(|s| s.norm() == 0.0), "{samples} samples");
+        }
     }
 }

@@ -22,6 +22,11 @@ const ZIG_V: f64 = 9.912_563_035_262_17e-3;
 struct Ziggurat {
     x: [f64; ZIG_LAYERS + 1],
     f: [f64; ZIG_LAYERS + 1],
+    /// `x[i]·2⁻²⁴`: a 25-bit signed draw `s` times this is `u·x[i]` with `u = s·2⁻²⁴`, to the bit.
+    x_24: [f64; ZIG_LAYERS],
+    /// The fast path's test `|u·x[i]| < x[i + 1]` as `|s| < accept_24[i]`, found by evaluating that
+    /// very test, so the two agree for every draw.
+    accept_24: [u32; ZIG_LAYERS],
 }
 
 fn ziggurat() -> &'static Ziggurat {
@@ -39,7 +44,26 @@ fn ziggurat() -> &'static Ziggurat {
         for i in 0..=ZIG_LAYERS {
             f[i] = density(x[i]);
         }
-        Ziggurat { x, f }
+        let scale = 1.0 / f64::from(1u32 << 24);
+        let x_24 = std::array::from_fn(|i| x[i] * scale);
+        let accept_24 = std::array::from_fn(|i| {
+            // The least |s| the test rejects (it is monotone in |s|), by bisection.
+            let accepted = |s: u32| f64::from(s) * x_24[i] < x[i + 1];
+            let (mut lo, mut hi) = (0u32, 1u32 << 24);
+            if accepted(hi) {
+                return hi + 1;
+            }
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if accepted(mid) {
+                    lo = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        });
+        Ziggurat { x, f, x_24, accept_24 }
     })
 }
 
@@ -76,22 +100,38 @@ impl Rng {
         self.normal_from(ziggurat(), layer, u)
     }
 
-    /// Fills `out` with normal draws times `sigma`: two per 64-bit draw in the usual case, each from
-    /// its own 32 bits (7 for the layer, 25 for sign and position: steps of 2⁻²⁴ of the layer's width,
-    /// far below any use here).
-    pub(crate) fn fill_normal(&mut self, out: &mut [f64], sigma: f64) {
+    /// Two independent standard normal draws, from one 64-bit draw in the usual case: each from its own
+    /// 32 bits (7 for the layer, 25 for sign and position: steps of 2⁻²⁴ of the layer's width, far
+    /// below any use here).
+    #[inline]
+    pub(crate) fn normal_pair(&mut self) -> [f64; 2] {
         let z = ziggurat();
-        let draw = |rng: &mut Self, half: u32| {
-            let layer = (half & (ZIG_LAYERS as u32 - 1)) as usize;
-            let u = f64::from(half >> 7) * (2.0 / f64::from(1u32 << 25)) - 1.0;
-            let x = u * z.x[layer];
-            if x.abs() < z.x[layer + 1] { x } else { rng.normal_from(z, layer, u) }
-        };
+        let bits = self.next_u64();
+        [self.normal_of_half(z, bits as u32), self.normal_of_half(z, (bits >> 32) as u32)]
+    }
+
+    /// One normal draw from 32 bits; the fast path tests the layer by an integer comparison.
+    #[inline]
+    fn normal_of_half(&mut self, z: &Ziggurat, half: u32) -> f64 {
+        let layer = (half & (ZIG_LAYERS as u32 - 1)) as usize;
+        // s ∈ [−2²⁴, 2²⁴): u = s·2⁻²⁴ ∈ [−1, 1).
+        let s = (half >> 7).cast_signed() - (1 << 24);
+        if s.unsigned_abs() < z.accept_24[layer] {
+            f64::from(s) * z.x_24[layer]
+        } else {
+            self.normal_from(z, layer, f64::from(s) * (1.0 / f64::from(1u32 << 24)))
+        }
+    }
+
+    /// Fills `out` with normal draws times `sigma`, two per 64-bit draw in the usual case
+    /// ([`normal_pair`](Self::normal_pair)).
+    #[cfg(test)]
+    pub(crate) fn fill_normal(&mut self, out: &mut [f64], sigma: f64) {
         let (pairs, rest) = out.as_chunks_mut::<2>();
         for pair in pairs {
-            let bits = self.next_u64();
-            pair[0] = sigma * draw(self, bits as u32);
-            pair[1] = sigma * draw(self, (bits >> 32) as u32);
+            let [a, b] = self.normal_pair();
+            pair[0] = sigma * a;
+            pair[1] = sigma * b;
         }
         for x in rest {
             *x = sigma * self.normal();
@@ -184,5 +224,30 @@ mod tests {
             assert!((area - ZIG_V).abs() < 1e-9, "layer {i}: {area}");
         }
         assert!(z.x[ZIG_LAYERS - 1] > 0.0 && z.x[ZIG_LAYERS - 1] < 0.3);
+    }
+
+    #[test]
+    fn integer_acceptance_agrees_with_the_floating_test_at_every_threshold() {
+        let z = ziggurat();
+        for i in 0..ZIG_LAYERS {
+            let float_accepts = |s: i32| {
+                let u = f64::from(s) * (1.0 / f64::from(1u32 << 24));
+                (u * z.x[i]).abs() < z.x[i + 1]
+            };
+            let k = i64::from(z.accept_24[i]);
+            // Both sides of the threshold, both signs, and the range's ends.
+            for a in [k - 2, k - 1, k, k + 1, 0, 1 << 24] {
+                let Ok(a) = i32::try_from(a.clamp(0, 1 << 24)) else { continue };
+                for s in [a, -a] {
+                    if s == 1 << 24 {
+                        continue; // s ∈ [−2²⁴, 2²⁴)
+                    }
+                    let int_accepts = i64::from(s.unsigned_abs()) < k;
+                    assert_eq!(int_accepts, float_accepts(s), "layer {i}, s {s}");
+                    let u = f64::from(s) * (1.0 / f64::from(1u32 << 24));
+                    assert_eq!((f64::from(s) * z.x_24[i]).to_bits(), (u * z.x[i]).to_bits());
+                }
+            }
+        }
     }
 }
