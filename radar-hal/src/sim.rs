@@ -66,7 +66,7 @@ pub use self::{
 };
 use self::{
     gridder::{GridPlan, Gridder},
-    rng::Rng,
+    rng::{Rng, Ziggurat},
 };
 use crate::{
     AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfig, RadarControl,
@@ -361,6 +361,8 @@ impl SimRadar {
         let n = layout.samples;
         let mut acc = self.grid_plan.gridder();
         let mut paths = Vec::with_capacity(self.scene.targets.len() * 4);
+        let mut tx_legs = Vec::with_capacity(paths.capacity());
+        let zig = Rng::ziggurat();
         let mut chirps = out.chunks_exact_mut(layout.rx * n);
         for loop_idx in first_loop..layout.loops {
             let mut g = Rng::new(stream_seed(self.seed, frame, loop_idx as u64));
@@ -371,19 +373,26 @@ impl SimRadar {
                 let lo = d.lo_phase_rad[chirp_idx];
                 self.visible_paths(state, &mut paths);
                 let tx = antenna_m(tx_position_d(c.tx_of_slot[slot]));
+                // The TX legs are the same for every RX.
+                tx_legs.clear();
+                tx_legs.extend(paths.iter().map(|p| leg(p.tx_leg, tx)));
+                let leakage = imp.leakage.map(|leak| {
+                    let path = Path {
+                        amplitude_counts: leak.amplitude_counts,
+                        tx_leg: ([0.0, leak.range_m, 0.0], [0.0; 3]),
+                        rx_leg: ([0.0, leak.range_m, 0.0], [0.0; 3]),
+                    };
+                    (path, leg(path.tx_leg, tx))
+                });
                 for (&rx_id, out_rx) in c.rx_channels.iter().zip(chirp.chunks_exact_mut(n)) {
                     let rx_idx = usize::from(rx_id);
                     let rx = antenna_m(rx_position_d(rx_id));
-                    for p in &paths {
-                        add_path(&mut acc, c, p, lo, tx, rx);
+                    for (p, &tx_leg) in paths.iter().zip(&tx_legs) {
+                        add_path(&mut acc, c, p, lo, tx_leg, rx);
                     }
-                    if let Some(leak) = imp.leakage {
-                        let path = Path {
-                            amplitude_counts: leak.amplitude_counts,
-                            tx_leg: ([0.0, leak.range_m, 0.0], [0.0; 3]),
-                            rx_leg: ([0.0, leak.range_m, 0.0], [0.0; 3]),
-                        };
-                        add_path(&mut acc, c, &path, lo + d.leakage_phase_rad[chirp_idx], tx, rx);
+                    if let Some((path, tx_leg)) = &leakage {
+                        let extra = lo + d.leakage_phase_rad[chirp_idx];
+                        add_path(&mut acc, c, path, extra, *tx_leg, rx);
                     }
                     if let Some(edge) = imp.if_edge {
                         let t_loops = loop_idx as f64 + slot as f64 / layout.slots as f64;
@@ -405,7 +414,7 @@ impl SimRadar {
                             iq.mu_nu(rx_idx)
                         });
                     let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
-                    receive(acc.finish(), mu, nu, dc, (&mut g, sigma), out_rx);
+                    receive(acc.finish(), mu, nu, dc, (&mut g, zig, sigma), out_rx);
                 }
             }
         }
@@ -495,7 +504,7 @@ fn receive(
     mu: Complex<f64>,
     nu: Complex<f64>,
     dc: [f64; 2],
-    (rng, sigma): (&mut Rng, f64),
+    (rng, zig, sigma): (&mut Rng, &Ziggurat, f64),
     out: &mut [Complex<i16>],
 ) {
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
@@ -510,28 +519,33 @@ fn receive(
                 mu.re * si + mu.im * sr + nu.im * sr - nu.re * si,
             )
         };
-        let n = if sigma > 0.0 { rng.normal_pair().map(|x| sigma * x) } else { [0.0; 2] };
+        let n = if sigma > 0.0 { rng.normal_pair(zig).map(|x| sigma * x) } else { [0.0; 2] };
         *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
     }
 }
 
+/// One leg of a path from `antenna`: its length, m, and the rate of change of that length, m/s.
+fn leg((point, velocity): ([f64; 3], [f64; 3]), antenna: [f64; 3]) -> (f64, f64) {
+    let to = [point[0] - antenna[0], point[1] - antenna[1], point[2] - antenna[2]];
+    let d = norm(to);
+    (d, dot(to, velocity) / d)
+}
+
 /// Adds the dechirped return of one propagation path to `acc`, its phase advanced by `extra_phase_rad`.
 ///
-/// `tx` and `rx` are the antenna positions in the radar frame.
+/// `tx_leg` is the path's [`leg`] from the TX antenna, `rx` the RX antenna's position in the radar
+/// frame.
 fn add_path(
     acc: &mut Gridder<'_>,
     c: &RadarConfig,
     path: &Path,
     extra_phase_rad: f64,
-    tx: [f64; 3],
+    (d_tx, rate_tx): (f64, f64),
     rx: [f64; 3],
 ) {
-    let ((p_tx, v_tx), (p_rx, v_rx)) = (path.tx_leg, path.rx_leg);
-    let to_tx = [p_tx[0] - tx[0], p_tx[1] - tx[1], p_tx[2] - tx[2]];
-    let to_rx = [p_rx[0] - rx[0], p_rx[1] - rx[1], p_rx[2] - rx[2]];
-    let (d_tx, d_rx) = (norm(to_tx), norm(to_rx));
+    let (d_rx, rate_rx) = leg(path.rx_leg, rx);
     let tau = (d_tx + d_rx) / SPEED_OF_LIGHT_MPS;
-    let tau_rate = (dot(to_tx, v_tx) / d_tx + dot(to_rx, v_rx) / d_rx) / SPEED_OF_LIGHT_MPS;
+    let tau_rate = (rate_tx + rate_rx) / SPEED_OF_LIGHT_MPS;
     let (f0, slope, fs) = (c.start_freq_hz, c.slope_hz_per_s, c.sample_rate_hz);
     // Phase of exp(j2π(f0·τ(t) + S·τ(t)·t − S·τ(t)²/2)) at t = ramp time of a sample, τ(t) = τ + τ̇·t.
     let phase = |t: f64| {

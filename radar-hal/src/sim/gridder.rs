@@ -31,10 +31,9 @@ pub(crate) struct GridPlan {
     t: f64,
     /// `e^{−i²/4t}` for i = 0 … 2·SPREAD − 1.
     e3: [f64; 2 * SPREAD],
-    /// `e^{−(SPREAD−1)²/4t}`, `e^{(SPREAD−1)/2t}` and `(SPREAD−1)/2t`.
+    /// `e^{−(SPREAD−1)²/4t}` and `e^{(SPREAD−1)/2t}`.
     k1: f64,
     k2: f64,
-    a1: f64,
     /// `1/φ̂(θ_m)` for each output sample, m = n − N/2.
     deconv: Vec<f32>,
     fft: Arc<dyn Fft<f32>>,
@@ -57,7 +56,7 @@ impl GridPlan {
         let t = SPREAD as f64 * r / (4.0 * PI * (r - 0.5));
         let e3 = std::array::from_fn(|i| (-((i * i) as f64) / (4.0 * t)).exp());
         let s1 = (SPREAD - 1) as f64;
-        let (k1, k2, a1) = ((-s1 * s1 / (4.0 * t)).exp(), (s1 / (2.0 * t)).exp(), s1 / (2.0 * t));
+        let (k1, k2) = ((-s1 * s1 / (4.0 * t)).exp(), (s1 / (2.0 * t)).exp());
         let half = (samples / 2) as f64;
         let deconv = (0..samples)
             .map(|n| {
@@ -67,7 +66,7 @@ impl GridPlan {
             })
             .collect();
         let fft = FftPlanner::new().plan_fft_inverse(grid);
-        Self { samples, grid, t, e3, k1, k2, a1, deconv, fft }
+        Self { samples, grid, t, e3, k1, k2, deconv, fft }
     }
 
     /// A gridder (its buffers) for this plan.
@@ -112,22 +111,28 @@ impl Gridder<'_> {
         let floor = g as usize;
         let frac = g - floor as f64;
         // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
-        // e1·e2ⁱ·e3[i] with e1 = e^{−d0²/4t} = k1·e^{−frac·((SPREAD−1)/2t + frac/4t)} and
-        // e2 = e^{−d0/2t} = k2·e^{frac/2t}: two exponentials of small arguments.
-        let mut e1 = p.k1 * exp_small(-frac * (p.a1 + frac / (4.0 * p.t)));
-        let e2 = p.k2 * exp_small(frac / (2.0 * p.t));
+        // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
+        // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.
+        let big_e = exp_taylor(frac / (2.0 * p.t));
+        let e1 = p.k1 * exp_taylor(-frac * frac / (4.0 * p.t)) / powi_spread(big_e);
+        let e2 = p.k2 * big_e;
+        // Two interleaved chains (even and odd taps), so the products pair up in vector registers.
+        let e2_sq = e2 * e2;
+        let mut chain = [e1, e1 * e2];
         let mut w = [0.0f32; 2 * SPREAD];
-        for (w, &e3) in w.iter_mut().zip(&p.e3) {
-            *w = (e1 * e3) as f32;
-            e1 *= e2;
+        for (w, e3) in w.as_chunks_mut::<2>().0.iter_mut().zip(p.e3.as_chunks::<2>().0) {
+            *w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
+            chain = [chain[0] * e2_sq, chain[1] * e2_sq];
         }
         let (cr, ci) = (c.re as f32, c.im as f32);
         // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD margin.
         let first = floor + 1;
-        let cells = &mut self.grid[first..first + 2 * SPREAD];
-        for (cell, &w) in cells.iter_mut().zip(&w) {
-            cell.re += cr * w;
-            cell.im += ci * w;
+        // Always there: first + 2·SPREAD ≤ M + 2·SPREAD, the grid's length.
+        if let Some(cells) = self.grid[first..].first_chunk_mut::<{ 2 * SPREAD }>() {
+            for (cell, &w) in cells.iter_mut().zip(&w) {
+                cell.re += cr * w;
+                cell.im += ci * w;
+            }
         }
     }
 
@@ -222,28 +227,30 @@ fn sin_cos_pi(x: f64) -> (f64, f64) {
     }
 }
 
-/// `e^x` for |x| ≤ 4.5 (the spreading weights' arguments), by squaring the Taylor series of `e^{x/16}`
-/// four times: within 1e-14 relative, at a third of the cost of `exp`.
-fn exp_small(x: f64) -> f64 {
-    let y = x / 16.0;
-    // Taylor to y¹³ in Horner form (|y| ≤ 0.29: the next term is 2e-19 of the result).
-    const INV: [f64; 14] = {
-        let mut inv = [0.0; 14];
+/// `x^(SPREAD − 1)`.
+fn powi_spread(x: f64) -> f64 {
+    const _: () = assert!(SPREAD == 7, "powi_spread computes x⁶");
+    let x2 = x * x;
+    x2 * x2 * x2
+}
+
+/// `e^x` for |x| ≤ 0.7 (the spreading weights' arguments): its Taylor series to x¹⁴ in Horner form
+/// (the next term is 4e-15 of the result): 14 multiply-adds, no library call.
+fn exp_taylor(x: f64) -> f64 {
+    const INV_FACTORIAL: [f64; 15] = {
+        let mut inv = [1.0; 15];
         let mut k = 1;
-        while k < 14 {
-            inv[k] = 1.0 / k as f64;
+        while k < 15 {
+            inv[k] = inv[k - 1] / k as f64;
             k += 1;
         }
         inv
     };
-    let mut e = 1.0 + y * INV[13];
-    for k in (1..=12).rev() {
-        e = 1.0 + y * INV[k] * e;
+    let mut e = INV_FACTORIAL[14];
+    for &c in INV_FACTORIAL[..14].iter().rev() {
+        e = c + x * e;
     }
-    let e = e * e;
-    let e = e * e;
-    let e = e * e;
-    e * e
+    e
 }
 
 #[cfg(test)]
@@ -310,11 +317,11 @@ mod tests {
     }
 
     #[test]
-    fn exp_small_matches_exp() {
-        for i in -450..=450 {
-            let x = f64::from(i) / 100.0;
-            let rel = (exp_small(x) - x.exp()).abs() / x.exp();
-            assert!(rel < 1e-13, "{x}: {rel}");
+    fn exp_taylor_matches_exp() {
+        for i in -700..=700 {
+            let x = f64::from(i) / 1000.0;
+            let rel = (exp_taylor(x) - x.exp()).abs() / x.exp();
+            assert!(rel < 1e-14, "{x}: {rel}");
         }
     }
 

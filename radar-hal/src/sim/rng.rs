@@ -19,7 +19,7 @@ const ZIG_V: f64 = 9.912_563_035_262_17e-3;
 
 /// The ziggurat's tables: the layers' right edges `x[i]` (`x[0]` the base's equivalent width,
 /// `x[ZIG_LAYERS] = 0`) and the density there `f[i]`.
-struct Ziggurat {
+pub(crate) struct Ziggurat {
     x: [f64; ZIG_LAYERS + 1],
     f: [f64; ZIG_LAYERS + 1],
     /// `x[i]·2⁻²⁴`: a 25-bit signed draw `s` times this is `u·x[i]` with `u = s·2⁻²⁴`, to the bit.
@@ -100,12 +100,16 @@ impl Rng {
         self.normal_from(ziggurat(), layer, u)
     }
 
+    /// The ziggurat's tables, for [`normal_pair`](Self::normal_pair).
+    pub(crate) fn ziggurat() -> &'static Ziggurat {
+        ziggurat()
+    }
+
     /// Two independent standard normal draws, from one 64-bit draw in the usual case: each from its own
     /// 32 bits (7 for the layer, 25 for sign and position: steps of 2⁻²⁴ of the layer's width, far
     /// below any use here).
     #[inline]
-    pub(crate) fn normal_pair(&mut self) -> [f64; 2] {
-        let z = ziggurat();
+    pub(crate) fn normal_pair(&mut self, z: &Ziggurat) -> [f64; 2] {
         let bits = self.next_u64();
         [self.normal_of_half(z, bits as u32), self.normal_of_half(z, (bits >> 32) as u32)]
     }
@@ -128,8 +132,9 @@ impl Rng {
     #[cfg(test)]
     pub(crate) fn fill_normal(&mut self, out: &mut [f64], sigma: f64) {
         let (pairs, rest) = out.as_chunks_mut::<2>();
+        let z = ziggurat();
         for pair in pairs {
-            let [a, b] = self.normal_pair();
+            let [a, b] = self.normal_pair(z);
             pair[0] = sigma * a;
             pair[1] = sigma * b;
         }
