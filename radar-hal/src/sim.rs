@@ -578,10 +578,11 @@ fn antenna_m((x, z): (f64, f64)) -> [f64; 3] {
 /// Rounds to the nearest count (ties to even) and saturates.
 fn quantize(x: f64) -> i16 {
     // Adding and subtracting 1.5·2⁵² rounds in the FPU's default mode: far cheaper than `round`,
-    // which baseline x86-64 has no instruction for.
+    // which baseline x86-64 has no instruction for. `as` saturates (and takes NaN to 0), so rounding
+    // first and saturating after is the same as clamping first: beyond ±2⁵¹, where the trick no longer
+    // rounds, the value saturates anyway.
     const ROUNDER: f64 = 6_755_399_441_055_744.0;
-    let clamped = x.clamp(f64::from(i16::MIN), f64::from(i16::MAX));
-    ((clamped + ROUNDER) - ROUNDER) as i16
+    ((x + ROUNDER) - ROUNDER) as i16
 }
 
 fn norm(v: [f64; 3]) -> f64 {

@@ -107,9 +107,10 @@ impl Gridder<'_> {
         if g >= p.grid as f64 {
             g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
         }
-        // g ≥ 0: truncation is the floor.
-        let floor = g as usize;
-        let frac = g - floor as f64;
+        // 0 ≤ g < M: truncation is the floor (through i32, a cheaper conversion than to usize).
+        let floor_i = g as i32;
+        let frac = g - f64::from(floor_i);
+        let floor = floor_i.unsigned_abs() as usize;
         // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
         // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
         // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.

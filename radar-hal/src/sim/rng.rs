@@ -25,8 +25,12 @@ pub(crate) struct Ziggurat {
     /// `x[i]·2⁻²⁴`: a 25-bit signed draw `s` times this is `u·x[i]` with `u = s·2⁻²⁴`, to the bit.
     x_24: [f64; ZIG_LAYERS],
     /// The fast path's test `|u·x[i]| < x[i + 1]` as `|s| < accept_24[i]`, found by evaluating that
-    /// very test, so the two agree for every draw.
+    /// very test, so the two agree for every draw (kept for the tests).
+    #[cfg(test)]
     accept_24: [u32; ZIG_LAYERS],
+    /// The same test as one unsigned comparison: `|s| < k` ⇔ `(s + k − 1) as u32 < 2k − 1`
+    /// (for k ≥ 1; (0, 0), which accepts nothing, for k = 0).
+    accept_window: [(i32, u32); ZIG_LAYERS],
 }
 
 fn ziggurat() -> &'static Ziggurat {
@@ -63,7 +67,18 @@ fn ziggurat() -> &'static Ziggurat {
             }
             lo
         });
-        Ziggurat { x, f, x_24, accept_24 }
+        let accept_window = accept_24.map(|k: u32| match k.checked_sub(1) {
+            Some(k1) => (k1.cast_signed(), 2 * k - 1),
+            None => (0, 0),
+        });
+        Ziggurat {
+            x,
+            f,
+            x_24,
+            #[cfg(test)]
+            accept_24,
+            accept_window,
+        }
     })
 }
 
@@ -120,7 +135,8 @@ impl Rng {
         let layer = (half & (ZIG_LAYERS as u32 - 1)) as usize;
         // s ∈ [−2²⁴, 2²⁴): u = s·2⁻²⁴ ∈ [−1, 1).
         let s = (half >> 7).cast_signed() - (1 << 24);
-        if s.unsigned_abs() < z.accept_24[layer] {
+        let (offset, width) = z.accept_window[layer];
+        if (s + offset).cast_unsigned() < width {
             f64::from(s) * z.x_24[layer]
         } else {
             self.normal_from(z, layer, f64::from(s) * (1.0 / f64::from(1u32 << 24)))
@@ -249,6 +265,9 @@ mod tests {
                     }
                     let int_accepts = i64::from(s.unsigned_abs()) < k;
                     assert_eq!(int_accepts, float_accepts(s), "layer {i}, s {s}");
+                    let (offset, width) = z.accept_window[i];
+                    let window_accepts = (s + offset).cast_unsigned() < width;
+                    assert_eq!(window_accepts, int_accepts, "layer {i}, s {s}");
                     let u = f64::from(s) * (1.0 / f64::from(1u32 << 24));
                     assert_eq!((f64::from(s) * z.x_24[i]).to_bits(), (u * z.x[i]).to_bits());
                 }

@@ -293,3 +293,39 @@ fn frames_are_the_same_whatever_the_thread_count() {
         assert!(f.samples() == frames[0].samples(), "frame with thread count #{i} differs");
     }
 }
+
+#[test]
+fn quantize_rounds_half_even_and_saturates_like_clamping_first() {
+    let clamp_first =
+        |x: f64| x.clamp(f64::from(i16::MIN), f64::from(i16::MAX)).round_ties_even() as i16;
+    let edges = [
+        0.0,
+        -0.0,
+        0.5,
+        1.5,
+        -0.5,
+        -2.5,
+        32766.5,
+        32767.0,
+        32767.4,
+        32767.5,
+        32768.0,
+        -32768.0,
+        -32768.5,
+        -32769.0,
+        1e9,
+        -1e9,
+        3e15,
+        -3e15,
+        1e300,
+        -1e300,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+    ];
+    let mut g = rng::Rng::new(SEED);
+    let draws = (0..100_000).map(|_| g.range(-40_000.0, 40_000.0));
+    for x in edges.into_iter().chain(draws) {
+        assert_eq!(quantize(x), clamp_first(x), "{x}");
+    }
+}
