@@ -160,6 +160,8 @@ impl Rng {
     }
 
     /// The ziggurat from a first draw of `layer` and `u` ∈ [−1, 1).
+    #[cold]
+    #[inline(never)]
     fn normal_from(&mut self, z: &Ziggurat, mut layer: usize, mut u: f64) -> f64 {
         loop {
             let x = u * z.x[layer];
