@@ -31,10 +31,9 @@ pub(crate) struct GridPlan {
     t: f64,
     /// `e^{−i²/4t}` for i = 0 … 2·SPREAD − 1.
     e3: [f64; 2 * SPREAD],
-    /// `e^{−(SPREAD−1)²/4t}`, `e^{(SPREAD−1)/2t}` and `(SPREAD−1)/2t`.
+    /// `e^{−(SPREAD−1)²/4t}` and `e^{(SPREAD−1)/2t}`.
     k1: f64,
     k2: f64,
-    a1: f64,
     /// `1/φ̂(θ_m)` for each output sample, m = n − N/2.
     deconv: Vec<f32>,
     fft: Arc<dyn Fft<f32>>,
@@ -57,7 +56,7 @@ impl GridPlan {
         let t = SPREAD as f64 * r / (4.0 * PI * (r - 0.5));
         let e3 = std::array::from_fn(|i| (-((i * i) as f64) / (4.0 * t)).exp());
         let s1 = (SPREAD - 1) as f64;
-        let (k1, k2, a1) = ((-s1 * s1 / (4.0 * t)).exp(), (s1 / (2.0 * t)).exp(), s1 / (2.0 * t));
+        let (k1, k2) = ((-s1 * s1 / (4.0 * t)).exp(), (s1 / (2.0 * t)).exp());
         let half = (samples / 2) as f64;
         let deconv = (0..samples)
             .map(|n| {
@@ -67,7 +66,7 @@ impl GridPlan {
             })
             .collect();
         let fft = FftPlanner::new().plan_fft_inverse(grid);
-        Self { samples, grid, t, e3, k1, k2, a1, deconv, fft }
+        Self { samples, grid, t, e3, k1, k2, deconv, fft }
     }
 
     /// A gridder (its buffers) for this plan.
@@ -81,7 +80,7 @@ impl GridPlan {
     }
 }
 
-/// The sum of the tones of one chirp, built up by [`add_tone`](Self::add_tone), read by
+/// The sum of the tones of one chirp, built up by [`add_tone`](Self::add_tone), read (and reset) by
 /// [`finish`](Self::finish).
 pub(crate) struct Gridder<'a> {
     plan: &'a GridPlan,
@@ -92,19 +91,15 @@ pub(crate) struct Gridder<'a> {
 }
 
 impl Gridder<'_> {
-    /// Starts a new sum.
-    pub(crate) fn clear(&mut self) {
-        self.grid.fill(Complex::new(0.0, 0.0));
-    }
-
     /// Adds `amplitude · exp(j(phase + step·n))` for n = 0 … N − 1.
     pub(crate) fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
         let p = self.plan;
         let tau = 2.0 * PI;
         // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's centre.
-        let x = step_rad - tau * (step_rad / tau).round();
+        let x = step_rad - tau * round_half_even(step_rad / tau);
         let phase = phase_rad + x * (p.samples / 2) as f64;
-        let c = Complex::from_polar(amplitude, phase - tau * (phase / tau).round());
+        let (sin, cos) = sin_cos_pi(phase - tau * round_half_even(phase / tau));
+        let c = Complex::new(amplitude * cos, amplitude * sin);
         let mut g = x * p.grid as f64 / tau;
         if g < 0.0 {
             g += p.grid as f64;
@@ -112,72 +107,151 @@ impl Gridder<'_> {
         if g >= p.grid as f64 {
             g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
         }
-        let floor = g.floor();
-        let frac = g - floor;
+        // 0 ≤ g < M: truncation is the floor (through i32, a cheaper conversion than to usize).
+        let floor_i = g as i32;
+        let frac = g - f64::from(floor_i);
+        let floor = floor_i.unsigned_abs() as usize;
         // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
-        // e1·e2ⁱ·e3[i] with e1 = e^{−d0²/4t} = k1·e^{−frac·((SPREAD−1)/2t + frac/4t)} and
-        // e2 = e^{−d0/2t} = k2·e^{frac/2t}: two exponentials of small arguments.
-        let mut e1 = p.k1 * exp_small(-frac * (p.a1 + frac / (4.0 * p.t)));
-        let e2 = p.k2 * exp_small(frac / (2.0 * p.t));
+        // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
+        // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.
+        let big_e = exp_taylor(frac / (2.0 * p.t));
+        let e1 = p.k1 * exp_taylor(-frac * frac / (4.0 * p.t)) / powi_spread(big_e);
+        let e2 = p.k2 * big_e;
+        // Two interleaved chains (even and odd taps), so the products pair up in vector registers.
+        let e2_sq = e2 * e2;
+        let mut chain = [e1, e1 * e2];
         let mut w = [0.0f32; 2 * SPREAD];
-        for (w, &e3) in w.iter_mut().zip(&p.e3) {
-            *w = (e1 * e3) as f32;
-            e1 *= e2;
+        for (w, e3) in w.as_chunks_mut::<2>().0.iter_mut().zip(p.e3.as_chunks::<2>().0) {
+            *w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
+            chain = [chain[0] * e2_sq, chain[1] * e2_sq];
         }
         let (cr, ci) = (c.re as f32, c.im as f32);
         // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD margin.
-        let first = floor as usize + 1;
-        let cells = &mut self.grid[first..first + 2 * SPREAD];
-        for (cell, &w) in cells.iter_mut().zip(&w) {
-            cell.re += cr * w;
-            cell.im += ci * w;
+        let first = floor + 1;
+        // Always there: first + 2·SPREAD ≤ M + 2·SPREAD, the grid's length.
+        if let Some(cells) = self.grid[first..].first_chunk_mut::<{ 2 * SPREAD }>() {
+            for (cell, &w) in cells.iter_mut().zip(&w) {
+                cell.re += cr * w;
+                cell.im += ci * w;
+            }
         }
     }
 
-    /// The samples of the sum, n = 0 … N − 1.
+    /// The samples of the sum, n = 0 … N − 1; leaves the grid zero for the next sum.
     pub(crate) fn finish(&mut self) -> &[Complex<f32>] {
         let p = self.plan;
         let m = p.grid;
-        // Fold the margins onto the periodic grid.
+        let zero = Complex::new(0.0, 0.0);
+        // Fold the margins onto the periodic grid, and zero them.
         for j in 0..SPREAD {
-            let low = self.grid[j];
+            let low = std::mem::replace(&mut self.grid[j], zero);
             self.grid[j + m] += low;
-            let high = self.grid[m + SPREAD + j];
+            let high = std::mem::replace(&mut self.grid[m + SPREAD + j], zero);
             self.grid[SPREAD + j] += high;
         }
         let grid = &mut self.grid[SPREAD..SPREAD + m];
         p.fft.process_with_scratch(grid, &mut self.scratch);
         let half = p.samples / 2;
-        for (n, (out, &k)) in self.out.iter_mut().zip(&p.deconv).enumerate() {
-            let idx = if n < half { n + m - half } else { n - half };
-            *out = grid[idx] * k;
+        // The output is the grid's first and last N/2 points; the middle M − N are not read. Each point
+        // is zeroed as it is consumed, which is the clearing for the next sum.
+        let (low, rest) = grid.split_at_mut(half);
+        let (middle, high) = rest.split_at_mut(m - 2 * half);
+        let (out_low, out_high) = self.out.split_at_mut(half);
+        let (k_low, k_high) = p.deconv.split_at(half);
+        for ((out, g), &k) in out_low.iter_mut().zip(high.iter_mut()).zip(k_low) {
+            *out = std::mem::replace(g, zero) * k;
         }
+        for ((out, g), &k) in out_high.iter_mut().zip(low.iter_mut()).zip(k_high) {
+            *out = std::mem::replace(g, zero) * k;
+        }
+        let (quads, rest) = middle.as_chunks_mut::<4>();
+        for g in quads {
+            // Four at a time: not a `memset`, which for this size glibc does by `rep stosb`.
+            *g = [zero; 4];
+        }
+        rest.fill(zero);
         &self.out
     }
 }
 
-/// `e^x` for |x| ≤ 4.5 (the spreading weights' arguments), by squaring the Taylor series of `e^{x/16}`
-/// four times: within 1e-14 relative, at a third of the cost of `exp`.
-fn exp_small(x: f64) -> f64 {
-    let y = x / 16.0;
-    // Taylor to y¹³ in Horner form (|y| ≤ 0.29: the next term is 2e-19 of the result).
-    const INV: [f64; 14] = {
-        let mut inv = [0.0; 14];
+/// Rounds to the nearest integer, ties to even, for |x| < 2⁵¹: adding and subtracting 1.5·2⁵² rounds in
+/// the FPU's default mode, a few instructions where `round` is a library call (baseline x86-64 has no
+/// rounding instruction).
+fn round_half_even(x: f64) -> f64 {
+    const ROUNDER: f64 = 6_755_399_441_055_744.0;
+    if x.abs() < 2_251_799_813_685_248.0 { (x + ROUNDER) - ROUNDER } else { x.round() }
+}
+
+/// `(sin x, cos x)` for |x| ≤ π (a few ulps beyond is fine): the quadrant by `round_half_even(2x/π)`,
+/// the remainder within ±π/4 by a two-part π/2, and the minimax polynomials of fdlibm's
+/// `__kernel_sin` and `__kernel_cos` (Sun Microsystems, 1993, freely redistributable; the Rust `libm`
+/// crate carries the same coefficients), each within one ulp. A library `sincos` is several times
+/// this cost.
+fn sin_cos_pi(x: f64) -> (f64, f64) {
+    // π/2 in two parts: the first has 33 significant bits, so q·PIO2_HI is exact for |q| ≤ 2.
+    const PIO2_HI: f64 = 1.570_796_326_734_125_6;
+    const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
+    const S: [f64; 6] = [
+        -0.166_666_666_666_666_32,
+        0.008_333_333_333_322_49,
+        -0.000_198_412_698_298_579_5,
+        2.755_731_370_707_006_8e-6,
+        -2.505_076_025_340_686_3e-8,
+        1.589_690_995_211_55e-10,
+    ];
+    const C: [f64; 6] = [
+        0.041_666_666_666_666_6,
+        -0.001_388_888_888_887_411,
+        2.480_158_728_947_673e-5,
+        -2.755_731_435_139_066_3e-7,
+        2.087_572_321_298_175e-9,
+        -1.135_964_755_778_819_5e-11,
+    ];
+    let q = round_half_even(x * std::f64::consts::FRAC_2_PI);
+    let r = (x - q * PIO2_HI) - q * PIO2_LO;
+    let z = r * r;
+    let sin = {
+        let p = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
+        r + r * z * (S[0] + z * p)
+    };
+    let cos = {
+        let p = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
+        let hz = 0.5 * z;
+        let w = 1.0 - hz;
+        w + (((1.0 - w) - hz) + z * p)
+    };
+    match (q as i64) & 3 {
+        0 => (sin, cos),
+        1 => (cos, -sin),
+        2 => (-sin, -cos),
+        _ => (-cos, sin),
+    }
+}
+
+/// `x^(SPREAD − 1)`.
+fn powi_spread(x: f64) -> f64 {
+    const _: () = assert!(SPREAD == 7, "powi_spread computes x⁶");
+    let x2 = x * x;
+    x2 * x2 * x2
+}
+
+/// `e^x` for |x| ≤ 0.7 (the spreading weights' arguments): its Taylor series to x¹⁴ in Horner form
+/// (the next term is 4e-15 of the result): 14 multiply-adds, no library call.
+fn exp_taylor(x: f64) -> f64 {
+    const INV_FACTORIAL: [f64; 15] = {
+        let mut inv = [1.0; 15];
         let mut k = 1;
-        while k < 14 {
-            inv[k] = 1.0 / k as f64;
+        while k < 15 {
+            inv[k] = inv[k - 1] / k as f64;
             k += 1;
         }
         inv
     };
-    let mut e = 1.0 + y * INV[13];
-    for k in (1..=12).rev() {
-        e = 1.0 + y * INV[k] * e;
+    let mut e = INV_FACTORIAL[14];
+    for &c in INV_FACTORIAL[..14].iter().rev() {
+        e = c + x * e;
     }
-    let e = e * e;
-    let e = e * e;
-    let e = e * e;
-    e * e
+    e
 }
 
 #[cfg(test)]
@@ -191,7 +265,6 @@ mod tests {
         for samples in [256, 128, 112, 64] {
             let plan = GridPlan::new(samples);
             let mut gridder = plan.gridder();
-            gridder.clear();
             let mut direct = vec![Complex::new(0.0f64, 0.0); samples];
             let mut total = 0.0;
             for k in 0..80 {
@@ -218,22 +291,54 @@ mod tests {
     }
 
     #[test]
-    fn exp_small_matches_exp() {
-        for i in -450..=450 {
-            let x = f64::from(i) / 100.0;
-            let rel = (exp_small(x) - x.exp()).abs() / x.exp();
-            assert!(rel < 1e-13, "{x}: {rel}");
+    fn sin_cos_pi_matches_the_library_within_two_epsilon() {
+        let mut g = Rng::new(5);
+        let edges =
+            [0.0, -0.0, PI, -PI, PI / 2.0, -PI / 2.0, PI / 4.0, -PI / 4.0, 1e-300, 3.0 * PI / 4.0];
+        let draws = (0..200_000).map(|_| g.range(-PI, PI));
+        for x in edges.into_iter().chain(draws) {
+            let (s, c) = sin_cos_pi(x);
+            // Absolute: the gridder scales both by the tone's amplitude.
+            for (got, want) in [(s, x.sin()), (c, x.cos())] {
+                assert!((got - want).abs() <= 2.0 * f64::EPSILON, "{x}: {got} vs {want}");
+            }
         }
     }
 
     #[test]
-    fn an_empty_sum_is_zero_and_clear_resets() {
-        let plan = GridPlan::new(64);
-        let mut gridder = plan.gridder();
-        gridder.clear();
-        gridder.add_tone(100.0, 0.3, 0.2);
-        let _ = gridder.finish();
-        gridder.clear();
-        assert!(gridder.finish().iter().all(|s| s.norm() == 0.0));
+    fn round_half_even_rounds_like_the_library_off_ties() {
+        let mut g = Rng::new(9);
+        for _ in 0..100_000 {
+            let x = g.range(-1e6, 1e6);
+            assert_eq!(round_half_even(x).to_bits(), x.round().to_bits(), "{x}");
+        }
+        assert_eq!(round_half_even(2.5).to_bits(), 2f64.to_bits());
+        assert_eq!(round_half_even(-3.5).to_bits(), (-4f64).to_bits());
+        assert_eq!(round_half_even(1e300).to_bits(), 1e300f64.to_bits());
+    }
+
+    #[test]
+    fn exp_taylor_matches_exp() {
+        for i in -700..=700 {
+            let x = f64::from(i) / 1000.0;
+            let rel = (exp_taylor(x) - x.exp()).abs() / x.exp();
+            assert!(rel < 1e-14, "{x}: {rel}");
+        }
+    }
+
+    #[test]
+    fn an_empty_sum_is_zero_and_finish_resets() {
+        for samples in [64, 90] {
+            let plan = GridPlan::new(samples);
+            let mut gridder = plan.gridder();
+            assert!(gridder.finish().iter().all(|s| s.norm() == 0.0));
+            // Tones near both ends of the grid, so the margins are used too.
+            for step in [0.2, -0.01, 3.1, -3.1, 1.0] {
+                gridder.add_tone(100.0, 0.3, step);
+            }
+            assert!(gridder.finish().iter().any(|s| s.norm() > 1.0));
+            assert!(gridder.finish().iter().all(|s| s.norm() == 0.0), "{samples} samples");
+            assert!(gridder.grid.iter().all(|s| s.norm() == 0.0), "{samples} samples");
+        }
     }
 }
