@@ -184,9 +184,11 @@ fn round_half_even(x: f64) -> f64 {
 
 /// `(sin x, cos x)` for |x| ≤ π (a few ulps beyond is fine): the quadrant by `round_half_even(2x/π)`,
 /// the remainder within ±π/4 by a two-part π/2, and the minimax polynomials of fdlibm's
-/// `__kernel_sin` and `__kernel_cos` (Sun Microsystems, 1993, freely redistributable; the Rust `libm`
-/// crate carries the same coefficients), each within one ulp. A library `sincos` is several times
-/// this cost.
+/// `__kernel_sin` and `__kernel_cos` (the Rust `libm` crate carries the same coefficients), each
+/// within one ulp. A library `sincos` is several times this cost. fdlibm's notice, for its
+/// coefficients: "Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved. Developed at
+/// SunPro, a Sun Microsystems, Inc. business. Permission to use, copy, modify, and distribute this
+/// software is freely granted, provided that this notice is preserved."
 fn sin_cos_pi(x: f64) -> (f64, f64) {
     // π/2 in two parts: the first has 33 significant bits, so q·PIO2_HI is exact for |q| ≤ 2.
     const PIO2_HI: f64 = 1.570_796_326_734_125_6;
