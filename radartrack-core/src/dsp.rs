@@ -2,12 +2,13 @@
 //!
 //! [`DspPlan`] is made once per [`RadarConfig`] (FFT plans, windows, steering vectors, scratch);
 //! [`DspPlan::process`] then turns each [`AdcFrame`] into a [`DspOutput`] the caller made once with
-//! [`DspOutput::new`], without allocating its buffers; [`DspParams::threads`] threads share the range
-//! FFT and the range–Doppler stage, with the same output to the bit whatever their number.
+//! [`DspOutput::new`], without allocating its buffers; [`DspParams::threads`] threads share the
+//! range–Doppler stage, with the same output to the bit whatever their number.
 
 mod angle;
 mod cfar;
 mod cube;
+mod pool;
 mod window;
 
 #[cfg(test)]
@@ -27,7 +28,7 @@ pub use self::{
     cube::RangeCube,
     window::HANN_COHERENT_GAIN,
 };
-use self::{angle::BeamScan, cfar::Detection};
+use self::{angle::BeamScan, cfar::Detection, pool::Pool};
 use crate::cloud::Point;
 
 /// Why a [`DspPlan`] cannot be made.
@@ -84,15 +85,16 @@ pub struct DspParams {
     pub max_azimuth_rad: f64,
     /// Angles in the azimuth scan grid (uniform over ±`max_azimuth_rad`).
     pub azimuth_grid_len: usize,
-    /// Threads sharing the range FFT and the range–Doppler stage of each frame, at least 1.
+    /// Threads sharing the range–Doppler stage of each frame, at least 1.
     ///
-    /// 1 runs the whole chain on the calling thread and starts no thread. With more, the calling
-    /// thread and `threads − 1` scoped threads (started per frame, twice: once per stage) share the
-    /// chirps of the range FFT by loops, then the Doppler FFTs by bands of range bins. The output is
-    /// bit-identical whatever the number: every cell of the power map and range profile gets the same
-    /// additions in the same order (virtual antenna outer, loops inner). CFAR and the per-point
-    /// refinement stay on the calling thread. More threads than there are blocks of
-    /// 8 range bins or loops are not used.
+    /// 1 runs the whole chain on the calling thread and starts no thread. With more, the plan starts
+    /// `threads − 1` worker threads once (joined when it is dropped); per frame the calling thread does
+    /// the range FFT, then it and the workers take blocks of 8 range bins of the Doppler stage from a
+    /// shared counter, so a worker that is not scheduled in time leaves its share to the others
+    /// rather than delaying the frame. The output is bit-identical whatever the number: every cell of
+    /// the power map and range profile gets the same additions in the same order (virtual antenna
+    /// outer, loops inner). CFAR and the per-point refinement stay on the calling thread. More threads
+    /// than there are blocks of 8 range bins are not used.
     pub threads: usize,
 }
 
@@ -161,7 +163,6 @@ pub(crate) fn doppler_fft_len(loops: usize) -> usize {
 }
 
 /// The range and Doppler transforms of a plan, shared read-only by the threads of one frame.
-#[derive(Clone)]
 struct Transforms {
     layout: FrameLayout,
     range_fft: Arc<dyn Fft<f32>>,
@@ -176,6 +177,19 @@ struct Scratch {
     fft: Vec<Complex<f32>>,
     /// One block of Doppler columns, `DOPPLER_BLOCK × doppler_bins` (zero-padded past the loops).
     columns: Vec<Complex<f32>>,
+}
+
+impl Scratch {
+    fn new(transforms: &Transforms) -> Self {
+        let (range, doppler) = (&transforms.range_fft, &transforms.doppler_fft);
+        Self {
+            fft: vec![
+                Complex::default();
+                range.get_inplace_scratch_len().max(doppler.get_inplace_scratch_len())
+            ],
+            columns: vec![Complex::default(); DOPPLER_BLOCK * doppler.len()],
+        }
+    }
 }
 
 /// The plan of the DSP chain for one [`RadarConfig`]: FFT plans, windows, azimuth steering vectors
@@ -206,9 +220,11 @@ struct Scratch {
 pub struct DspPlan {
     layout: FrameLayout,
     doppler_bins: usize,
-    transforms: Transforms,
-    /// One per thread, at least one.
-    scratch: Vec<Scratch>,
+    transforms: Arc<Transforms>,
+    /// The calling thread's scratch.
+    scratch: Scratch,
+    /// The other threads of the range–Doppler stage, started with the plan.
+    pool: Pool,
     elements: Vec<AzimuthElement>,
     element_values: Vec<Complex<f32>>,
     /// Windowed DFT kernel at one detection's refined Doppler frequency.
@@ -231,7 +247,7 @@ impl std::fmt::Debug for DspPlan {
             .field("range_bin_m", &self.range_bin_m)
             .field("velocity_bin_mps", &self.velocity_bin_mps)
             .field("params", &self.params)
-            .field("threads_used", &self.scratch.len())
+            .field("threads_used", &(1 + self.pool.workers()))
             .finish_non_exhaustive()
     }
 }
@@ -265,8 +281,6 @@ impl DspPlan {
         let range_fft = planner.plan_fft_forward(layout.samples);
         let doppler_bins = doppler_fft_len(layout.loops);
         let doppler_fft = planner.plan_fft_forward(doppler_bins);
-        let scratch_len =
-            range_fft.get_inplace_scratch_len().max(doppler_fft.get_inplace_scratch_len());
         let range_window = window::hann_periodic(
             layout.samples,
             1.0 / (HANN_COHERENT_GAIN * layout.samples as f64),
@@ -277,18 +291,16 @@ impl DspPlan {
         let slot_delay_loops =
             (0..layout.slots).map(|s| config.chirp_start_s(0, s) / loop_period_s).collect();
         let wavelength_m = config.wavelength_m();
-        // Each thread owns a share of the loops (range FFT) and of the blocks of range bins (Doppler).
-        let threads =
-            params.threads.min(layout.loops).min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
-        let scratch = Scratch {
-            fft: vec![Complex::default(); scratch_len],
-            columns: vec![Complex::default(); DOPPLER_BLOCK * doppler_bins],
-        };
+        // The threads share the blocks of range bins of the Doppler stage.
+        let threads = params.threads.min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
+        let transforms =
+            Arc::new(Transforms { layout, range_fft, doppler_fft, range_window, doppler_window });
         Ok(Self {
             layout,
             doppler_bins,
-            transforms: Transforms { layout, range_fft, doppler_fft, range_window, doppler_window },
-            scratch: vec![scratch; threads],
+            scratch: Scratch::new(&transforms),
+            pool: Pool::new(Arc::clone(&transforms), threads - 1),
+            transforms,
             element_values: vec![Complex::default(); elements.len()],
             doppler_twiddles: vec![Complex::default(); layout.loops],
             beam: BeamScan::new(
@@ -345,12 +357,11 @@ impl DspPlan {
         &self.params
     }
 
-    /// Runs the whole chain on `frame`, overwriting `out`, sharing the range FFT and the
-    /// range–Doppler stage among [`DspParams::threads`] threads.
+    /// Runs the whole chain on `frame`, overwriting `out`, sharing the range–Doppler stage among
+    /// [`DspParams::threads`] threads.
     ///
-    /// Allocation-free with one thread. With more, the chain's buffers and every thread's scratch
-    /// are still made once in the plan; the only per-frame allocations are the standard library's own
-    /// for starting each scoped thread (its handle and stack).
+    /// Allocation-free, whatever the thread count: the workers and their buffers are made with the
+    /// plan, and the range cube is lent to them by moving `out`'s buffer, not by copying it.
     ///
     /// # Panics
     ///
@@ -359,10 +370,22 @@ impl DspPlan {
     pub fn process(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
         assert_eq!(frame.layout(), self.layout, "frame layout does not match the DSP plan");
         assert_eq!(out.layout, self.layout, "DspOutput was made for another plan");
-        if let [scratch] = self.scratch.as_mut_slice() {
-            self.transforms.range_doppler_one_thread(frame, out, scratch);
+        if self.pool.workers() == 0 {
+            self.transforms.range_doppler_one_thread(frame, out, &mut self.scratch);
         } else {
-            self.transforms.range_doppler_shared(frame, out, &mut self.scratch);
+            // The whole range FFT here, in the cube's order, then the Doppler stage shared.
+            let n = self.layout.samples;
+            for (chirp_in, chirp_out) in
+                frame.samples().chunks_exact(n).zip(out.range_cube.chunks_exact_mut(n))
+            {
+                self.transforms.range_fft_chirp(chirp_in, chirp_out, &mut self.scratch.fft);
+            }
+            self.pool.doppler(
+                &mut out.range_cube,
+                &mut out.power_map,
+                &mut out.range_profile,
+                &mut self.scratch,
+            );
         }
         let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
         out.range_profile.iter_mut().for_each(|p| *p /= chirps);
@@ -474,44 +497,21 @@ impl Transforms {
         }
     }
 
-    /// As [`range_doppler_one_thread`](Self::range_doppler_one_thread), shared by `scratch.len()`
-    /// threads (the calling thread among them), with the same result to the bit.
-    ///
-    /// The range FFT is split by loops: the range cube is loop-major, so each thread's chirps are one
-    /// contiguous slice. The Doppler stage is split by bands of whole blocks of range bins: each thread
-    /// owns its rows of the power map and entries of the range profile, and adds into them in the
-    /// one-thread order (virtual antenna outer, loops inner), reading the finished range cube.
-    fn range_doppler_shared(&self, frame: &AdcFrame, out: &mut DspOutput, scratch: &mut [Scratch]) {
-        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
-        let (virt, m) = (slots * rx, self.doppler_fft.len());
-        let threads = scratch.len();
-        let loop_len = virt * n;
-        let loops_per_thread = loops.div_ceil(threads);
-        let chirps = frame
-            .samples()
-            .chunks(loops_per_thread * loop_len)
-            .zip(out.range_cube.chunks_mut(loops_per_thread * loop_len))
-            .zip(scratch.iter_mut());
-        run_shared(chirps, |((input, cube), scratch)| {
-            for (chirp_in, chirp_out) in input.chunks_exact(n).zip(cube.chunks_exact_mut(n)) {
-                self.range_fft_chirp(chirp_in, chirp_out, &mut scratch.fft);
-            }
-        });
-        let band = n.div_ceil(DOPPLER_BLOCK).div_ceil(threads) * DOPPLER_BLOCK;
-        let cube = &out.range_cube;
-        let bands = out
-            .power_map
-            .chunks_mut(band * m)
-            .zip(out.range_profile.chunks_mut(band))
-            .zip(scratch.iter_mut())
-            .enumerate();
-        run_shared(bands, |(i, ((power_rows, profile), scratch))| {
-            power_rows.fill(0.0);
-            profile.fill(0.0);
-            for v in 0..virt {
-                self.doppler_rows(cube, v, i * band, power_rows, profile, scratch);
-            }
-        });
+    /// The Doppler stage of block `block` of range bins (all virtual antennas, in their order):
+    /// `power_rows` (its rows of the power map) and `profile` (its range-profile entries) overwritten.
+    fn doppler_block(
+        &self,
+        cube: &[Complex<f32>],
+        block: usize,
+        power_rows: &mut [f32],
+        profile: &mut [f32],
+        scratch: &mut Scratch,
+    ) {
+        power_rows.fill(0.0);
+        profile.fill(0.0);
+        for v in 0..self.layout.slots * self.layout.rx {
+            self.doppler_rows(cube, v, block * DOPPLER_BLOCK, power_rows, profile, scratch);
+        }
     }
 
     /// Windowed range FFT of one chirp.
@@ -605,26 +605,6 @@ impl Transforms {
             }
         }
     }
-}
-
-/// Runs `job` on every item, the first on the calling thread and each other on a scoped thread of its
-/// own, and returns when all are done.
-fn run_shared<I>(items: I, job: impl Fn(I::Item) + Sync)
-where
-    I: Iterator,
-    I::Item: Send,
-{
-    let job = &job;
-    let mut items = items;
-    std::thread::scope(|scope| {
-        let first = items.next();
-        for item in items {
-            scope.spawn(move || job(item));
-        }
-        if let Some(item) = first {
-            job(item);
-        }
-    });
 }
 
 /// Everything [`DspPlan::process`] produces for one frame, in buffers allocated once.
