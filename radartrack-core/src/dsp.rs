@@ -551,32 +551,27 @@ impl Transforms {
             let offset = v * n + first_bin + rb;
             if let Ok(profile) = <&mut [f32; DOPPLER_BLOCK]>::try_from(&mut *profile) {
                 // A whole block: one cache line of the cube per loop, stored windowed into the 8
-                // columns, each cut to the loops so the stores need no bounds checks.
-                let mut column_iter = columns.chunks_exact_mut(m);
+                // columns, each exactly as long as the loops so the stores need no bounds checks.
+                let mut rest = &mut columns[..];
                 let mut cols: [&mut [Complex<f32>]; DOPPLER_BLOCK] = std::array::from_fn(|_| {
-                    column_iter.next().map_or(&mut [][..], |c| &mut c[..loops])
+                    let (column, tail) = std::mem::take(&mut rest).split_at_mut(m);
+                    rest = tail;
+                    &mut column[..loops]
                 });
                 let window = &self.doppler_window[..loops];
                 let rows = cube[offset..].chunks(virt * n).take(loops);
+                // The range profile's sums in registers, added in the same order as into memory.
+                let mut acc = *profile;
                 for (l, (&w, row)) in window.iter().zip(rows).enumerate() {
-                    let Ok(x) = <&[Complex<f32>; DOPPLER_BLOCK]>::try_from(&row[..DOPPLER_BLOCK])
-                    else {
+                    let Some(x) = row.first_chunk::<DOPPLER_BLOCK>() else {
                         continue;
                     };
-                    // Interleaved re, im as plain f32 lanes.
-                    let f: [f32; 2 * DOPPLER_BLOCK] =
-                        std::array::from_fn(|k| if k % 2 == 0 { x[k / 2].re } else { x[k / 2].im });
-                    let sq = f.map(|v| v * v);
-                    let windowed = f.map(|v| v * w);
-                    for b in 0..DOPPLER_BLOCK {
-                        profile[b] += sq[2 * b] + sq[2 * b + 1];
-                    }
-                    for (b, col) in cols.iter_mut().enumerate() {
-                        if let Some(c) = col.get_mut(l) {
-                            *c = Complex::new(windowed[2 * b], windowed[2 * b + 1]);
-                        }
+                    for (b, (x, col)) in x.iter().zip(cols.iter_mut()).enumerate() {
+                        acc[b] += x.re * x.re + x.im * x.im;
+                        col[l] = Complex::new(x.re * w, x.im * w);
                     }
                 }
+                *profile = acc;
             } else {
                 for (l, &w) in self.doppler_window.iter().enumerate() {
                     let base = l * virt * n + offset;
