@@ -167,7 +167,9 @@ struct Transforms {
     layout: FrameLayout,
     range_fft: Arc<dyn Fft<f32>>,
     doppler_fft: Arc<dyn Fft<f32>>,
-    range_window: Vec<f32>,
+    /// The range window, each weight twice (`(w, w)`), so the windowing of an I/Q sample is one
+    /// element-wise product.
+    range_window: Vec<Complex<f32>>,
     doppler_window: Vec<f32>,
 }
 
@@ -284,7 +286,10 @@ impl DspPlan {
         let range_window = window::hann_periodic(
             layout.samples,
             1.0 / (HANN_COHERENT_GAIN * layout.samples as f64),
-        );
+        )
+        .into_iter()
+        .map(|w| Complex::new(w, w))
+        .collect();
         let doppler_window =
             window::hann_periodic(layout.loops, 1.0 / (HANN_COHERENT_GAIN * layout.loops as f64));
         let loop_period_s = config.loop_period_s();
@@ -522,7 +527,7 @@ impl Transforms {
         fft_scratch: &mut [Complex<f32>],
     ) {
         for ((x, w), y) in chirp_in.iter().zip(&self.range_window).zip(chirp_out.iter_mut()) {
-            *y = Complex::new(f32::from(x.re) * w, f32::from(x.im) * w);
+            *y = Complex::new(f32::from(x.re) * w.re, f32::from(x.im) * w.im);
         }
         self.range_fft.process_with_scratch(chirp_out, fft_scratch);
     }
