@@ -457,6 +457,28 @@ fn output_is_the_same_to_the_bit_whatever_the_thread_count() {
     }
 }
 
+/// A cloned plan starts workers of its own: it gives the one-thread plan's bits while the original
+/// is in use and after the original (and its workers) are dropped.
+#[test]
+fn a_cloned_plan_with_workers_gives_the_one_thread_bits() {
+    let config = RadarConfig::radartrack();
+    let frame = sim_frame(&config, "crowd", 4);
+    let run = |plan: &mut DspPlan| {
+        let mut out = DspOutput::new(plan);
+        plan.process(&frame, &mut out);
+        output_bits(&out)
+    };
+    let one = DspParams { threads: 1, ..DspParams::default() };
+    let expect = run(&mut DspPlan::with_params(&config, one).unwrap());
+    let three = DspParams { threads: 3, ..DspParams::default() };
+    let mut original = DspPlan::with_params(&config, three).unwrap();
+    let mut copy = original.clone();
+    assert!(run(&mut original) == expect, "original plan differs");
+    assert!(run(&mut copy) == expect, "cloned plan differs while the original lives");
+    drop(original);
+    assert!(run(&mut copy) == expect, "cloned plan differs after the original is dropped");
+}
+
 #[test]
 fn doppler_fft_length_is_the_next_2a_3b() {
     let lengths: Vec<usize> =
