@@ -16,6 +16,12 @@ use crate::{
     sink::json_record,
 };
 
+/// The `q` quantile of ascending `sorted` values (the nearest rank), 0 for none.
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    let rank = (sorted.len().saturating_sub(1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
+    sorted.get(rank).copied().unwrap_or(0.0)
+}
+
 /// What the live loop saw.
 #[derive(Debug, Default, Clone, serde::Serialize)]
 pub(crate) struct LiveStats {
@@ -25,7 +31,12 @@ pub(crate) struct LiveStats {
     pub(crate) doppler_estimates: u64,
     /// Median latency from a frame's last byte to its estimate being published, ms.
     pub(crate) median_latency_ms: f64,
+    /// 99th percentile of the same latencies, ms.
+    pub(crate) p99_latency_ms: f64,
     pub(crate) max_latency_ms: f64,
+    /// The largest latency of the frames that arrived more than a second after the loop started
+    /// (start-up, page loads and the first allocations left out), ms; 0 when there were none.
+    pub(crate) max_latency_after_1s_ms: f64,
     /// Time from the start of the loop to the first estimate, s.
     pub(crate) first_estimate_s: f64,
     /// Frames the capture engine dropped because this loop fell behind.
@@ -148,6 +159,9 @@ pub(crate) fn run(
             stats.first_estimate_s = started.elapsed().as_secs_f64();
         }
         latencies_ms.push(latency_ms);
+        if started.elapsed().as_secs_f64() > 1.0 {
+            stats.max_latency_after_1s_ms = stats.max_latency_after_1s_ms.max(latency_ms);
+        }
     }
     if let Some(r) = out.readout.take() {
         r.finish();
@@ -159,6 +173,7 @@ pub(crate) fn run(
     stats.pace_mismatch = pace.mismatch();
     latencies_ms.sort_by(f64::total_cmp);
     stats.median_latency_ms = latencies_ms.get(latencies_ms.len() / 2).copied().unwrap_or(0.0);
+    stats.p99_latency_ms = quantile(&latencies_ms, 0.99);
     stats.max_latency_ms = latencies_ms.last().copied().unwrap_or(0.0);
     Ok(stats)
 }
@@ -271,4 +286,20 @@ pub(crate) fn plan_estimates(args: &crate::args::LiveOutputArgs) -> anyhow::Resu
 /// When the file cannot be created.
 pub(crate) fn open_estimates(plan: Option<&Plan>) -> anyhow::Result<Option<Sink>> {
     plan.map(|p| p.open(true)).transpose()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::quantile;
+
+    #[test]
+    fn p99_of_a_hundred_latencies_is_the_99th_and_none_is_zero() {
+        let sorted: Vec<f64> = (1..=100).map(f64::from).collect();
+        // The values are small integers, exact in f64: compare their bits.
+        let bits = |x: f64| x.to_bits();
+        assert_eq!(bits(quantile(&sorted, 0.99)), bits(99.0));
+        assert_eq!(bits(quantile(&sorted, 0.5)), bits(51.0));
+        assert_eq!(bits(quantile(&sorted[..1], 0.99)), bits(1.0));
+        assert_eq!(bits(quantile(&[], 0.99)), bits(0.0));
+    }
 }

@@ -242,7 +242,7 @@ pub(crate) fn run(args: &DemoArgs) -> anyhow::Result<Option<u8>> {
 #[expect(clippy::print_stderr, reason = "the closing summary is for the person at the terminal")]
 fn report(stats: &live::LiveStats) {
     eprintln!(
-        "radartrack: {} frames ({} incomplete, {} dropped, {} packet gaps), phase estimates {}, Doppler estimates {}, first estimate after {:.2} s, latency median {:.1} ms, max {:.1} ms",
+        "radartrack: {} frames ({} incomplete, {} dropped, {} packet gaps), phase estimates {}, Doppler estimates {}, first estimate after {:.2} s, latency median {:.1} ms, p99 {:.1} ms, max {:.1} ms ({:.1} ms after the first second)",
         stats.frames,
         stats.incomplete_frames,
         stats.frames_dropped,
@@ -251,6 +251,8 @@ fn report(stats: &live::LiveStats) {
         stats.doppler_estimates,
         stats.first_estimate_s,
         stats.median_latency_ms,
-        stats.max_latency_ms
+        stats.p99_latency_ms,
+        stats.max_latency_ms,
+        stats.max_latency_after_1s_ms
     );
 }
