@@ -74,11 +74,20 @@ pub(crate) fn unwrap_aided(
             *d
         };
         let mut e = wrapped - advance_rad;
-        e -= std::f64::consts::TAU * (e / std::f64::consts::TAU).round();
+        e -= std::f64::consts::TAU * round_half_away(e / std::f64::consts::TAU);
         *d = e + advance_rad;
         acc += *d;
         phase[l + 1] = acc;
     }
+}
+
+/// `x.round()` (half away from zero) for |x| < 2⁶³ without the library call the x86-64 baseline
+/// makes of it: truncation by the integer conversion, then the fraction's test. Equal to `round` but
+/// for the sign of a zero result; NaN gives 0.
+fn round_half_away(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    let frac = x - t;
+    t + f64::from(u8::from(frac >= 0.5)) - f64::from(u8::from(frac <= -0.5))
 }
 
 fn widen(z: Complex<f32>) -> Complex<f64> {
@@ -264,6 +273,23 @@ pub(crate) fn median(values: &mut [f64]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn round_half_away_is_round_but_for_the_sign_of_zero() {
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.499_999_999_999_999_94];
+        values.extend([-0.499_999_999_999_999_94, 4_503_599_627_370_495.5, -1e15 - 0.5]);
+        let mut x = 0.123_f64;
+        for _ in 0..20_000 {
+            x = (x * 7.3 + 0.37).fract() * 2.0 - 1.0;
+            values.push(x * 9.0);
+            values.push((x * 4.0).round() / 2.0);
+        }
+        for v in values {
+            let (got, want) = (round_half_away(v), v.round());
+            // + 0.0 makes −0 into +0 and leaves every other value alone.
+            assert_eq!((got + 0.0).to_bits(), (want + 0.0).to_bits(), "{v}: {got} vs {want}");
+        }
+    }
     use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
     use super::*;
