@@ -217,7 +217,11 @@ impl Scratch {
 /// - **TDM-MIMO compensation**: slot s of a loop starts s·T_chirp after slot 0, so a reflector at
 ///   Doppler f (cycles per loop) adds 2π·f·s·T_chirp/T_loop to that slot's phase; it is removed (at the
 ///   refined f) before the angle is estimated.
-/// - **Azimuth**: Bartlett scan on the 8-element z = 0 virtual array, parabolic refinement.
+/// - **Azimuth**: Bartlett scan on the 8-element z = 0 virtual array, parabolic refinement; the scan's
+///   angle is seen from that array's phase centre and is converted to the radar origin.
+/// - **Elevation**: the phase between the elevated TX's elements and the azimuth elements at the same x
+///   (TDM-compensated alike); 0 when the configuration has no elevated TX. The azimuth is the x direction
+///   cosine over `cos φ`.
 #[derive(Clone)]
 pub struct DspPlan {
     layout: FrameLayout,

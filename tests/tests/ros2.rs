@@ -265,9 +265,17 @@ fn check_cloud_layout(m: &Value) -> Vec<u8> {
     assert_eq!(m["row_step"].as_u64(), Some(24 * width));
     let data = hex(m["data"].as_str().unwrap());
     assert_eq!(data.len() as u64, 24 * width);
+    // The height r·sin φ from the elevated TX: the demo's walls and clutter lie within ±0.4 m of
+    // the radar's height (a spurious point may lie anywhere, so the median is checked).
+    let mut heights: Vec<f32> =
+        data.chunks(24).map(|p| f32::from_le_bytes([p[8], p[9], p[10], p[11]]).abs()).collect();
+    assert!(heights.iter().all(|z| z.is_finite()), "{heights:?}");
+    heights.sort_by(f32::total_cmp);
+    if let Some(median) = heights.get(heights.len() / 2) {
+        assert!(*median < 0.4, "median |z| {median} m");
+    }
     data.chunks(24)
         .map(|p| {
-            assert_eq!(&p[8..12], &0f32.to_le_bytes(), "z = 0");
             assert_eq!(&p[21..24], &[0, 0, 0], "padding");
             p[20]
         })
