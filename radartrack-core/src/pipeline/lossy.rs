@@ -113,29 +113,41 @@ pub fn repair_lost_loops(frame: &mut AdcFrame, mask: &LoopMask) -> Option<usize>
     let loop_len = frame.layout().sample_count() / loops;
     let samples = frame.samples_mut();
     let mut rebuilt = 0;
-    let mut nodes: Vec<(usize, f32)> = Vec::with_capacity(4);
+    // At most four interpolation nodes (two whole loops each side): fixed arrays, no allocation.
+    let mut nodes = [(0usize, 0.0f32); 4];
     for l in (0..loops).filter(|&l| !mask.is_whole(l)) {
-        let before: Vec<usize> = (0..l).rev().filter(|&k| mask.is_whole(k)).take(2).collect();
-        let after: Vec<usize> = (l + 1..loops).filter(|&k| mask.is_whole(k)).take(2).collect();
-        nodes.clear();
-        match (before.first(), after.first()) {
-            (Some(_), Some(_)) => {
+        let (mut xs, mut before, mut count) = ([0usize; 4], 0, 0);
+        for k in (0..l).rev().filter(|&k| mask.is_whole(k)).take(2) {
+            xs[count] = k;
+            (before, count) = (before + 1, count + 1);
+        }
+        for k in (l + 1..loops).filter(|&k| mask.is_whole(k)).take(2) {
+            xs[count] = k;
+            count += 1;
+        }
+        let xs = &xs[..count];
+        let used = match (before, count - before) {
+            (0, 0) => return None,
+            (b, a) if b > 0 && a > 0 => {
                 // Lagrange weights of each node at l.
-                let xs: Vec<usize> = before.iter().chain(&after).copied().collect();
-                for &xi in &xs {
+                for (node, &xi) in nodes.iter_mut().zip(xs) {
                     let w = xs.iter().filter(|&&xj| xj != xi).fold(1.0_f64, |w, &xj| {
                         w * (l as f64 - xj as f64) / (xi as f64 - xj as f64)
                     });
-                    nodes.push((xi, w as f32));
+                    *node = (xi, w as f32);
                 }
+                count
             }
-            (Some(&p), None) => nodes.push((p, 1.0)),
-            (None, Some(&n)) => nodes.push((n, 1.0)),
-            (None, None) => return None,
-        }
+            // Only one side has whole loops: the nearest one (the first found) is repeated.
+            _ => {
+                nodes[0] = (xs[0], 1.0);
+                1
+            }
+        };
+        let nodes = &nodes[..used];
         for i in 0..loop_len {
             let (mut re, mut im) = (0.0_f32, 0.0_f32);
-            for &(k, w) in &nodes {
+            for &(k, w) in nodes {
                 let x = samples[k * loop_len + i];
                 re += w * f32::from(x.re);
                 im += w * f32::from(x.im);
