@@ -27,13 +27,7 @@ pub(crate) fn fitted_heading_sigma_rad(
     }
     let (mut sxx, mut sxy, mut syy, mut sse) = (0.0, 0.0, 0.0, 0.0);
     for s in samples {
-        let p =
-            [s.position_m[0] - v[0] * s.time_s, s.position_m[1] - v[1] * s.time_s, s.position_m[2]];
-        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-        if r <= 0.0 {
-            continue;
-        }
-        let (ux, uy) = (p[0] / r, p[1] / r);
+        let Some((ux, uy)) = super::velocity::line_of_sight(s, v) else { continue };
         sxx += ux * ux;
         sxy += ux * uy;
         syy += uy * uy;

@@ -27,16 +27,7 @@ pub(crate) fn fit_velocity(
         // Normal equations of Σ (ṙ + ux·vx + uy·vy)² over (vx, vy).
         let (mut sxx, mut sxy, mut syy, mut bx, mut by) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for s in samples {
-            let p = [
-                s.position_m[0] - v[0] * s.time_s,
-                s.position_m[1] - v[1] * s.time_s,
-                s.position_m[2],
-            ];
-            let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
-            if r <= 0.0 {
-                continue;
-            }
-            let (ux, uy) = (p[0] / r, p[1] / r);
+            let Some((ux, uy)) = line_of_sight(s, v) else { continue };
             sxx += ux * ux;
             sxy += ux * uy;
             syy += uy * uy;
@@ -52,6 +43,15 @@ pub(crate) fn fit_velocity(
         v = [(syy * bx - sxy * by) / det, (sxx * by - sxy * bx) / det];
     }
     Some(v)
+}
+
+/// The horizontal components of the unit line of sight from the antenna to the sample's reflector at
+/// the sample's time, the platform moving at `v` (a static reflector's position relative to the radar
+/// moves by −v·t); `None` at zero range.
+pub(super) fn line_of_sight(s: &Sample, v: [f64; 2]) -> Option<(f64, f64)> {
+    let p = [s.position_m[0] - v[0] * s.time_s, s.position_m[1] - v[1] * s.time_s, s.position_m[2]];
+    let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+    (r > 0.0).then(|| (p[0] / r, p[1] / r))
 }
 
 #[cfg(test)]
