@@ -470,23 +470,21 @@ impl DspPlan {
             twiddle *= step;
         }
         let (virt, rx) = (self.layout.slots * self.layout.rx, self.layout.rx);
-        for (value, e) in self.element_values.iter_mut().zip(&self.elements) {
-            let v = e.slot * rx + e.rx_idx;
+        let (twiddles, slot_delay_loops) = (&self.doppler_twiddles, &self.slot_delay_loops);
+        let element_value = |slot: usize, rx_idx: usize| {
+            let v = slot * rx + rx_idx;
             let mut sum = Complex::new(0.0f32, 0.0);
-            for (l, t) in self.doppler_twiddles.iter().enumerate() {
+            for (l, t) in twiddles.iter().enumerate() {
                 sum += out.range_cube[(l * virt + v) * n + r] * t;
             }
-            let phase = -TAU * cycles_per_loop * self.slot_delay_loops[e.slot];
-            *value = sum * Complex::from_polar(1.0, phase as f32);
+            let phase = -TAU * cycles_per_loop * slot_delay_loops[slot];
+            sum * Complex::from_polar(1.0, phase as f32)
+        };
+        for (value, e) in self.element_values.iter_mut().zip(&self.elements) {
+            *value = element_value(e.slot, e.rx_idx);
         }
         for (value, pair) in self.elevation_values.iter_mut().zip(&self.elevation_pairs) {
-            let v = pair.slot * rx + pair.rx_idx;
-            let mut sum = Complex::new(0.0f32, 0.0);
-            for (l, t) in self.doppler_twiddles.iter().enumerate() {
-                sum += out.range_cube[(l * virt + v) * n + r] * t;
-            }
-            let phase = -TAU * cycles_per_loop * self.slot_delay_loops[pair.slot];
-            *value = sum * Complex::from_polar(1.0, phase as f32);
+            *value = element_value(pair.slot, pair.rx_idx);
         }
         // An element at height z sees the phase −2π·z·sin φ/λ relative to the one below it.
         let across: Complex<f64> = self

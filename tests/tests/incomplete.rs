@@ -110,27 +110,15 @@ fn truth(cap: &std::path::Path) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-fn one_percent_packet_loss_is_estimated_within_sigma_and_flagged_incomplete() {
-    // The failing case of issue 17: at 1 % loss (about 15 of a frame's 1536 packets) most frames got
-    // no estimate, with or without --allow-incomplete.
-    let (_d, cap) = lossy_capture("24", 0.01);
-    let frames_csv = fs::read_to_string(cap.join("frames.csv")).unwrap();
-    assert!(frames_csv.lines().skip(1).all(|l| l.split(',').nth(2) == Some("0")), "all incomplete");
-    let res = run(&["estimate", cap.to_str().unwrap()]);
-    assert!(res.status.success(), "{}", stderr(&res));
-    let all = rows(&res.stdout);
-    assert_eq!(all.len(), 24);
-    let truth = truth(&cap);
-    let complete = column(&res.stdout, "complete");
-    for r in &all {
-        assert_eq!(r[complete], "false", "flagged incomplete: {r:?}");
-    }
+/// Both methods estimate at least 90 % of the CSV's frames, each estimate within 3σ + 1 mm/s of
+/// `truth` (by frame index).
+fn assert_most_frames_estimated_within_sigma(out: &[u8], truth: &[f64]) {
+    let all = rows(out);
     for (method, speed, sigma) in [
         ("phase", "phase_speed_mps", "phase_sigma_mps"),
         ("Doppler", "doppler_speed_mps", "doppler_sigma_mps"),
     ] {
-        let (speed, sigma) = (column(&res.stdout, speed), column(&res.stdout, sigma));
+        let (speed, sigma) = (column(out, speed), column(out, sigma));
         let estimated: Vec<&Vec<String>> = all.iter().filter(|r| !r[speed].is_empty()).collect();
         assert!(
             estimated.len() * 10 >= all.len() * 9,
@@ -148,6 +136,25 @@ fn one_percent_packet_loss_is_estimated_within_sigma_and_flagged_incomplete() {
             );
         }
     }
+}
+
+#[test]
+fn one_percent_packet_loss_is_estimated_within_sigma_and_flagged_incomplete() {
+    // The failing case of issue 17: at 1 % loss (about 15 of a frame's 1536 packets) most frames got
+    // no estimate, with or without --allow-incomplete.
+    let (_d, cap) = lossy_capture("24", 0.01);
+    let frames_csv = fs::read_to_string(cap.join("frames.csv")).unwrap();
+    assert!(frames_csv.lines().skip(1).all(|l| l.split(',').nth(2) == Some("0")), "all incomplete");
+    let res = run(&["estimate", cap.to_str().unwrap()]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let all = rows(&res.stdout);
+    assert_eq!(all.len(), 24);
+    let truth = truth(&cap);
+    let complete = column(&res.stdout, "complete");
+    for r in &all {
+        assert_eq!(r[complete], "false", "flagged incomplete: {r:?}");
+    }
+    assert_most_frames_estimated_within_sigma(&res.stdout, &truth);
     // The old flag is accepted and changes nothing.
     let flagged = run(&["estimate", cap.to_str().unwrap(), "--allow-incomplete"]);
     assert!(flagged.status.success(), "{}", stderr(&flagged));
@@ -277,26 +284,5 @@ fn a_capture_through_the_emulated_card_at_one_percent_loss_is_estimated_within_s
     assert_eq!(all.len() as u64, frames);
     let complete = column(&res.stdout, "complete");
     assert!(all.iter().all(|r| r[complete] == "false"), "all flagged incomplete");
-    for (method, speed, sigma) in [
-        ("phase", "phase_speed_mps", "phase_sigma_mps"),
-        ("Doppler", "doppler_speed_mps", "doppler_sigma_mps"),
-    ] {
-        let (speed, sigma) = (column(&res.stdout, speed), column(&res.stdout, sigma));
-        let estimated: Vec<&Vec<String>> = all.iter().filter(|r| !r[speed].is_empty()).collect();
-        assert!(
-            estimated.len() * 10 >= all.len() * 9,
-            "{method}: {} of {} frames estimated",
-            estimated.len(),
-            all.len()
-        );
-        for r in estimated {
-            let frame: usize = r[0].parse().unwrap();
-            let (v, s): (f64, f64) = (r[speed].parse().unwrap(), r[sigma].parse().unwrap());
-            let err = (v - truth[frame]).abs();
-            assert!(
-                err <= 3.0 * s + 0.001,
-                "{method} frame {frame}: error {err} > 3σ + 1 mm/s, σ {s}"
-            );
-        }
-    }
+    assert_most_frames_estimated_within_sigma(&res.stdout, &truth);
 }

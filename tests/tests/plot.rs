@@ -51,20 +51,25 @@ fn estimates(dir: &Path, frames: &str) -> (std::path::PathBuf, std::path::PathBu
     (sim, est)
 }
 
+/// `radartrack plot EST --out OUT --truth TRUTH`, which must succeed.
+fn plot_with_truth(est: &Path, out: &Path, truth: &Path) {
+    let res = run(&[
+        "plot",
+        est.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+    ]);
+    assert!(res.status.success(), "{}", stderr(&res));
+}
+
 #[test]
 fn plot_draws_both_speeds_the_truth_and_the_point_counts_as_svg() {
     let dir = tempfile::tempdir().unwrap();
     let (sim, est) = estimates(dir.path(), "12");
     let svg_path = dir.path().join("speeds.svg");
-    let res = run(&[
-        "plot",
-        est.to_str().unwrap(),
-        "--out",
-        svg_path.to_str().unwrap(),
-        "--truth",
-        sim.to_str().unwrap(),
-    ]);
-    assert!(res.status.success(), "{}", stderr(&res));
+    plot_with_truth(&est, &svg_path, &sim);
     let svg = fs::read_to_string(&svg_path).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "a whole SVG");
     let csv = fs::read_to_string(&est).unwrap();
@@ -212,15 +217,7 @@ fn plot_draws_both_speeds_the_truth_and_the_point_counts_as_png() {
     let truth_path = dir.path().join("truth.csv");
     fs::write(&truth_path, truth).unwrap();
     let png_path = dir.path().join("speeds.png");
-    let res = run(&[
-        "plot",
-        est.to_str().unwrap(),
-        "--out",
-        png_path.to_str().unwrap(),
-        "--truth",
-        truth_path.to_str().unwrap(),
-    ]);
-    assert!(res.status.success(), "{}", stderr(&res));
+    plot_with_truth(&est, &png_path, &truth_path);
     let img = Image::decode(&png_path);
     assert_eq!((img.width, img.height), (1200, 800), "the documented default --size");
 
@@ -294,15 +291,7 @@ fn plot_draws_a_simulated_capture_as_png() {
     let dir = tempfile::tempdir().unwrap();
     let (sim, est) = estimates(dir.path(), "8");
     let png_path = dir.path().join("speeds.PNG");
-    let res = run(&[
-        "plot",
-        est.to_str().unwrap(),
-        "--out",
-        png_path.to_str().unwrap(),
-        "--truth",
-        sim.to_str().unwrap(),
-    ]);
-    assert!(res.status.success(), "{}", stderr(&res));
+    plot_with_truth(&est, &png_path, &sim);
     let img = Image::decode(&png_path);
     assert_eq!((img.width, img.height), (1200, 800));
     let split = img.height * 62 / 100;
