@@ -140,6 +140,8 @@ pub(crate) fn json_record(e: &SpeedEstimate) -> serde_json::Value {
         "velocity_covariance": e.velocity_covariance,
         "phase_velocity_mps": e.phase_velocity_mps,
         "phase_velocity_covariance": e.phase_velocity_covariance,
+        "yaw_rate_rad_per_s": e.yaw_rate_rad_per_s,
+        "yaw_rate_sigma_rad_per_s": e.yaw_rate_sigma_rad_per_s,
     })
 }
 

@@ -98,9 +98,9 @@ impl Serialize for Reason {
 
 /// Phase-based and Doppler-based ego-speed of one frame, side by side.
 ///
-/// Speeds are the platform's translational speed (≥ 0) in m/s; the heading is the angle of its velocity
-/// from boresight (radar frame: x right, y forward), positive to the right. An absent value comes with the
-/// reason in `phase_reason` / `doppler_reason`.
+/// Speeds are the translational speed (≥ 0) of the radar origin in m/s; the heading is the angle of its
+/// velocity from boresight (radar frame: x right, y forward), positive to the right. An absent value comes
+/// with the reason in `phase_reason` / `doppler_reason`.
 ///
 /// The integrity contract: an estimate is either right within its σ (which covers model error as well as
 /// noise) or absent with a [`Reason`].
@@ -145,6 +145,13 @@ pub struct SpeedEstimate {
     pub dynamic_points: usize,
     /// Whether every byte of the frame arrived.
     pub complete: bool,
+    /// The platform's yaw rate, rad/s, counter-clockwise seen from above (turning left is positive),
+    /// from the static reflectors' azimuths frame to frame; absent on a first frame or with fewer than
+    /// six reflectors matched. Both velocities are moved with it from the virtual array's phase centre,
+    /// where they are measured, to the radar origin.
+    pub yaw_rate_rad_per_s: Option<f64>,
+    /// One-sigma uncertainty of `yaw_rate_rad_per_s`, rad/s.
+    pub yaw_rate_sigma_rad_per_s: Option<f64>,
 }
 
 impl SpeedEstimate {

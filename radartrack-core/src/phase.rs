@@ -1001,7 +1001,7 @@ impl PhaseEstimator {
 /// Ignoring it biases the speed by about `x·tan(θ − α)/r`: ≈ 0.1 % for the IWR1843's 7 mm half
 /// aperture at 2 m and 30° off the heading. Antennas the IWR1843BOOST does not have (TX > 2, RX > 3)
 /// are placed at the origin.
-fn antenna_phase_centres_m(config: &RadarConfig) -> Vec<[f64; 3]> {
+pub(crate) fn antenna_phase_centres_m(config: &RadarConfig) -> Vec<[f64; 3]> {
     let d = antenna::ELEMENT_SPACING_M;
     let mut centres = Vec::with_capacity(config.tx_of_slot.len() * config.rx_channels.len());
     for &tx in &config.tx_of_slot {

@@ -9,6 +9,13 @@ use crate::{
 };
 
 pub mod lossy;
+mod yaw;
+
+use self::yaw::{YawRate, YawTracker, at_origin};
+
+/// The fastest yaw the frame-to-frame azimuth match follows, rad/s (a matched reflector's azimuth may
+/// change by this times the frame period).
+const MAX_YAW_RATE_RAD_PER_S: f64 = 3.0;
 
 /// The IF anti-aliasing filter rolls off in the last tenth of the band: shaped noise, spurs with
 /// random Doppler and the IQ images of near reflectors sit there, so points beyond this fraction of
@@ -118,6 +125,11 @@ pub struct Pipeline {
     iq: IqCorrector,
     /// The copy of an incomplete frame that `lossy` repairs (kept to spare an allocation per frame).
     repair: Option<AdcFrame>,
+    /// The yaw rate from the static reflectors' azimuths, frame to frame.
+    yaw: YawTracker,
+    /// The virtual array's phase centre (x right, y forward), m: the point whose velocity both
+    /// estimators measure. Its velocity differs from the origin's by `ω × c` while the platform yaws.
+    array_centre_m: [f64; 2],
 }
 
 /// The centre of the chirp train after the frame start, s: the mean of the chirps' ramp starts, where a
@@ -200,6 +212,12 @@ impl Pipeline {
             points_time_s: chirp_train_centre_s(config),
             last_heading_rad: 0.0,
             repair: None,
+            yaw: YawTracker::new(
+                config.frame_period_s,
+                1.5 * config.range_resolution_m(),
+                MAX_YAW_RATE_RAD_PER_S,
+            ),
+            array_centre_m: array_centre_m(config),
         })
     }
 
@@ -237,7 +255,14 @@ impl Pipeline {
         } else {
             self.fit_doppler(meta, &mut e).err()
         };
+        let yaw = if doppler_fit.is_none() {
+            self.yaw.update(meta.index, self.ego.velocity_mps, &self.reflectors)
+        } else {
+            self.yaw.reset();
+            None
+        };
         if self.options.estimators == Estimators::Doppler {
+            self.correct_for_yaw(yaw, &mut e);
             return e;
         }
         // On a complete frame the phase needs this frame's static set: without one it would measure
@@ -261,7 +286,47 @@ impl Pipeline {
             Ok(p) => self.accept_phase(meta, &p, &mut e),
             Err(why) => e.phase_reason = Some(phase_reason(&why)),
         }
+        self.correct_for_yaw(yaw, &mut e);
         e
+    }
+
+    /// Moves both velocities from the array centre, where they were measured, to the radar origin
+    /// (`v − ω × c`), widens their σ by the yaw rate's (`σ_ω·|c|`), and reports the yaw rate. Nothing
+    /// changes without a yaw rate or for a stationary platform (whose speed reads exactly 0).
+    fn correct_for_yaw(&self, yaw: Option<YawRate>, e: &mut SpeedEstimate) {
+        let Some(yaw) = yaw else { return };
+        e.yaw_rate_rad_per_s = Some(yaw.rad_per_s);
+        e.yaw_rate_sigma_rad_per_s = Some(yaw.sigma_rad_per_s);
+        let c = self.array_centre_m;
+        let extra = (yaw.sigma_rad_per_s * c[0].hypot(c[1])).powi(2);
+        let widen = |cov: &mut [f64; 4]| {
+            cov[0] += extra;
+            cov[3] += extra;
+        };
+        if let Some(v) = e.velocity_mps
+            && !self.ego.zero_velocity
+        {
+            let v = at_origin(v, c, yaw.rad_per_s);
+            e.velocity_mps = Some(v);
+            if let Some(cov) = e.velocity_covariance.as_mut() {
+                widen(cov);
+            }
+            if e.doppler_speed_mps.is_some() {
+                e.doppler_speed_mps = Some(v[0].hypot(v[1]));
+                e.doppler_sigma_mps = e.doppler_sigma_mps.map(|s| (s * s + extra).sqrt());
+            }
+        }
+        if let Some(v) = e.phase_velocity_mps
+            && !e.stationary
+        {
+            let v = at_origin(v, c, yaw.rad_per_s);
+            e.phase_velocity_mps = Some(v);
+            if let Some(cov) = e.phase_velocity_covariance.as_mut() {
+                widen(cov);
+            }
+            e.phase_speed_mps = Some(v[0].hypot(v[1]));
+            e.phase_sigma_mps = e.phase_sigma_mps.map(|s| (s * s + extra).sqrt());
+        }
     }
 
     /// Checks the phase speed against the Doppler speed and the temporal prior, and fills `e`.
@@ -431,6 +496,14 @@ impl Pipeline {
             }
         }
     }
+}
+
+/// The mean of the virtual antennas' phase centres (x, y), m.
+fn array_centre_m(config: &RadarConfig) -> [f64; 2] {
+    let centres = crate::phase::antenna_phase_centres_m(config);
+    let n = centres.len().max(1) as f64;
+    let sum = centres.iter().fold([0.0, 0.0], |s, c| [s[0] + c[0], s[1] + c[1]]);
+    [sum[0] / n, sum[1] / n]
 }
 
 /// The heading σ of a velocity `v` with covariance `c` (row-major 2×2): its cross-track σ over its

@@ -10,6 +10,7 @@ use crate::worlds;
 /// One frame's truth and estimate.
 struct Frame {
     truth: [f64; 2],
+    yaw_rate_rad_per_s: f64,
     estimate: SpeedEstimate,
 }
 
@@ -21,7 +22,12 @@ fn run(scene: &str, seed: u64, frames: u64) -> (Vec<Frame>, radar_hal::RadarConf
     let mut out = Vec::new();
     while let Ok(meta) = sim.read_frame(&mut frame) {
         let estimate = pipeline.process(&frame, &meta);
-        out.push(Frame { truth: sim.truth(meta.index).velocity_mps, estimate });
+        let truth = sim.truth(meta.index);
+        out.push(Frame {
+            truth: truth.velocity_mps,
+            yaw_rate_rad_per_s: truth.yaw_rate_rad_per_s,
+            estimate,
+        });
     }
     (out, config)
 }
@@ -174,6 +180,50 @@ fn phase_follows_fast_motion_up_to_the_unambiguous_speed_accurately() {
                 1e3 * e
             );
         }
+    }
+}
+
+#[test]
+fn in_a_turn_both_speeds_are_the_radar_origins_and_the_yaw_rate_is_measured() {
+    // 0.6 rad/s with the radar 0.25 m ahead of the axle. Both methods measure the velocity of the
+    // virtual array's phase centre, 3.4 mm right of the origin, which moves 0.6 × 3.4 = 2 mm/s faster
+    // forward than the origin: uncorrected, the median errors were 1.8 (phase) and 1.7 mm/s (Doppler).
+    let (frames, _) = run("turn-lever", 13, 16);
+    assert_never_confidently_wrong("turn-lever", &frames);
+    let mut within = 0;
+    for (i, f) in frames.iter().enumerate().skip(1) {
+        let (Some(w), Some(s)) =
+            (f.estimate.yaw_rate_rad_per_s, f.estimate.yaw_rate_sigma_rad_per_s)
+        else {
+            panic!("frame {i}: no yaw rate: {:?}", f.estimate);
+        };
+        let error = (w - f.yaw_rate_rad_per_s).abs();
+        assert!(
+            error <= 0.02,
+            "frame {i}: yaw rate {w:.4} ± {s:.4} rad/s for a true {:.4}",
+            f.yaw_rate_rad_per_s
+        );
+        within += usize::from(error <= 3.0 * s);
+    }
+    assert!(
+        within * 10 >= (frames.len() - 1) * 9,
+        "{within}/{} yaw rates within 3σ",
+        frames.len() - 1
+    );
+    assert_eq!(frames[0].estimate.yaw_rate_rad_per_s, None, "a first frame has no yaw rate");
+    for (method, pick) in [
+        ("phase", (|e: &SpeedEstimate| e.phase_speed_mps) as fn(&SpeedEstimate) -> Option<f64>),
+        ("Doppler", |e: &SpeedEstimate| e.doppler_speed_mps),
+    ] {
+        let mut errors: Vec<f64> = frames
+            .iter()
+            .skip(1)
+            .filter_map(|f| Some((pick(&f.estimate)? - speed(f.truth)).abs()))
+            .collect();
+        assert!(errors.len() >= 14, "{method}: {} estimates", errors.len());
+        errors.sort_by(f64::total_cmp);
+        let median = errors[errors.len() / 2];
+        assert!(median <= 0.0009, "{method}: median error {:.2} mm/s", 1e3 * median);
     }
 }
 
