@@ -21,8 +21,10 @@ pub const UNKNOWN_VARIANCE: f64 = 1e6;
 ///
 /// Both carry the radar's own linear velocity (the platform's, if the radar is rigidly mounted) in REP-103
 /// axes of the radar frame, with a 6 × 6 row-major covariance of (vx, vy, vz, ωx, ωy, ωz): the planar 2 × 2
-/// block is the estimate's, vz and the angular terms carry [`UNKNOWN_VARIANCE`], every cross term with them
-/// is zero. `header.stamp` is the frame's capture time (`timestamp_s`).
+/// block is the estimate's, vz, ωx and ωy carry [`UNKNOWN_VARIANCE`], every cross term with them is zero.
+/// The yaw rate (`angular.z`, counter-clockwise from above in both conventions) is the estimate's
+/// `yaw_rate_rad_per_s` with its σ² where it has one, else 0 with [`UNKNOWN_VARIANCE`]. `header.stamp` is
+/// the frame's capture time (`timestamp_s`).
 ///
 /// - Doppler: `velocity_mps` and `velocity_covariance` rotated to REP-103 ([`rep103_from_radar`]).
 /// - Phase: the phase method measures the speed along the heading it is given (the Doppler fit's), so the
@@ -36,15 +38,16 @@ pub fn twists(
     frame_id: &str,
 ) -> (Option<TwistWithCovarianceStamped>, Option<TwistWithCovarianceStamped>) {
     let header = Header { stamp: Time::from_seconds(e.timestamp_s), frame_id: frame_id.to_owned() };
+    let yaw = e.yaw_rate_rad_per_s.zip(e.yaw_rate_sigma_rad_per_s);
     let phase = e.phase_speed_mps.map(|speed| {
         let (velocity, covariance) = phase_velocity(e, speed);
         let (linear, planar) = rep103_from_radar(velocity, covariance);
-        stamped(header.clone(), linear, planar)
+        stamped(header.clone(), linear, planar, yaw)
     });
     let doppler = match (e.doppler_speed_mps, e.velocity_mps, e.velocity_covariance) {
         (Some(_), Some(v), Some(p)) => {
             let (linear, planar) = rep103_from_radar(v, p);
-            Some(stamped(header, linear, planar))
+            Some(stamped(header, linear, planar, yaw))
         }
         _ => None,
     };
@@ -84,7 +87,13 @@ fn phase_velocity(e: &SpeedEstimate, speed: f64) -> ([f64; 2], [f64; 4]) {
     ([speed * u[0], speed * u[1]], [c(0, 0), off, off, c(1, 1)])
 }
 
-fn stamped(header: Header, linear: [f64; 2], planar: [f64; 4]) -> TwistWithCovarianceStamped {
+/// `yaw`: the yaw rate and its σ, rad/s.
+fn stamped(
+    header: Header,
+    linear: [f64; 2],
+    planar: [f64; 4],
+    yaw: Option<(f64, f64)>,
+) -> TwistWithCovarianceStamped {
     let mut covariance = [0.0; 36];
     for i in 0..6 {
         covariance[i * 6 + i] = UNKNOWN_VARIANCE;
@@ -93,13 +102,15 @@ fn stamped(header: Header, linear: [f64; 2], planar: [f64; 4]) -> TwistWithCovar
     covariance[1] = planar[1];
     covariance[6] = planar[2];
     covariance[7] = planar[3];
+    let mut angular = Vector3::default();
+    if let Some((rate, sigma)) = yaw {
+        angular.z = rate;
+        covariance[35] = sigma * sigma;
+    }
     TwistWithCovarianceStamped {
         header,
         twist: TwistWithCovariance {
-            twist: Twist {
-                linear: Vector3 { x: linear[0], y: linear[1], z: 0.0 },
-                angular: Vector3::default(),
-            },
+            twist: Twist { linear: Vector3 { x: linear[0], y: linear[1], z: 0.0 }, angular },
             covariance,
         },
     }
@@ -322,6 +333,25 @@ mod tests {
         assert!(close(c[0], 1e-4), "along the heading: the phase sigma squared, {}", c[0]);
         // Across: (0.5/0.5)² · 4e-4 from the Doppler heading's uncertainty.
         assert!(close(c[7], 4e-4), "across the heading, {}", c[7]);
+    }
+
+    #[test]
+    fn the_yaw_rate_is_angular_z_with_its_variance() {
+        let turning = SpeedEstimate {
+            yaw_rate_rad_per_s: Some(0.6),
+            yaw_rate_sigma_rad_per_s: Some(0.003),
+            ..estimate()
+        };
+        let (phase, doppler) = twists(&turning, "radar");
+        for t in [phase.unwrap(), doppler.unwrap()] {
+            assert_eq!(t.twist.twist.angular, Vector3 { x: 0.0, y: 0.0, z: 0.6 });
+            assert!(close(t.twist.covariance[35], 9e-6), "{}", t.twist.covariance[35]);
+            assert_eq!(t.twist.covariance[28].to_bits(), UNKNOWN_VARIANCE.to_bits(), "ωy");
+        }
+        let (phase, _) = twists(&estimate(), "radar");
+        let p = phase.unwrap();
+        assert_eq!(p.twist.twist.angular.z, 0.0);
+        assert_eq!(p.twist.covariance[35].to_bits(), UNKNOWN_VARIANCE.to_bits(), "no yaw rate");
     }
 
     #[test]
