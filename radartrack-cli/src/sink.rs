@@ -12,7 +12,7 @@ use radartrack_core::SpeedEstimate;
 use crate::args::Format;
 
 /// The CSV header, in the order DESIGN.md fixes.
-pub(crate) const CSV_HEADER: &str = "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete,phase_reason,doppler_reason";
+pub(crate) const CSV_HEADER: &str = "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete,phase_reason,doppler_reason,yaw_rate_rad_per_s,yaw_rate_sigma_rad_per_s";
 
 /// Writes estimates one frame at a time.
 pub(crate) struct EstimateWriter {
@@ -103,7 +103,7 @@ fn opt(value: Option<f64>, decimals: usize) -> String {
 /// One CSV line (no newline); an absent value is an empty field.
 pub(crate) fn csv_line(e: &SpeedEstimate) -> String {
     format!(
-        "{},{:.6},{},{},{},{},{},{},{},{},{},{}",
+        "{},{:.6},{},{},{},{},{},{},{},{},{},{},{},{}",
         e.frame,
         e.timestamp_s,
         opt(e.phase_speed_mps, 6),
@@ -116,6 +116,8 @@ pub(crate) fn csv_line(e: &SpeedEstimate) -> String {
         e.complete,
         e.phase_reason.map_or("", |r| r.as_str()),
         e.doppler_reason.map_or("", |r| r.as_str()),
+        opt(e.yaw_rate_rad_per_s, 6),
+        opt(e.yaw_rate_sigma_rad_per_s, 6),
     )
 }
 
@@ -165,8 +167,8 @@ mod tests {
 
     #[test]
     fn csv_has_the_design_columns_and_empty_absent_fields() {
-        assert_eq!(CSV_HEADER.split(',').count(), 12);
-        assert_eq!(csv_line(&sample()), "3,0.300000,0.012346,,,,,12,2,true,,too_few_points");
+        assert_eq!(CSV_HEADER.split(',').count(), 14);
+        assert_eq!(csv_line(&sample()), "3,0.300000,0.012346,,,,,12,2,true,,too_few_points,,");
     }
 
     #[test]

@@ -23,7 +23,7 @@ fn estimate_prints_both_speeds_per_frame_in_the_design_columns() {
     assert_eq!(
         lines.next(),
         Some(
-            "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete,phase_reason,doppler_reason"
+            "frame,timestamp_s,phase_speed_mps,doppler_speed_mps,heading_deg,phase_sigma_mps,doppler_sigma_mps,static_points,dynamic_points,complete,phase_reason,doppler_reason,yaw_rate_rad_per_s,yaw_rate_sigma_rad_per_s"
         )
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
