@@ -43,6 +43,8 @@ pub(crate) struct YawTracker {
     /// The last yaw rate and the frame it was measured at.
     last_rate: Option<(u64, f64)>,
     reflectors: Vec<[f64; 3]>,
+    /// The last frame's reflectors moved by the displacement: range and azimuth.
+    predicted: Vec<(f64, f64)>,
     turns: Vec<f64>,
     deviations: Vec<f64>,
     frame_period_s: f64,
@@ -59,6 +61,7 @@ impl YawTracker {
             last: None,
             last_rate: None,
             reflectors: Vec::new(),
+            predicted: Vec::new(),
             turns: Vec::new(),
             deviations: Vec::new(),
             frame_period_s,
@@ -108,18 +111,23 @@ impl YawTracker {
 
     /// The median azimuth change of the matched reflectors and its standard error, rad.
     fn turn(&mut self, d: [f64; 2], reflectors: &[StaticReflector]) -> Option<(f64, f64)> {
+        self.predicted.clear();
+        self.predicted.extend(self.reflectors.iter().map(|p| {
+            let q = [p[0] - d[0], p[1] - d[1], p[2]];
+            ((q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt(), q[0].atan2(q[1]))
+        }));
         self.turns.clear();
         for r in reflectors {
             let best = self
-                .reflectors
+                .predicted
                 .iter()
-                .filter_map(|p| {
-                    let q = [p[0] - d[0], p[1] - d[1], p[2]];
-                    let range = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+                .filter_map(|&(range, azimuth)| {
                     let dr = (range - r.range_m).abs();
-                    let turn = wrap_pi(r.azimuth_rad - q[0].atan2(q[1]));
-                    (dr <= self.gate_range_m && turn.abs() <= self.gate_turn_rad)
-                        .then_some((dr, turn))
+                    if dr > self.gate_range_m {
+                        return None;
+                    }
+                    let turn = wrap_pi(r.azimuth_rad - azimuth);
+                    (turn.abs() <= self.gate_turn_rad).then_some((dr, turn))
                 })
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             if let Some((_, turn)) = best {
