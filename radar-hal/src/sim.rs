@@ -65,7 +65,7 @@ pub use self::{
     trajectory::{Knot, RadarState, Trajectory, Vibration},
 };
 use self::{
-    gridder::{GridPlan, Gridder},
+    gridder::{GridPlan, Gridder, ToneBatch},
     rng::{Rng, Ziggurat},
 };
 use crate::{
@@ -359,7 +359,20 @@ impl SimRadar {
         let d = &self.frame_draws;
         let sigma = self.scene.noise_std_counts;
         let n = layout.samples;
-        let mut acc = self.grid_plan.gridder();
+        // One gridder per RX of a group: a path's tones on the RX of a group are computed together.
+        let mut accs: Vec<Gridder<'_>> = (0..RX_LANES).map(|_| self.grid_plan.gridder()).collect();
+        let rx_groups: Vec<(&[u8], [[f64; RX_LANES]; 3])> = c
+            .rx_channels
+            .chunks(RX_LANES)
+            .map(|ids| {
+                // Lanes beyond the group's RX repeat its last one (computed, never spread).
+                let pos =
+                    std::array::from_fn(|l| antenna_m(rx_position_d(ids[l.min(ids.len() - 1)])));
+                (ids, [0, 1, 2].map(|k| pos.map(|p: [f64; 3]| p[k])))
+            })
+            .collect();
+        let (mut batch, mut edge_batch) = (ToneBatch::default(), ToneBatch::default());
+        let mut noise = Vec::with_capacity(n);
         let mut paths = Vec::with_capacity(self.scene.targets.len() * 4);
         let mut tx_legs = Vec::with_capacity(paths.capacity());
         let zig = Rng::ziggurat();
@@ -384,37 +397,53 @@ impl SimRadar {
                     };
                     (path, leg(path.tx_leg, tx))
                 });
-                for (&rx_id, out_rx) in c.rx_channels.iter().zip(chirp.chunks_exact_mut(n)) {
-                    let rx_idx = usize::from(rx_id);
-                    let rx = antenna_m(rx_position_d(rx_id));
+                for ((rx_ids, rx), out_group) in
+                    rx_groups.iter().zip(chirp.chunks_mut(RX_LANES * n))
+                {
+                    // Every path's tone on each RX of the group (RX_LANES per path), then spread
+                    // onto each RX's grid in path order.
+                    batch.clear();
                     for (p, &tx_leg) in paths.iter().zip(&tx_legs) {
-                        add_path(&mut acc, c, p, lo, tx_leg, rx);
+                        push_path(&mut batch, c, p, lo, tx_leg, rx);
                     }
                     if let Some((path, tx_leg)) = &leakage {
                         let extra = lo + d.leakage_phase_rad[chirp_idx];
-                        add_path(&mut acc, c, path, extra, *tx_leg, rx);
+                        push_path(&mut batch, c, path, extra, *tx_leg, rx);
                     }
-                    if let Some(edge) = imp.if_edge {
-                        let t_loops = loop_idx as f64 + slot as f64 / layout.slots as f64;
-                        for spur in &d.spurs {
-                            let phase =
-                                spur.phase_rad[rx_idx] + spur.doppler_rad_per_loop * t_loops;
-                            acc.add_tone(edge.spur_amplitude_counts, phase, spur.step_rad);
-                        }
-                        let nf = n as f64;
-                        for _ in 0..edge.noise_tones {
-                            let bin = g.range(edge.from_fraction * nf, nf - 1.0);
-                            let phase = g.range(0.0, TAU);
-                            acc.add_tone(edge.noise_amplitude_counts, phase, TAU * bin / nf);
+                    self.grid_plan.prepare(&mut batch);
+                    for (lane, acc) in accs.iter_mut().take(rx_ids.len()).enumerate() {
+                        for i in (lane..batch.len()).step_by(RX_LANES) {
+                            acc.add_prepared(&batch, i);
                         }
                     }
-                    let (mu, nu) = imp
-                        .iq_imbalance
-                        .map_or((Complex::new(1.0, 0.0), Complex::new(0.0, 0.0)), |iq| {
-                            iq.mu_nu(rx_idx)
-                        });
-                    let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
-                    receive(acc.finish(), mu, nu, dc, (&mut g, zig, sigma), out_rx);
+                    for ((&rx_id, out_rx), acc) in
+                        rx_ids.iter().zip(out_group.chunks_exact_mut(n)).zip(accs.iter_mut())
+                    {
+                        let rx_idx = usize::from(rx_id);
+                        if let Some(edge) = imp.if_edge {
+                            edge_batch.clear();
+                            let t_loops = loop_idx as f64 + slot as f64 / layout.slots as f64;
+                            for spur in &d.spurs {
+                                let phase =
+                                    spur.phase_rad[rx_idx] + spur.doppler_rad_per_loop * t_loops;
+                                edge_batch.push(edge.spur_amplitude_counts, phase, spur.step_rad);
+                            }
+                            let nf = n as f64;
+                            for _ in 0..edge.noise_tones {
+                                let bin = g.range(edge.from_fraction * nf, nf - 1.0);
+                                let phase = g.range(0.0, TAU);
+                                edge_batch.push(edge.noise_amplitude_counts, phase, TAU * bin / nf);
+                            }
+                            acc.add_batch(&mut edge_batch);
+                        }
+                        let (mu, nu) = imp
+                            .iq_imbalance
+                            .map_or((Complex::new(1.0, 0.0), Complex::new(0.0, 0.0)), |iq| {
+                                iq.mu_nu(rx_idx)
+                            });
+                        let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
+                        receive(acc.finish(), mu, nu, dc, (&mut g, zig, sigma), &mut noise, out_rx);
+                    }
                 }
             }
         }
@@ -498,29 +527,50 @@ struct Path {
 
 /// The receiver after the mixer: `μ·s + ν·conj(s) + dc + noise`, quantised into `out`; the noise is
 /// complex Gaussian with `sigma` counts per component, drawn from `rng` sample by sample (none when
-/// `sigma` is 0).
+/// `sigma` is 0) into `noise` first, so that the arithmetic runs in vector lanes.
 fn receive(
     signal: &[Complex<f32>],
     mu: Complex<f64>,
     nu: Complex<f64>,
     dc: [f64; 2],
     (rng, zig, sigma): (&mut Rng, &Ziggurat, f64),
+    noise: &mut Vec<[f64; 2]>,
     out: &mut [Complex<i16>],
 ) {
+    let len = out.len().min(signal.len());
+    noise.clear();
+    noise.resize(len, [0.0; 2]);
+    if sigma > 0.0 {
+        rng.fill_normal_pairs(zig, sigma, noise);
+    }
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
-    for (dst, s) in out.iter_mut().zip(signal) {
-        let (sr, si) = (f64::from(s.re), f64::from(s.im));
-        let (yr, yi) = if ideal {
-            (sr, si)
-        } else {
+    let (out, signal, noise) = (&mut out[..len], &signal[..len], &noise[..len]);
+    if ideal {
+        // Two samples at a time, as four lanes.
+        let (out_pairs, out_rest) = out.as_chunks_mut::<2>();
+        let (signal_pairs, signal_rest) = signal.as_chunks::<2>();
+        let (noise_pairs, noise_rest) = noise.as_chunks::<2>();
+        let dc4 = [dc[0], dc[1], dc[0], dc[1]];
+        for ((dst, s), n) in out_pairs.iter_mut().zip(signal_pairs).zip(noise_pairs) {
+            let y = [s[0].re, s[0].im, s[1].re, s[1].im].map(f64::from);
+            let n = [n[0][0], n[0][1], n[1][0], n[1][1]];
+            let q: [i16; 4] = std::array::from_fn(|k| quantize(y[k] + dc4[k] + n[k]));
+            *dst = [Complex::new(q[0], q[1]), Complex::new(q[2], q[3])];
+        }
+        for ((dst, s), n) in out_rest.iter_mut().zip(signal_rest).zip(noise_rest) {
+            let (yr, yi) = (f64::from(s.re), f64::from(s.im));
+            *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
+        }
+    } else {
+        for ((dst, s), n) in out.iter_mut().zip(signal).zip(noise) {
+            let (sr, si) = (f64::from(s.re), f64::from(s.im));
             // μ·s + ν·conj(s).
-            (
+            let (yr, yi) = (
                 mu.re * sr - mu.im * si + nu.re * sr + nu.im * si,
                 mu.re * si + mu.im * sr + nu.im * sr - nu.re * si,
-            )
-        };
-        let n = if sigma > 0.0 { rng.normal_pair(zig).map(|x| sigma * x) } else { [0.0; 2] };
-        *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
+            );
+            *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
+        }
     }
 }
 
@@ -531,36 +581,50 @@ fn leg((point, velocity): ([f64; 3], [f64; 3]), antenna: [f64; 3]) -> (f64, f64)
     (d, dot(to, velocity) / d)
 }
 
-/// Adds the dechirped return of one propagation path to `acc`, its phase advanced by `extra_phase_rad`.
+/// RX channels whose tones are computed together, in vector lanes.
+const RX_LANES: usize = 4;
+
+/// Appends the dechirped return of one propagation path on each RX of a group to `batch` (RX_LANES
+/// tones, whatever the group's size), its phase advanced by `extra_phase_rad`.
 ///
-/// `tx_leg` is the path's [`leg`] from the TX antenna, `rx` the RX antenna's position in the radar
-/// frame.
-fn add_path(
-    acc: &mut Gridder<'_>,
+/// `tx_leg` is the path's [`leg`] from the TX antenna, `rx` the RX antennas' positions in the radar
+/// frame (x, y and z, lane by lane).
+#[inline]
+fn push_path(
+    batch: &mut ToneBatch,
     c: &RadarConfig,
     path: &Path,
     extra_phase_rad: f64,
     (d_tx, rate_tx): (f64, f64),
-    rx: [f64; 3],
+    rx: &[[f64; RX_LANES]; 3],
 ) {
-    let (d_rx, rate_rx) = leg(path.rx_leg, rx);
-    let tau = (d_tx + d_rx) / SPEED_OF_LIGHT_MPS;
-    let tau_rate = (rate_tx + rate_rx) / SPEED_OF_LIGHT_MPS;
+    let (point, velocity) = path.rx_leg;
     let (f0, slope, fs) = (c.start_freq_hz, c.slope_hz_per_s, c.sample_rate_hz);
-    // Phase of exp(j2π(f0·τ(t) + S·τ(t)·t − S·τ(t)²/2)) at t = ramp time of a sample, τ(t) = τ + τ̇·t.
-    let phase = |t: f64| {
-        let tau_t = tau + tau_rate * t;
-        TAU * (f0 * tau_t + slope * tau_t * t - 0.5 * slope * tau_t * tau_t)
-    };
     let t0 = c.adc_start_time_s;
     let n = c.samples_per_chirp;
     let t_mid = t0 + 0.5 * (n as f64 - 1.0) / fs;
-    // The phase is quadratic in t only through S·τ̇·t² (a few millicycles over a chirp); take the exact
-    // phase at the first sample and the exact slope at the window centre.
-    let dphase_dt = TAU
-        * (f0 * tau_rate + slope * (tau + 2.0 * tau_rate * t_mid)
-            - slope * (tau + tau_rate * t_mid) * tau_rate);
-    acc.add_tone(path.amplitude_counts, phase(t0) + extra_phase_rad, dphase_dt / fs);
+    let mut phase = [0.0; RX_LANES];
+    let mut step = [0.0; RX_LANES];
+    for l in 0..RX_LANES {
+        // The RX leg, as `leg`.
+        let to = [point[0] - rx[0][l], point[1] - rx[1][l], point[2] - rx[2][l]];
+        let d_rx = norm(to);
+        let rate_rx = dot(to, velocity) / d_rx;
+        let tau = (d_tx + d_rx) / SPEED_OF_LIGHT_MPS;
+        let tau_rate = (rate_tx + rate_rx) / SPEED_OF_LIGHT_MPS;
+        // Phase of exp(j2π(f0·τ(t) + S·τ(t)·t − S·τ(t)²/2)) at t = ramp time of a sample,
+        // τ(t) = τ + τ̇·t.
+        let tau_t = tau + tau_rate * t0;
+        let phase_t0 = TAU * (f0 * tau_t + slope * tau_t * t0 - 0.5 * slope * tau_t * tau_t);
+        // The phase is quadratic in t only through S·τ̇·t² (a few millicycles over a chirp); take the
+        // exact phase at the first sample and the exact slope at the window centre.
+        let dphase_dt = TAU
+            * (f0 * tau_rate + slope * (tau + 2.0 * tau_rate * t_mid)
+                - slope * (tau + tau_rate * t_mid) * tau_rate);
+        phase[l] = phase_t0 + extra_phase_rad;
+        step[l] = dphase_dt / fs;
+    }
+    batch.extend(path.amplitude_counts, &phase, &step);
 }
 
 /// One-way amplitude pattern of the patch antennas: cos θ in azimuth and in elevation.
@@ -575,14 +639,19 @@ fn antenna_m((x, z): (f64, f64)) -> [f64; 3] {
     [x * ELEMENT_SPACING_M, 0.0, z * ELEMENT_SPACING_M]
 }
 
-/// Rounds to the nearest count (ties to even) and saturates.
+/// Rounds to the nearest count (ties to even) and saturates (NaN to 0, as `as` does).
+#[inline(always)]
 fn quantize(x: f64) -> i16 {
-    // Adding and subtracting 1.5·2⁵² rounds in the FPU's default mode: far cheaper than `round`,
-    // which baseline x86-64 has no instruction for. `as` saturates (and takes NaN to 0), so rounding
-    // first and saturating after is the same as clamping first: beyond ±2⁵¹, where the trick no longer
-    // rounds, the value saturates anyway.
+    // Clamped first (the bounds are integers, so this is the same as saturating after rounding),
+    // then adding 1.5·2⁵² rounds in the FPU's default mode and leaves the count in the low bits:
+    // far cheaper than `round`, which baseline x86-64 has no instruction for, and no conversion
+    // instruction, so a loop of it runs in vector lanes.
     const ROUNDER: f64 = 6_755_399_441_055_744.0;
-    ((x + ROUNDER) - ROUNDER) as i16
+    let clamped = x.max(f64::from(i16::MIN)).min(f64::from(i16::MAX)); // NaN goes to −32768 here
+    let count = (clamped + ROUNDER).to_bits() as u16;
+    // All ones but for NaN (a comparison mask, no branch).
+    let ordered = (-i16::from(!x.is_nan())).cast_unsigned();
+    (count & ordered).cast_signed()
 }
 
 fn norm(v: [f64; 3]) -> f64 {

@@ -20,6 +20,9 @@ use rustfft::{Fft, FftPlanner};
 const SPREAD: usize = 7;
 /// Oversampling of the grid.
 const OVERSAMPLING: usize = 2;
+/// 1.5·2⁵²: adding and subtracting it rounds a double of magnitude below 2⁵² to an integer (ties to
+/// even, the FPU's default mode).
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
 /// What every chirp of one configuration shares: the FFT plan, the Gaussian's powers and the
 /// deconvolution.
@@ -90,49 +93,168 @@ pub(crate) struct Gridder<'a> {
     out: Vec<Complex<f32>>,
 }
 
+/// Tones to be spread, in structure-of-arrays form: each stage of [`GridPlan::prepare`] is one loop
+/// over the tones, which the compiler runs in vector lanes (every lane does the same operations in the
+/// same order as a lone tone, so the sums are the same bit for bit however the tones are batched).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ToneBatch {
+    amplitude: Vec<f64>,
+    phase_rad: Vec<f64>,
+    step_rad: Vec<f64>,
+    /// Stored index of the first grid point of each tone.
+    first: Vec<usize>,
+    /// Each tone's coefficient at the window's centre.
+    cr: Vec<f32>,
+    ci: Vec<f32>,
+    /// The first weight e1 and the ratio e2 of each tone's weights.
+    e1: Vec<f64>,
+    e2: Vec<f64>,
+    /// What each tone adds to its 2·SPREAD grid points, re and im interleaved.
+    terms: Vec<[f32; 4 * SPREAD]>,
+}
+
+impl ToneBatch {
+    /// Empties the batch (keeping its buffers).
+    pub(crate) fn clear(&mut self) {
+        self.amplitude.clear();
+        self.phase_rad.clear();
+        self.step_rad.clear();
+    }
+
+    /// Appends `amplitude · exp(j(phase + step·n))`, n = 0 … N − 1.
+    #[inline]
+    pub(crate) fn push(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
+        self.amplitude.push(amplitude);
+        self.phase_rad.push(phase_rad);
+        self.step_rad.push(step_rad);
+    }
+
+    /// Appends `amplitude · exp(j(phase[l] + step[l]·n))` for each l.
+    #[inline]
+    pub(crate) fn extend<const L: usize>(
+        &mut self,
+        amplitude: f64,
+        phase_rad: &[f64; L],
+        step_rad: &[f64; L],
+    ) {
+        self.amplitude.extend_from_slice(&[amplitude; L]);
+        self.phase_rad.extend_from_slice(phase_rad);
+        self.step_rad.extend_from_slice(step_rad);
+    }
+
+    /// The number of tones.
+    pub(crate) fn len(&self) -> usize {
+        self.amplitude.len()
+    }
+}
+
+impl GridPlan {
+    /// Computes what each tone of `batch` adds to the grid, for [`Gridder::add_prepared`].
+    pub(crate) fn prepare(&self, batch: &mut ToneBatch) {
+        let n = batch.len();
+        batch.first.resize(n, 0);
+        batch.cr.resize(n, 0.0);
+        batch.ci.resize(n, 0.0);
+        batch.e1.resize(n, 0.0);
+        batch.e2.resize(n, 0.0);
+        batch.terms.resize(n, [0.0; 4 * SPREAD]);
+        let tau = 2.0 * PI;
+        let grid = self.grid as f64;
+        let half = (self.samples / 2) as f64;
+        let last = self.grid as i64 - 1;
+        let (amplitude, phase_rad, step_rad) =
+            (&batch.amplitude[..n], &batch.phase_rad[..n], &batch.step_rad[..n]);
+        let (first, cr, ci) = (&mut batch.first[..n], &mut batch.cr[..n], &mut batch.ci[..n]);
+        let (e1, e2) = (&mut batch.e1[..n], &mut batch.e2[..n]);
+        for i in 0..n {
+            // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's
+            // centre.
+            let x = step_rad[i] - tau * round_half_even(step_rad[i] / tau);
+            let phase = phase_rad[i] + x * half;
+            let (sin, cos) = sin_cos_pi(phase - tau * round_half_even(phase / tau));
+            cr[i] = (amplitude[i] * cos) as f32;
+            ci[i] = (amplitude[i] * sin) as f32;
+            let mut g = x * grid / tau;
+            if g < 0.0 {
+                g += grid;
+            }
+            if g >= grid {
+                g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
+            }
+            // 0 ≤ g < M: the floor, from the nearest integer r = round(g) (whose bits are those of
+            // g + 1.5·2⁵² less those of 1.5·2⁵²) less one where r > g: no conversion instruction.
+            let shifted = g + ROUNDER;
+            let r = shifted - ROUNDER;
+            let above = r > g;
+            let frac = g - if above { r - 1.0 } else { r };
+            let floor =
+                shifted.to_bits().wrapping_sub(ROUNDER.to_bits()).cast_signed() - i64::from(above);
+            // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD
+            // margin (bounded for a NaN tone, which makes the whole sum NaN wherever it lands).
+            first[i] = floor.max(0).min(last).cast_unsigned() as usize + 1;
+            // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
+            // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
+            // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small
+            // arguments.
+            let big_e = exp_taylor(frac / (2.0 * self.t));
+            e1[i] = self.k1 * exp_taylor(-frac * frac / (4.0 * self.t)) / powi_spread(big_e);
+            e2[i] = self.k2 * big_e;
+        }
+        let terms = &mut batch.terms[..n];
+        for i in 0..n {
+            // Two interleaved chains (even and odd taps), so the products pair up in vector
+            // registers.
+            let e2_sq = e2[i] * e2[i];
+            let mut chain = [e1[i], e1[i] * e2[i]];
+            let (cr, ci) = (cr[i], ci[i]);
+            for (terms, e3) in
+                terms[i].as_chunks_mut::<4>().0.iter_mut().zip(self.e3.as_chunks::<2>().0)
+            {
+                let w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
+                *terms = [cr * w[0], ci * w[0], cr * w[1], ci * w[1]];
+                chain = [chain[0] * e2_sq, chain[1] * e2_sq];
+            }
+        }
+    }
+}
+
 impl Gridder<'_> {
     /// Adds `amplitude · exp(j(phase + step·n))` for n = 0 … N − 1.
+    #[cfg(test)]
     pub(crate) fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
-        let p = self.plan;
-        let tau = 2.0 * PI;
-        // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's centre.
-        let x = step_rad - tau * round_half_even(step_rad / tau);
-        let phase = phase_rad + x * (p.samples / 2) as f64;
-        let (sin, cos) = sin_cos_pi(phase - tau * round_half_even(phase / tau));
-        let c = Complex::new(amplitude * cos, amplitude * sin);
-        let mut g = x * p.grid as f64 / tau;
-        if g < 0.0 {
-            g += p.grid as f64;
+        let mut batch = ToneBatch::default();
+        batch.push(amplitude, phase_rad, step_rad);
+        self.add_batch(&mut batch);
+    }
+
+    /// Adds every tone of `batch`, in order.
+    pub(crate) fn add_batch(&mut self, batch: &mut ToneBatch) {
+        self.plan.prepare(batch);
+        for i in 0..batch.len() {
+            self.add_prepared(batch, i);
         }
-        if g >= p.grid as f64 {
-            g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
-        }
-        // 0 ≤ g < M: truncation is the floor (through i32, a cheaper conversion than to usize).
-        let floor_i = g as i32;
-        let frac = g - f64::from(floor_i);
-        let floor = floor_i.unsigned_abs() as usize;
-        // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
-        // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
-        // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.
-        let big_e = exp_taylor(frac / (2.0 * p.t));
-        let e1 = p.k1 * exp_taylor(-frac * frac / (4.0 * p.t)) / powi_spread(big_e);
-        let e2 = p.k2 * big_e;
-        // Two interleaved chains (even and odd taps), so the products pair up in vector registers.
-        let e2_sq = e2 * e2;
-        let mut chain = [e1, e1 * e2];
-        let mut w = [0.0f32; 2 * SPREAD];
-        for (w, e3) in w.as_chunks_mut::<2>().0.iter_mut().zip(p.e3.as_chunks::<2>().0) {
-            *w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
-            chain = [chain[0] * e2_sq, chain[1] * e2_sq];
-        }
-        let (cr, ci) = (c.re as f32, c.im as f32);
-        // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD margin.
-        let first = floor + 1;
+    }
+
+    /// Adds tone `i` of `batch`, prepared by [`GridPlan::prepare`].
+    #[inline]
+    pub(crate) fn add_prepared(&mut self, batch: &ToneBatch, i: usize) {
         // Always there: first + 2·SPREAD ≤ M + 2·SPREAD, the grid's length.
-        if let Some(cells) = self.grid[first..].first_chunk_mut::<{ 2 * SPREAD }>() {
-            for (cell, &w) in cells.iter_mut().zip(&w) {
-                cell.re += cr * w;
-                cell.im += ci * w;
+        if let Some(cells) = self.grid[batch.first[i]..].first_chunk_mut::<{ 2 * SPREAD }>() {
+            // Through local copies, so the compiler sees that the grid and the terms do not overlap
+            // and adds them in vector registers.
+            let terms = batch.terms[i];
+            let mut sums = [0.0f32; 4 * SPREAD];
+            for ((sum, cell), term) in sums
+                .as_chunks_mut::<2>()
+                .0
+                .iter_mut()
+                .zip(cells.iter())
+                .zip(terms.as_chunks::<2>().0)
+            {
+                *sum = [cell.re + term[0], cell.im + term[1]];
+            }
+            for (cell, sum) in cells.iter_mut().zip(sums.as_chunks::<2>().0) {
+                *cell = Complex::new(sum[0], sum[1]);
             }
         }
     }
@@ -174,12 +296,14 @@ impl Gridder<'_> {
     }
 }
 
-/// Rounds to the nearest integer, ties to even, for |x| < 2⁵¹: adding and subtracting 1.5·2⁵² rounds in
-/// the FPU's default mode, a few instructions where `round` is a library call (baseline x86-64 has no
-/// rounding instruction).
+/// Rounds to the nearest integer, ties to even: adding and subtracting 1.5·2⁵² rounds in the FPU's
+/// default mode for |x| < 2⁵², a few instructions where `round` is a library call (baseline x86-64 has
+/// no rounding instruction); from 2⁵² on every double is an integer already. A selection, no branch,
+/// so a loop of it runs in vector lanes.
+#[inline(always)]
 fn round_half_even(x: f64) -> f64 {
-    const ROUNDER: f64 = 6_755_399_441_055_744.0;
-    if x.abs() < 2_251_799_813_685_248.0 { (x + ROUNDER) - ROUNDER } else { x.round() }
+    const LIMIT: f64 = 4_503_599_627_370_496.0;
+    if x.abs() < LIMIT { (x + ROUNDER) - ROUNDER } else { x }
 }
 
 /// `(sin x, cos x)` for |x| ≤ π (a few ulps beyond is fine): the quadrant by `round_half_even(2x/π)`,
@@ -189,6 +313,7 @@ fn round_half_even(x: f64) -> f64 {
 /// coefficients: "Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved. Developed at
 /// SunPro, a Sun Microsystems, Inc. business. Permission to use, copy, modify, and distribute this
 /// software is freely granted, provided that this notice is preserved."
+#[inline(always)]
 fn sin_cos_pi(x: f64) -> (f64, f64) {
     // π/2 in two parts: the first has 33 significant bits, so q·PIO2_HI is exact for |q| ≤ 2.
     const PIO2_HI: f64 = 1.570_796_326_734_125_6;
@@ -209,7 +334,9 @@ fn sin_cos_pi(x: f64) -> (f64, f64) {
         2.087_572_321_298_175e-9,
         -1.135_964_755_778_819_5e-11,
     ];
-    let q = round_half_even(x * std::f64::consts::FRAC_2_PI);
+    // q = round(2x/π) (|q| ≤ 2), and its last two bits from those of 2x/π + 1.5·2⁵².
+    let shifted = x * std::f64::consts::FRAC_2_PI + ROUNDER;
+    let q = shifted - ROUNDER;
     let r = (x - q * PIO2_HI) - q * PIO2_LO;
     let z = r * r;
     let sin = {
@@ -222,15 +349,15 @@ fn sin_cos_pi(x: f64) -> (f64, f64) {
         let w = 1.0 - hz;
         w + (((1.0 - w) - hz) + z * p)
     };
-    match (q as i64) & 3 {
-        0 => (sin, cos),
-        1 => (cos, -sin),
-        2 => (-sin, -cos),
-        _ => (-cos, sin),
-    }
+    // The quadrant k = q mod 4: (sin, cos), (cos, −sin), (−sin, −cos), (−cos, sin), as selections
+    // and sign changes (no branch, so a loop of it runs in vector lanes).
+    let k = shifted.to_bits() & 3;
+    let (a, b) = if k & 1 == 0 { (sin, cos) } else { (cos, sin) };
+    (if k & 2 == 0 { a } else { -a }, if (k ^ (k >> 1)) & 1 == 0 { b } else { -b })
 }
 
 /// `x^(SPREAD − 1)`.
+#[inline(always)]
 fn powi_spread(x: f64) -> f64 {
     const _: () = assert!(SPREAD == 7, "powi_spread computes x⁶");
     let x2 = x * x;
@@ -239,6 +366,7 @@ fn powi_spread(x: f64) -> f64 {
 
 /// `e^x` for |x| ≤ 0.7 (the spreading weights' arguments): its Taylor series to x¹⁴ in Horner form
 /// (the next term is 4e-15 of the result): 14 multiply-adds, no library call.
+#[inline(always)]
 fn exp_taylor(x: f64) -> f64 {
     const INV_FACTORIAL: [f64; 15] = {
         let mut inv = [1.0; 15];

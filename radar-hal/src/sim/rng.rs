@@ -82,17 +82,64 @@ fn ziggurat() -> &'static Ziggurat {
     })
 }
 
+/// SplitMix64's output function.
+#[inline(always)]
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// One normal draw from 32 bits of the generator's last draw; the fast path tests the layer by an
+/// integer comparison. The generator's state is a local, so that it stays in a register outside the
+/// rare slow path.
+#[inline(always)]
+fn normal_of_half_in(state: &mut u64, z: &Ziggurat, half: u32) -> f64 {
+    let layer = (half & (ZIG_LAYERS as u32 - 1)) as usize;
+    // s ∈ [−2²⁴, 2²⁴): u = s·2⁻²⁴ ∈ [−1, 1).
+    let s = (half >> 7).cast_signed() - (1 << 24);
+    let (offset, width) = z.accept_window[layer];
+    if (s + offset).cast_unsigned() < width {
+        f64::from(s) * z.x_24[layer]
+    } else {
+        let (x, next) = normal_slow(*state, z, layer, f64::from(s) * (1.0 / f64::from(1u32 << 24)));
+        *state = next;
+        x
+    }
+}
+
+/// [`Rng::normal_from`] on a generator in `state`: the draw and the state after it.
+#[cold]
+#[inline(never)]
+fn normal_slow(state: u64, z: &Ziggurat, layer: usize, u: f64) -> (f64, u64) {
+    let mut g = Rng { state };
+    let x = g.normal_from(z, layer, u);
+    (x, g.state)
+}
+
 impl Rng {
+    /// Fills `out` with pairs of independent standard normal draws times `sigma`, each pair from one
+    /// 64-bit draw in the usual case: each normal from its own 32 bits (7 for the layer, 25 for sign
+    /// and position: steps of 2⁻²⁴ of the layer's width, far below any use here), the low half first.
+    pub(crate) fn fill_normal_pairs(&mut self, z: &Ziggurat, sigma: f64, out: &mut [[f64; 2]]) {
+        let mut state = self.state;
+        for pair in out {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let bits = mix(state);
+            let a = normal_of_half_in(&mut state, z, bits as u32);
+            let b = normal_of_half_in(&mut state, z, (bits >> 32) as u32);
+            *pair = [sigma * a, sigma * b];
+        }
+        self.state = state;
+    }
+
     pub(crate) fn new(seed: u64) -> Self {
         Self { state: seed ^ 0x853c_49e6_748f_ea9b }
     }
 
     pub(crate) fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        mix(self.state)
     }
 
     /// Uniform in [0, 1).
@@ -115,45 +162,17 @@ impl Rng {
         self.normal_from(ziggurat(), layer, u)
     }
 
-    /// The ziggurat's tables, for [`normal_pair`](Self::normal_pair).
+    /// The ziggurat's tables, for [`fill_normal_pairs`](Self::fill_normal_pairs).
     pub(crate) fn ziggurat() -> &'static Ziggurat {
         ziggurat()
     }
 
-    /// Two independent standard normal draws, from one 64-bit draw in the usual case: each from its own
-    /// 32 bits (7 for the layer, 25 for sign and position: steps of 2⁻²⁴ of the layer's width, far
-    /// below any use here).
-    #[inline]
-    pub(crate) fn normal_pair(&mut self, z: &Ziggurat) -> [f64; 2] {
-        let bits = self.next_u64();
-        [self.normal_of_half(z, bits as u32), self.normal_of_half(z, (bits >> 32) as u32)]
-    }
-
-    /// One normal draw from 32 bits; the fast path tests the layer by an integer comparison.
-    #[inline]
-    fn normal_of_half(&mut self, z: &Ziggurat, half: u32) -> f64 {
-        let layer = (half & (ZIG_LAYERS as u32 - 1)) as usize;
-        // s ∈ [−2²⁴, 2²⁴): u = s·2⁻²⁴ ∈ [−1, 1).
-        let s = (half >> 7).cast_signed() - (1 << 24);
-        let (offset, width) = z.accept_window[layer];
-        if (s + offset).cast_unsigned() < width {
-            f64::from(s) * z.x_24[layer]
-        } else {
-            self.normal_from(z, layer, f64::from(s) * (1.0 / f64::from(1u32 << 24)))
-        }
-    }
-
     /// Fills `out` with normal draws times `sigma`, two per 64-bit draw in the usual case
-    /// ([`normal_pair`](Self::normal_pair)).
+    /// ([`fill_normal_pairs`](Self::fill_normal_pairs)).
     #[cfg(test)]
     pub(crate) fn fill_normal(&mut self, out: &mut [f64], sigma: f64) {
         let (pairs, rest) = out.as_chunks_mut::<2>();
-        let z = ziggurat();
-        for pair in pairs {
-            let [a, b] = self.normal_pair(z);
-            pair[0] = sigma * a;
-            pair[1] = sigma * b;
-        }
+        self.fill_normal_pairs(ziggurat(), sigma, pairs);
         for x in rest {
             *x = sigma * self.normal();
         }
