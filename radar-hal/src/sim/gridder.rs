@@ -166,14 +166,15 @@ impl GridPlan {
             (&batch.amplitude[..n], &batch.phase_rad[..n], &batch.step_rad[..n]);
         let (first, cr, ci) = (&mut batch.first[..n], &mut batch.cr[..n], &mut batch.ci[..n]);
         let (e1, e2) = (&mut batch.e1[..n], &mut batch.e2[..n]);
+        // Short loops, each of one dependency chain per tone (the polynomials, the series), so that
+        // the processor overlaps the chains of successive tones. First the phase at the window's
+        // centre, reduced to [−π, π] (in `e1` for now), and the grid position.
         for i in 0..n {
             // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's
             // centre.
             let x = step_rad[i] - tau * round_half_even(step_rad[i] / tau);
             let phase = phase_rad[i] + x * half;
-            let (sin, cos) = sin_cos_pi(phase - tau * round_half_even(phase / tau));
-            cr[i] = (amplitude[i] * cos) as f32;
-            ci[i] = (amplitude[i] * sin) as f32;
+            e1[i] = phase - tau * round_half_even(phase / tau);
             let mut g = x * grid / tau;
             if g < 0.0 {
                 g += grid;
@@ -186,19 +187,28 @@ impl GridPlan {
             let shifted = g + ROUNDER;
             let r = shifted - ROUNDER;
             let above = r > g;
-            let frac = g - if above { r - 1.0 } else { r };
+            // The fraction, in `e2` for now.
+            e2[i] = g - if above { r - 1.0 } else { r };
             let floor =
                 shifted.to_bits().wrapping_sub(ROUNDER.to_bits()).cast_signed() - i64::from(above);
             // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD
             // margin (bounded for a NaN tone, which makes the whole sum NaN wherever it lands).
             first[i] = floor.max(0).min(last).cast_unsigned() as usize + 1;
-            // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
-            // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
-            // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small
-            // arguments.
+        }
+        // The tone's coefficient at the window's centre.
+        for i in 0..n {
+            let (sin, cos) = sin_cos_pi(e1[i]);
+            cr[i] = (amplitude[i] * cos) as f32;
+            ci[i] = (amplitude[i] * sin) as f32;
+        }
+        // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
+        // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
+        // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.
+        for (e1, e2) in e1.iter_mut().zip(e2.iter_mut()) {
+            let frac = *e2;
             let big_e = exp_taylor(frac / (2.0 * self.t));
-            e1[i] = self.k1 * exp_taylor(-frac * frac / (4.0 * self.t)) / powi_spread(big_e);
-            e2[i] = self.k2 * big_e;
+            *e1 = self.k1 * exp_taylor(-frac * frac / (4.0 * self.t)) / powi_spread(big_e);
+            *e2 = self.k2 * big_e;
         }
         let terms = &mut batch.terms[..n];
         for i in 0..n {
