@@ -402,13 +402,23 @@ impl SimRadar {
                 {
                     // Every path's tone on each RX of the group (RX_LANES per path), then spread
                     // onto each RX's grid in path order.
-                    batch.clear();
-                    for (p, &tx_leg) in paths.iter().zip(&tx_legs) {
-                        push_path(&mut batch, c, p, lo, tx_leg, rx);
-                    }
-                    if let Some((path, tx_leg)) = &leakage {
-                        let extra = lo + d.leakage_phase_rad[chirp_idx];
-                        push_path(&mut batch, c, path, extra, *tx_leg, rx);
+                    let leak = leakage
+                        .as_ref()
+                        .map(|(path, tx_leg)| (path, lo + d.leakage_phase_rad[chirp_idx], *tx_leg));
+                    let all = paths.iter().zip(&tx_legs).map(|(p, &tx_leg)| (p, lo, tx_leg));
+                    let all = all.chain(leak);
+                    let (amplitude, phase, step) =
+                        batch.inputs_mut(RX_LANES * (paths.len() + usize::from(leak.is_some())));
+                    let slots = amplitude.as_chunks_mut::<RX_LANES>().0.iter_mut().zip(
+                        phase
+                            .as_chunks_mut::<RX_LANES>()
+                            .0
+                            .iter_mut()
+                            .zip(step.as_chunks_mut::<RX_LANES>().0),
+                    );
+                    for ((path, extra, tx_leg), (amplitude, (phase, step))) in all.zip(slots) {
+                        *amplitude = [path.amplitude_counts; RX_LANES];
+                        (*phase, *step) = path_tones(c, path, extra, tx_leg, rx);
                     }
                     self.grid_plan.prepare(&mut batch);
                     for (lane, acc) in accs.iter_mut().take(rx_ids.len()).enumerate() {
@@ -584,20 +594,20 @@ fn leg((point, velocity): ([f64; 3], [f64; 3]), antenna: [f64; 3]) -> (f64, f64)
 /// RX channels whose tones are computed together, in vector lanes.
 const RX_LANES: usize = 4;
 
-/// Appends the dechirped return of one propagation path on each RX of a group to `batch` (RX_LANES
-/// tones, whatever the group's size), its phase advanced by `extra_phase_rad`.
+/// The dechirped return of one propagation path on each RX of a group (RX_LANES tones, whatever the
+/// group's size), its phase advanced by `extra_phase_rad`: each tone's phase at the first sample and
+/// its step per sample, rad.
 ///
 /// `tx_leg` is the path's [`leg`] from the TX antenna, `rx` the RX antennas' positions in the radar
 /// frame (x, y and z, lane by lane).
-#[inline]
-fn push_path(
-    batch: &mut ToneBatch,
+#[inline(always)]
+fn path_tones(
     c: &RadarConfig,
     path: &Path,
     extra_phase_rad: f64,
     (d_tx, rate_tx): (f64, f64),
     rx: &[[f64; RX_LANES]; 3],
-) {
+) -> ([f64; RX_LANES], [f64; RX_LANES]) {
     let (point, velocity) = path.rx_leg;
     let (f0, slope, fs) = (c.start_freq_hz, c.slope_hz_per_s, c.sample_rate_hz);
     let t0 = c.adc_start_time_s;
@@ -624,7 +634,7 @@ fn push_path(
         phase[l] = phase_t0 + extra_phase_rad;
         step[l] = dphase_dt / fs;
     }
-    batch.extend(path.amplitude_counts, &phase, &step);
+    (phase, step)
 }
 
 /// One-way amplitude pattern of the patch antennas: cos θ in azimuth and in elevation.

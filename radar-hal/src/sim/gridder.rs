@@ -129,17 +129,12 @@ impl ToneBatch {
         self.step_rad.push(step_rad);
     }
 
-    /// Appends `amplitude · exp(j(phase[l] + step[l]·n))` for each l.
-    #[inline]
-    pub(crate) fn extend<const L: usize>(
-        &mut self,
-        amplitude: f64,
-        phase_rad: &[f64; L],
-        step_rad: &[f64; L],
-    ) {
-        self.amplitude.extend_from_slice(&[amplitude; L]);
-        self.phase_rad.extend_from_slice(phase_rad);
-        self.step_rad.extend_from_slice(step_rad);
+    /// `n` tones, their amplitudes, phases and steps to be written.
+    pub(crate) fn inputs_mut(&mut self, n: usize) -> (&mut [f64], &mut [f64], &mut [f64]) {
+        self.amplitude.resize(n, 0.0);
+        self.phase_rad.resize(n, 0.0);
+        self.step_rad.resize(n, 0.0);
+        (&mut self.amplitude, &mut self.phase_rad, &mut self.step_rad)
     }
 
     /// The number of tones.
