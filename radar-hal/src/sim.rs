@@ -548,10 +548,13 @@ fn receive(
     out: &mut [Complex<i16>],
 ) {
     let len = out.len().min(signal.len());
-    noise.clear();
-    noise.resize(len, [0.0; 2]);
     if sigma > 0.0 {
-        rng.fill_normal_pairs(zig, sigma, noise);
+        // Every element is drawn: no clearing (a `memset` per chirp and RX).
+        noise.resize(len, [0.0; 2]);
+        rng.fill_normal_pairs(zig, sigma, &mut noise[..len]);
+    } else {
+        noise.clear();
+        noise.resize(len, [0.0; 2]);
     }
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
     let (out, signal, noise) = (&mut out[..len], &signal[..len], &noise[..len]);
