@@ -156,7 +156,6 @@ impl GridPlan {
         let tau = 2.0 * PI;
         let grid = self.grid as f64;
         let half = (self.samples / 2) as f64;
-        let last = self.grid as i64 - 1;
         let (amplitude, phase_rad, step_rad) =
             (&batch.amplitude[..n], &batch.phase_rad[..n], &batch.step_rad[..n]);
         let (first, cr, ci) = (&mut batch.first[..n], &mut batch.cr[..n], &mut batch.ci[..n]);
@@ -174,8 +173,10 @@ impl GridPlan {
             if g < 0.0 {
                 g += grid;
             }
-            if g >= grid {
-                g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
+            if !(g >= 0.0 && g < grid) {
+                // −x below half an ulp of the grid's length: the tone is at zero frequency; and a
+                // NaN tone, which makes the whole sum NaN wherever it lands, kept inside the grid.
+                g = 0.0;
             }
             // 0 ≤ g < M: the floor, from the nearest integer r = round(g) (whose bits are those of
             // g + 1.5·2⁵² less those of 1.5·2⁵²) less one where r > g: no conversion instruction.
@@ -187,8 +188,8 @@ impl GridPlan {
             let floor =
                 shifted.to_bits().wrapping_sub(ROUNDER.to_bits()).cast_signed() - i64::from(above);
             // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD
-            // margin (bounded for a NaN tone, which makes the whole sum NaN wherever it lands).
-            first[i] = floor.max(0).min(last).cast_unsigned() as usize + 1;
+            // margin.
+            first[i] = floor.cast_unsigned() as usize + 1;
         }
         // The tone's coefficient at the window's centre.
         for i in 0..n {
@@ -459,6 +460,18 @@ mod tests {
             let rel = (exp_taylor(x) - x.exp()).abs() / x.exp();
             assert!(rel < 1e-14, "{x}: {rel}");
         }
+    }
+
+    #[test]
+    fn nan_and_absurd_tones_land_inside_the_grid() {
+        let plan = GridPlan::new(64);
+        let mut gridder = plan.gridder();
+        for (phase, step) in [(f64::NAN, 0.3), (0.3, f64::NAN), (0.0, f64::INFINITY), (0.0, 1e20)] {
+            gridder.add_tone(100.0, phase, step);
+        }
+        // NaN spreads over the whole sum; nothing panics, and `finish` still resets the grid.
+        assert!(gridder.finish().iter().all(|s| s.re.is_nan()));
+        assert!(gridder.finish().iter().all(|s| s.norm() == 0.0));
     }
 
     #[test]
