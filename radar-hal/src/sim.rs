@@ -420,12 +420,7 @@ impl SimRadar {
                         *amplitude = [path.amplitude_counts; RX_LANES];
                         (*phase, *step) = path_tones(c, path, extra, tx_leg, rx);
                     }
-                    self.grid_plan.prepare(&mut batch);
-                    for (lane, acc) in accs.iter_mut().take(rx_ids.len()).enumerate() {
-                        for i in (lane..batch.len()).step_by(RX_LANES) {
-                            acc.add_prepared(&batch, i);
-                        }
-                    }
+                    self.grid_plan.spread(&mut batch, &mut accs[..rx_ids.len()], RX_LANES);
                     for ((&rx_id, out_rx), acc) in
                         rx_ids.iter().zip(out_group.chunks_exact_mut(n)).zip(accs.iter_mut())
                     {

@@ -109,8 +109,6 @@ pub(crate) struct ToneBatch {
     /// The first weight e1 and the ratio e2 of each tone's weights.
     e1: Vec<f64>,
     e2: Vec<f64>,
-    /// What each tone adds to its 2·SPREAD grid points, re and im interleaved.
-    terms: Vec<[f32; 4 * SPREAD]>,
 }
 
 impl ToneBatch {
@@ -144,15 +142,47 @@ impl ToneBatch {
 }
 
 impl GridPlan {
-    /// Computes what each tone of `batch` adds to the grid, for [`Gridder::add_prepared`].
-    pub(crate) fn prepare(&self, batch: &mut ToneBatch) {
+    /// Spreads the tones of `batch` onto `grids`, tone i onto grid i mod `lanes` (tones whose grid
+    /// is missing are skipped), each grid's tones in their order in the batch.
+    pub(crate) fn spread(&self, batch: &mut ToneBatch, grids: &mut [Gridder<'_>], lanes: usize) {
+        self.prepare(batch);
+        let n = batch.len();
+        let (first, cr, ci) = (&batch.first[..n], &batch.cr[..n], &batch.ci[..n]);
+        let (e1, e2) = (&batch.e1[..n], &batch.e2[..n]);
+        let mut lane = 0;
+        for i in 0..n {
+            if let Some(grid) = grids.get_mut(lane) {
+                // What the tone adds to its 2·SPREAD grid points, re and im interleaved, from two
+                // interleaved chains of weights (even and odd taps), so the products pair up in
+                // vector registers.
+                let e2_sq = e2[i] * e2[i];
+                let mut chain = [e1[i], e1[i] * e2[i]];
+                let (cr, ci) = (cr[i], ci[i]);
+                let mut terms = [0.0f32; 4 * SPREAD];
+                for (terms, e3) in
+                    terms.as_chunks_mut::<4>().0.iter_mut().zip(self.e3.as_chunks::<2>().0)
+                {
+                    let w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
+                    *terms = [cr * w[0], ci * w[0], cr * w[1], ci * w[1]];
+                    chain = [chain[0] * e2_sq, chain[1] * e2_sq];
+                }
+                grid.add_terms(first[i], &terms);
+            }
+            lane += 1;
+            if lane == lanes {
+                lane = 0;
+            }
+        }
+    }
+
+    /// Computes each tone's first grid point, its coefficient and its weights' e1 and e2.
+    fn prepare(&self, batch: &mut ToneBatch) {
         let n = batch.len();
         batch.first.resize(n, 0);
         batch.cr.resize(n, 0.0);
         batch.ci.resize(n, 0.0);
         batch.e1.resize(n, 0.0);
         batch.e2.resize(n, 0.0);
-        batch.terms.resize(n, [0.0; 4 * SPREAD]);
         let tau = 2.0 * PI;
         let grid = self.grid as f64;
         let half = (self.samples / 2) as f64;
@@ -206,21 +236,6 @@ impl GridPlan {
             *e1 = self.k1 * exp_taylor(-frac * frac / (4.0 * self.t)) / powi_spread(big_e);
             *e2 = self.k2 * big_e;
         }
-        let terms = &mut batch.terms[..n];
-        for i in 0..n {
-            // Two interleaved chains (even and odd taps), so the products pair up in vector
-            // registers.
-            let e2_sq = e2[i] * e2[i];
-            let mut chain = [e1[i], e1[i] * e2[i]];
-            let (cr, ci) = (cr[i], ci[i]);
-            for (terms, e3) in
-                terms[i].as_chunks_mut::<4>().0.iter_mut().zip(self.e3.as_chunks::<2>().0)
-            {
-                let w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
-                *terms = [cr * w[0], ci * w[0], cr * w[1], ci * w[1]];
-                chain = [chain[0] * e2_sq, chain[1] * e2_sq];
-            }
-        }
     }
 }
 
@@ -235,20 +250,15 @@ impl Gridder<'_> {
 
     /// Adds every tone of `batch`, in order.
     pub(crate) fn add_batch(&mut self, batch: &mut ToneBatch) {
-        self.plan.prepare(batch);
-        for i in 0..batch.len() {
-            self.add_prepared(batch, i);
-        }
+        self.plan.spread(batch, std::slice::from_mut(self), 1);
     }
 
-    /// Adds tone `i` of `batch`, prepared by [`GridPlan::prepare`].
-    #[inline]
-    pub(crate) fn add_prepared(&mut self, batch: &ToneBatch, i: usize) {
+    /// Adds `terms` to the 2·SPREAD grid points from stored index `first`.
+    #[inline(always)]
+    fn add_terms(&mut self, first: usize, terms: &[f32; 4 * SPREAD]) {
         // Always there: first + 2·SPREAD ≤ M + 2·SPREAD, the grid's length.
-        if let Some(cells) = self.grid[batch.first[i]..].first_chunk_mut::<{ 2 * SPREAD }>() {
-            // Through local copies, so the compiler sees that the grid and the terms do not overlap
-            // and adds them in vector registers.
-            let terms = batch.terms[i];
+        if let Some(cells) = self.grid[first..].first_chunk_mut::<{ 2 * SPREAD }>() {
+            // Through a local sum, so the compiler adds in vector registers.
             let mut sums = [0.0f32; 4 * SPREAD];
             for ((sum, cell), term) in sums
                 .as_chunks_mut::<2>()
