@@ -83,7 +83,8 @@ impl GridPlan {
     }
 }
 
-/// The sum of the tones of one chirp, built up by [`add_tone`](Self::add_tone), read (and reset) by
+/// The sum of the tones of one chirp, built up by [`GridPlan::spread`] or
+/// [`add_batch`](Self::add_batch), read (and reset) by
 /// [`finish`](Self::finish).
 pub(crate) struct Gridder<'a> {
     plan: &'a GridPlan,
@@ -93,7 +94,7 @@ pub(crate) struct Gridder<'a> {
     out: Vec<Complex<f32>>,
 }
 
-/// Tones to be spread, in structure-of-arrays form: each stage of [`GridPlan::prepare`] is one loop
+/// Tones to be spread, in structure-of-arrays form: each stage of [`GridPlan::spread`] is one loop
 /// over the tones, which the compiler runs in vector lanes (every lane does the same operations in the
 /// same order as a lone tone, so the sums are the same bit for bit however the tones are batched).
 #[derive(Debug, Clone, Default)]
