@@ -20,6 +20,9 @@ use rustfft::{Fft, FftPlanner};
 const SPREAD: usize = 7;
 /// Oversampling of the grid.
 const OVERSAMPLING: usize = 2;
+/// 1.5·2⁵²: adding and subtracting it rounds a double of magnitude below 2⁵² to an integer (ties to
+/// even, the FPU's default mode).
+const ROUNDER: f64 = 6_755_399_441_055_744.0;
 
 /// What every chirp of one configuration shares: the FFT plan, the Gaussian's powers and the
 /// deconvolution.
@@ -80,7 +83,8 @@ impl GridPlan {
     }
 }
 
-/// The sum of the tones of one chirp, built up by [`add_tone`](Self::add_tone), read (and reset) by
+/// The sum of the tones of one chirp, built up by [`GridPlan::spread`] or
+/// [`add_batch`](Self::add_batch), read (and reset) by
 /// [`finish`](Self::finish).
 pub(crate) struct Gridder<'a> {
     plan: &'a GridPlan,
@@ -90,49 +94,184 @@ pub(crate) struct Gridder<'a> {
     out: Vec<Complex<f32>>,
 }
 
-impl Gridder<'_> {
-    /// Adds `amplitude · exp(j(phase + step·n))` for n = 0 … N − 1.
-    pub(crate) fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
-        let p = self.plan;
+/// Tones to be spread, in structure-of-arrays form: each stage of [`GridPlan::spread`] is one loop
+/// over the tones, which the compiler runs in vector lanes (every lane does the same operations in the
+/// same order as a lone tone, so the sums are the same bit for bit however the tones are batched).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ToneBatch {
+    amplitude: Vec<f64>,
+    phase_rad: Vec<f64>,
+    step_rad: Vec<f64>,
+    /// Stored index of the first grid point of each tone.
+    first: Vec<usize>,
+    /// Each tone's coefficient at the window's centre.
+    cr: Vec<f32>,
+    ci: Vec<f32>,
+    /// The first weight e1 and the ratio e2 of each tone's weights.
+    e1: Vec<f64>,
+    e2: Vec<f64>,
+}
+
+impl ToneBatch {
+    /// Empties the batch (keeping its buffers).
+    pub(crate) fn clear(&mut self) {
+        self.amplitude.clear();
+        self.phase_rad.clear();
+        self.step_rad.clear();
+    }
+
+    /// Appends `amplitude · exp(j(phase + step·n))`, n = 0 … N − 1.
+    #[inline]
+    pub(crate) fn push(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
+        self.amplitude.push(amplitude);
+        self.phase_rad.push(phase_rad);
+        self.step_rad.push(step_rad);
+    }
+
+    /// `n` tones, their amplitudes, phases and steps to be written.
+    pub(crate) fn inputs_mut(&mut self, n: usize) -> (&mut [f64], &mut [f64], &mut [f64]) {
+        self.amplitude.resize(n, 0.0);
+        self.phase_rad.resize(n, 0.0);
+        self.step_rad.resize(n, 0.0);
+        (&mut self.amplitude, &mut self.phase_rad, &mut self.step_rad)
+    }
+
+    /// The number of tones.
+    pub(crate) fn len(&self) -> usize {
+        self.amplitude.len()
+    }
+}
+
+impl GridPlan {
+    /// Spreads the tones of `batch` onto `grids`, tone i onto grid i mod `lanes` (tones whose grid
+    /// is missing are skipped), each grid's tones in their order in the batch.
+    pub(crate) fn spread(&self, batch: &mut ToneBatch, grids: &mut [Gridder<'_>], lanes: usize) {
+        self.prepare(batch);
+        let n = batch.len();
+        let (first, cr, ci) = (&batch.first[..n], &batch.cr[..n], &batch.ci[..n]);
+        let (e1, e2) = (&batch.e1[..n], &batch.e2[..n]);
+        let mut lane = 0;
+        for i in 0..n {
+            if let Some(grid) = grids.get_mut(lane) {
+                // What the tone adds to its 2·SPREAD grid points, re and im interleaved, from two
+                // interleaved chains of weights (even and odd taps), so the products pair up in
+                // vector registers.
+                let e2_sq = e2[i] * e2[i];
+                let mut chain = [e1[i], e1[i] * e2[i]];
+                let (cr, ci) = (cr[i], ci[i]);
+                let mut terms = [0.0f32; 4 * SPREAD];
+                for (terms, e3) in
+                    terms.as_chunks_mut::<4>().0.iter_mut().zip(self.e3.as_chunks::<2>().0)
+                {
+                    let w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
+                    *terms = [cr * w[0], ci * w[0], cr * w[1], ci * w[1]];
+                    chain = [chain[0] * e2_sq, chain[1] * e2_sq];
+                }
+                grid.add_terms(first[i], &terms);
+            }
+            lane += 1;
+            if lane == lanes {
+                lane = 0;
+            }
+        }
+    }
+
+    /// Computes each tone's first grid point, its coefficient and its weights' e1 and e2.
+    fn prepare(&self, batch: &mut ToneBatch) {
+        let n = batch.len();
+        batch.first.resize(n, 0);
+        batch.cr.resize(n, 0.0);
+        batch.ci.resize(n, 0.0);
+        batch.e1.resize(n, 0.0);
+        batch.e2.resize(n, 0.0);
         let tau = 2.0 * PI;
-        // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's centre.
-        let x = step_rad - tau * round_half_even(step_rad / tau);
-        let phase = phase_rad + x * (p.samples / 2) as f64;
-        let (sin, cos) = sin_cos_pi(phase - tau * round_half_even(phase / tau));
-        let c = Complex::new(amplitude * cos, amplitude * sin);
-        let mut g = x * p.grid as f64 / tau;
-        if g < 0.0 {
-            g += p.grid as f64;
+        let grid = self.grid as f64;
+        let half = (self.samples / 2) as f64;
+        let (amplitude, phase_rad, step_rad) =
+            (&batch.amplitude[..n], &batch.phase_rad[..n], &batch.step_rad[..n]);
+        let (first, cr, ci) = (&mut batch.first[..n], &mut batch.cr[..n], &mut batch.ci[..n]);
+        let (e1, e2) = (&mut batch.e1[..n], &mut batch.e2[..n]);
+        // Short loops, each of one dependency chain per tone (the polynomials, the series), so that
+        // the processor overlaps the chains of successive tones. First the phase at the window's
+        // centre, reduced to [−π, π] (in `e1` for now), and the grid position.
+        for i in 0..n {
+            // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's
+            // centre.
+            let x = step_rad[i] - tau * round_half_even(step_rad[i] / tau);
+            let phase = phase_rad[i] + x * half;
+            e1[i] = phase - tau * round_half_even(phase / tau);
+            let mut g = x * grid / tau;
+            if g < 0.0 {
+                g += grid;
+            }
+            if !(g >= 0.0 && g < grid) {
+                // −x below half an ulp of the grid's length: the tone is at zero frequency; and a
+                // NaN tone, which makes the whole sum NaN wherever it lands, kept inside the grid.
+                g = 0.0;
+            }
+            // 0 ≤ g < M: the floor, from the nearest integer r = round(g) (whose bits are those of
+            // g + 1.5·2⁵² less those of 1.5·2⁵²) less one where r > g: no conversion instruction.
+            let shifted = g + ROUNDER;
+            let r = shifted - ROUNDER;
+            let above = r > g;
+            // The fraction, in `e2` for now.
+            e2[i] = g - if above { r - 1.0 } else { r };
+            let floor =
+                shifted.to_bits().wrapping_sub(ROUNDER.to_bits()).cast_signed() - i64::from(above);
+            // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD
+            // margin.
+            first[i] = floor.cast_unsigned() as usize + 1;
         }
-        if g >= p.grid as f64 {
-            g = 0.0; // −x below half an ulp of the grid's length: the tone is at zero frequency
+        // The tone's coefficient at the window's centre.
+        for i in 0..n {
+            let (sin, cos) = sin_cos_pi(e1[i]);
+            cr[i] = (amplitude[i] * cos) as f32;
+            ci[i] = (amplitude[i] * sin) as f32;
         }
-        // 0 ≤ g < M: truncation is the floor (through i32, a cheaper conversion than to usize).
-        let floor_i = g as i32;
-        let frac = g - f64::from(floor_i);
-        let floor = floor_i.unsigned_abs() as usize;
         // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
         // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
         // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.
-        let big_e = exp_taylor(frac / (2.0 * p.t));
-        let e1 = p.k1 * exp_taylor(-frac * frac / (4.0 * p.t)) / powi_spread(big_e);
-        let e2 = p.k2 * big_e;
-        // Two interleaved chains (even and odd taps), so the products pair up in vector registers.
-        let e2_sq = e2 * e2;
-        let mut chain = [e1, e1 * e2];
-        let mut w = [0.0f32; 2 * SPREAD];
-        for (w, e3) in w.as_chunks_mut::<2>().0.iter_mut().zip(p.e3.as_chunks::<2>().0) {
-            *w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
-            chain = [chain[0] * e2_sq, chain[1] * e2_sq];
+        for (e1, e2) in e1.iter_mut().zip(e2.iter_mut()) {
+            let frac = *e2;
+            let big_e = exp_taylor(frac / (2.0 * self.t));
+            *e1 = self.k1 * exp_taylor(-frac * frac / (4.0 * self.t)) / powi_spread(big_e);
+            *e2 = self.k2 * big_e;
         }
-        let (cr, ci) = (c.re as f32, c.im as f32);
-        // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD margin.
-        let first = floor + 1;
+    }
+}
+
+impl Gridder<'_> {
+    /// Adds `amplitude · exp(j(phase + step·n))` for n = 0 … N − 1.
+    #[cfg(test)]
+    pub(crate) fn add_tone(&mut self, amplitude: f64, phase_rad: f64, step_rad: f64) {
+        let mut batch = ToneBatch::default();
+        batch.push(amplitude, phase_rad, step_rad);
+        self.add_batch(&mut batch);
+    }
+
+    /// Adds every tone of `batch`, in order.
+    pub(crate) fn add_batch(&mut self, batch: &mut ToneBatch) {
+        self.plan.spread(batch, std::slice::from_mut(self), 1);
+    }
+
+    /// Adds `terms` to the 2·SPREAD grid points from stored index `first`.
+    #[inline(always)]
+    fn add_terms(&mut self, first: usize, terms: &[f32; 4 * SPREAD]) {
         // Always there: first + 2·SPREAD ≤ M + 2·SPREAD, the grid's length.
         if let Some(cells) = self.grid[first..].first_chunk_mut::<{ 2 * SPREAD }>() {
-            for (cell, &w) in cells.iter_mut().zip(&w) {
-                cell.re += cr * w;
-                cell.im += ci * w;
+            // Through a local sum, so the compiler adds in vector registers.
+            let mut sums = [0.0f32; 4 * SPREAD];
+            for ((sum, cell), term) in sums
+                .as_chunks_mut::<2>()
+                .0
+                .iter_mut()
+                .zip(cells.iter())
+                .zip(terms.as_chunks::<2>().0)
+            {
+                *sum = [cell.re + term[0], cell.im + term[1]];
+            }
+            for (cell, sum) in cells.iter_mut().zip(sums.as_chunks::<2>().0) {
+                *cell = Complex::new(sum[0], sum[1]);
             }
         }
     }
@@ -174,12 +313,14 @@ impl Gridder<'_> {
     }
 }
 
-/// Rounds to the nearest integer, ties to even, for |x| < 2⁵¹: adding and subtracting 1.5·2⁵² rounds in
-/// the FPU's default mode, a few instructions where `round` is a library call (baseline x86-64 has no
-/// rounding instruction).
+/// Rounds to the nearest integer, ties to even: adding and subtracting 1.5·2⁵² rounds in the FPU's
+/// default mode for |x| < 2⁵², a few instructions where `round` is a library call (baseline x86-64 has
+/// no rounding instruction); from 2⁵² on every double is an integer already. A selection, no branch,
+/// so a loop of it runs in vector lanes.
+#[inline(always)]
 fn round_half_even(x: f64) -> f64 {
-    const ROUNDER: f64 = 6_755_399_441_055_744.0;
-    if x.abs() < 2_251_799_813_685_248.0 { (x + ROUNDER) - ROUNDER } else { x.round() }
+    const LIMIT: f64 = 4_503_599_627_370_496.0;
+    if x.abs() < LIMIT { (x + ROUNDER) - ROUNDER } else { x }
 }
 
 /// `(sin x, cos x)` for |x| ≤ π (a few ulps beyond is fine): the quadrant by `round_half_even(2x/π)`,
@@ -189,6 +330,7 @@ fn round_half_even(x: f64) -> f64 {
 /// coefficients: "Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved. Developed at
 /// SunPro, a Sun Microsystems, Inc. business. Permission to use, copy, modify, and distribute this
 /// software is freely granted, provided that this notice is preserved."
+#[inline(always)]
 fn sin_cos_pi(x: f64) -> (f64, f64) {
     // π/2 in two parts: the first has 33 significant bits, so q·PIO2_HI is exact for |q| ≤ 2.
     const PIO2_HI: f64 = 1.570_796_326_734_125_6;
@@ -209,7 +351,9 @@ fn sin_cos_pi(x: f64) -> (f64, f64) {
         2.087_572_321_298_175e-9,
         -1.135_964_755_778_819_5e-11,
     ];
-    let q = round_half_even(x * std::f64::consts::FRAC_2_PI);
+    // q = round(2x/π) (|q| ≤ 2), and its last two bits from those of 2x/π + 1.5·2⁵².
+    let shifted = x * std::f64::consts::FRAC_2_PI + ROUNDER;
+    let q = shifted - ROUNDER;
     let r = (x - q * PIO2_HI) - q * PIO2_LO;
     let z = r * r;
     let sin = {
@@ -222,15 +366,15 @@ fn sin_cos_pi(x: f64) -> (f64, f64) {
         let w = 1.0 - hz;
         w + (((1.0 - w) - hz) + z * p)
     };
-    match (q as i64) & 3 {
-        0 => (sin, cos),
-        1 => (cos, -sin),
-        2 => (-sin, -cos),
-        _ => (-cos, sin),
-    }
+    // The quadrant k = q mod 4: (sin, cos), (cos, −sin), (−sin, −cos), (−cos, sin), as selections
+    // and sign changes (no branch, so a loop of it runs in vector lanes).
+    let k = shifted.to_bits() & 3;
+    let (a, b) = if k & 1 == 0 { (sin, cos) } else { (cos, sin) };
+    (if k & 2 == 0 { a } else { -a }, if (k ^ (k >> 1)) & 1 == 0 { b } else { -b })
 }
 
 /// `x^(SPREAD − 1)`.
+#[inline(always)]
 fn powi_spread(x: f64) -> f64 {
     const _: () = assert!(SPREAD == 7, "powi_spread computes x⁶");
     let x2 = x * x;
@@ -239,6 +383,7 @@ fn powi_spread(x: f64) -> f64 {
 
 /// `e^x` for |x| ≤ 0.7 (the spreading weights' arguments): its Taylor series to x¹⁴ in Horner form
 /// (the next term is 4e-15 of the result): 14 multiply-adds, no library call.
+#[inline(always)]
 fn exp_taylor(x: f64) -> f64 {
     const INV_FACTORIAL: [f64; 15] = {
         let mut inv = [1.0; 15];
@@ -326,6 +471,18 @@ mod tests {
             let rel = (exp_taylor(x) - x.exp()).abs() / x.exp();
             assert!(rel < 1e-14, "{x}: {rel}");
         }
+    }
+
+    #[test]
+    fn nan_and_absurd_tones_land_inside_the_grid() {
+        let plan = GridPlan::new(64);
+        let mut gridder = plan.gridder();
+        for (phase, step) in [(f64::NAN, 0.3), (0.3, f64::NAN), (0.0, f64::INFINITY), (0.0, 1e20)] {
+            gridder.add_tone(100.0, phase, step);
+        }
+        // NaN spreads over the whole sum; nothing panics, and `finish` still resets the grid.
+        assert!(gridder.finish().iter().all(|s| s.re.is_nan()));
+        assert!(gridder.finish().iter().all(|s| s.norm() == 0.0));
     }
 
     #[test]
