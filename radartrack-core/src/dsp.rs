@@ -148,6 +148,8 @@ impl DspParams {
 /// whole cache line (8 × 8 bytes).
 const DOPPLER_BLOCK: usize = 8;
 
+const ZERO_BLOCK: [Complex<f32>; DOPPLER_BLOCK] = [Complex::new(0.0, 0.0); DOPPLER_BLOCK];
+
 /// The Doppler FFT length for `loops` loops: the smallest 2^a·3^b ≥ `loops`, a length rustfft runs
 /// with its SIMD kernels on every target (AVX, SSE, NEON). A loop count with other prime factors
 /// (182 = 2·7·13, 255 = 3·5·17) would run scalar prime-length codelets, several times slower.
@@ -613,25 +615,47 @@ impl Transforms {
             let profile = &mut profile[rb..rb + width];
             let offset = v * n + first_bin + rb;
             if let Ok(profile) = <&mut [f32; DOPPLER_BLOCK]>::try_from(&mut *profile) {
-                // A whole block: one cache line of the cube per loop, stored windowed into the 8
-                // columns, each exactly as long as the loops so the stores need no bounds checks.
+                // A whole block: one cache line of the cube per loop. Two loops at a time, so each
+                // column gets its two windowed values in one 16-byte store; the columns are cut to
+                // exactly the loops' pairs so the stores need no bounds checks.
+                let pairs = loops / 2;
                 let mut rest = &mut columns[..];
-                let mut cols: [&mut [Complex<f32>]; DOPPLER_BLOCK] = std::array::from_fn(|_| {
-                    let (column, tail) = std::mem::take(&mut rest).split_at_mut(m);
-                    rest = tail;
-                    &mut column[..loops]
-                });
-                let window = &self.doppler_window[..loops];
-                let rows = cube[offset..].chunks(virt * n).take(loops);
-                // The range profile's sums in registers, added in the same order as into memory.
+                let mut cols: [&mut [[Complex<f32>; 2]]; DOPPLER_BLOCK] =
+                    std::array::from_fn(|_| {
+                        let (column, tail) = std::mem::take(&mut rest).split_at_mut(m);
+                        rest = tail;
+                        &mut column.as_chunks_mut::<2>().0[..pairs]
+                    });
+                let (window, stride) = (&self.doppler_window[..loops], virt * n);
+                // (Every loop's row holds the whole block: the zeros are never read.)
+                let row = |l: usize| -> &[Complex<f32>; DOPPLER_BLOCK] {
+                    cube[offset + l * stride..].first_chunk().unwrap_or(&ZERO_BLOCK)
+                };
+                // The range profile's sums in registers, added in the same order as into memory
+                // (loop after loop for each bin).
                 let mut acc = *profile;
-                for (l, (&w, row)) in window.iter().zip(rows).enumerate() {
-                    let Some(x) = row.first_chunk::<DOPPLER_BLOCK>() else {
-                        continue;
-                    };
-                    for (b, (x, col)) in x.iter().zip(cols.iter_mut()).enumerate() {
-                        acc[b] += x.re * x.re + x.im * x.im;
-                        col[l] = Complex::new(x.re * w, x.im * w);
+                for (p, w) in window.as_chunks::<2>().0.iter().enumerate() {
+                    let (w0, w1) = (w[0], w[1]);
+                    let (x0, x1) = (*row(2 * p), *row(2 * p + 1));
+                    for (acc, x) in acc.iter_mut().zip(&x0) {
+                        *acc += x.re * x.re + x.im * x.im;
+                    }
+                    for (acc, x) in acc.iter_mut().zip(&x1) {
+                        *acc += x.re * x.re + x.im * x.im;
+                    }
+                    let y0 = x0.map(|x| Complex::new(x.re * w0, x.im * w0));
+                    let y1 = x1.map(|x| Complex::new(x.re * w1, x.im * w1));
+                    for (b, col) in cols.iter_mut().enumerate() {
+                        col[p] = [y0[b], y1[b]];
+                    }
+                }
+                if loops % 2 == 1 {
+                    let (l, w) = (loops - 1, window[loops - 1]);
+                    let x = row(l);
+                    for (b, column) in columns.chunks_exact_mut(m).enumerate() {
+                        let a = x[b];
+                        acc[b] += a.re * a.re + a.im * a.im;
+                        column[l] = Complex::new(a.re * w, a.im * w);
                     }
                 }
                 *profile = acc;
