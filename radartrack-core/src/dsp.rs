@@ -96,6 +96,10 @@ pub struct DspParams {
     /// outer, loops inner). CFAR and the per-point refinement stay on the calling thread. More threads
     /// than there are blocks of 8 range bins are not used.
     pub threads: usize,
+    /// Whether [`DspOutput::range_profile`] is computed (the default). Nothing in the chain reads it
+    /// (it is for display, e.g. the live dashboard); without it the Doppler stage skips one power sum
+    /// per range-cube sample and the profile reads all zeros. Every other output is the same to the bit.
+    pub range_profile: bool,
 }
 
 impl Default for DspParams {
@@ -111,6 +115,7 @@ impl Default for DspParams {
             threads: std::thread::available_parallelism()
                 .map_or(1, std::num::NonZeroUsize::get)
                 .min(Self::DEFAULT_MAX_THREADS),
+            range_profile: true,
         }
     }
 }
@@ -173,6 +178,8 @@ struct Transforms {
     /// element-wise product.
     range_window: Vec<Complex<f32>>,
     doppler_window: Vec<f32>,
+    /// [`DspParams::range_profile`].
+    range_profile: bool,
 }
 
 /// The scratch of one thread of [`DspPlan::process`] (the calling thread's is the first), made once.
@@ -316,8 +323,14 @@ impl DspPlan {
         let wavelength_m = config.wavelength_m();
         // The threads share the blocks of range bins of the Doppler stage.
         let threads = params.threads.min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
-        let transforms =
-            Arc::new(Transforms { layout, range_fft, doppler_fft, range_window, doppler_window });
+        let transforms = Arc::new(Transforms {
+            layout,
+            range_fft,
+            doppler_fft,
+            range_window,
+            doppler_window,
+            range_profile: params.range_profile,
+        });
         Ok(Self {
             layout,
             doppler_bins,
@@ -592,6 +605,67 @@ impl Transforms {
         self.range_fft.process_with_scratch(chirp_out, fft_scratch);
     }
 
+    /// The windowed loops of a whole block of range bins (`DOPPLER_BLOCK` bins of virtual antenna
+    /// `offset / n`, starting at `offset` in each loop's row) into the block's Doppler columns, and, when
+    /// `PROFILE`, their powers added into `profile`.
+    fn gather_block<const PROFILE: bool>(
+        &self,
+        cube: &[Complex<f32>],
+        offset: usize,
+        columns: &mut [Complex<f32>],
+        profile: &mut [f32; DOPPLER_BLOCK],
+    ) {
+        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
+        let (virt, m) = (slots * rx, self.doppler_fft.len());
+        // A whole block: one cache line of the cube per loop. Two loops at a time, so each
+        // column gets its two windowed values in one 16-byte store; the columns are cut to
+        // exactly the loops' pairs so the stores need no bounds checks.
+        let pairs = loops / 2;
+        let mut rest = &mut columns[..];
+        let mut cols: [&mut [[Complex<f32>; 2]]; DOPPLER_BLOCK] = std::array::from_fn(|_| {
+            let (column, tail) = std::mem::take(&mut rest).split_at_mut(m);
+            rest = tail;
+            &mut column.as_chunks_mut::<2>().0[..pairs]
+        });
+        let (window, stride) = (&self.doppler_window[..loops], virt * n);
+        // (Every loop's row holds the whole block: the zeros are never read.)
+        let row = |l: usize| -> &[Complex<f32>; DOPPLER_BLOCK] {
+            cube[offset + l * stride..].first_chunk().unwrap_or(&ZERO_BLOCK)
+        };
+        // The range profile's sums (when wanted) in registers, added in the same order as into
+        // memory (loop after loop for each bin).
+        let mut acc = *profile;
+        for (p, w) in window.as_chunks::<2>().0.iter().enumerate() {
+            let (w0, w1) = (w[0], w[1]);
+            let (x0, x1) = (*row(2 * p), *row(2 * p + 1));
+            if PROFILE {
+                for (acc, x) in acc.iter_mut().zip(&x0) {
+                    *acc += x.re * x.re + x.im * x.im;
+                }
+                for (acc, x) in acc.iter_mut().zip(&x1) {
+                    *acc += x.re * x.re + x.im * x.im;
+                }
+            }
+            let y0 = x0.map(|x| Complex::new(x.re * w0, x.im * w0));
+            let y1 = x1.map(|x| Complex::new(x.re * w1, x.im * w1));
+            for (b, col) in cols.iter_mut().enumerate() {
+                col[p] = [y0[b], y1[b]];
+            }
+        }
+        if loops % 2 == 1 {
+            let (l, w) = (loops - 1, window[loops - 1]);
+            let x = row(l);
+            for (b, column) in columns.chunks_exact_mut(m).enumerate() {
+                let a = x[b];
+                if PROFILE {
+                    acc[b] += a.re * a.re + a.im * a.im;
+                }
+                column[l] = Complex::new(a.re * w, a.im * w);
+            }
+        }
+        *profile = acc;
+    }
+
     /// Doppler FFT of virtual antenna `v` for the range bins `first_bin …` of `profile` (whose rows of
     /// the power map are `power_rows`), added non-coherently into the (fft-shifted) power map; the range
     /// profile is accumulated from the same reads of the range cube. `first_bin` is a multiple of
@@ -615,50 +689,11 @@ impl Transforms {
             let profile = &mut profile[rb..rb + width];
             let offset = v * n + first_bin + rb;
             if let Ok(profile) = <&mut [f32; DOPPLER_BLOCK]>::try_from(&mut *profile) {
-                // A whole block: one cache line of the cube per loop. Two loops at a time, so each
-                // column gets its two windowed values in one 16-byte store; the columns are cut to
-                // exactly the loops' pairs so the stores need no bounds checks.
-                let pairs = loops / 2;
-                let mut rest = &mut columns[..];
-                let mut cols: [&mut [[Complex<f32>; 2]]; DOPPLER_BLOCK] =
-                    std::array::from_fn(|_| {
-                        let (column, tail) = std::mem::take(&mut rest).split_at_mut(m);
-                        rest = tail;
-                        &mut column.as_chunks_mut::<2>().0[..pairs]
-                    });
-                let (window, stride) = (&self.doppler_window[..loops], virt * n);
-                // (Every loop's row holds the whole block: the zeros are never read.)
-                let row = |l: usize| -> &[Complex<f32>; DOPPLER_BLOCK] {
-                    cube[offset + l * stride..].first_chunk().unwrap_or(&ZERO_BLOCK)
-                };
-                // The range profile's sums in registers, added in the same order as into memory
-                // (loop after loop for each bin).
-                let mut acc = *profile;
-                for (p, w) in window.as_chunks::<2>().0.iter().enumerate() {
-                    let (w0, w1) = (w[0], w[1]);
-                    let (x0, x1) = (*row(2 * p), *row(2 * p + 1));
-                    for (acc, x) in acc.iter_mut().zip(&x0) {
-                        *acc += x.re * x.re + x.im * x.im;
-                    }
-                    for (acc, x) in acc.iter_mut().zip(&x1) {
-                        *acc += x.re * x.re + x.im * x.im;
-                    }
-                    let y0 = x0.map(|x| Complex::new(x.re * w0, x.im * w0));
-                    let y1 = x1.map(|x| Complex::new(x.re * w1, x.im * w1));
-                    for (b, col) in cols.iter_mut().enumerate() {
-                        col[p] = [y0[b], y1[b]];
-                    }
+                if self.range_profile {
+                    self.gather_block::<true>(cube, offset, columns, profile);
+                } else {
+                    self.gather_block::<false>(cube, offset, columns, profile);
                 }
-                if loops % 2 == 1 {
-                    let (l, w) = (loops - 1, window[loops - 1]);
-                    let x = row(l);
-                    for (b, column) in columns.chunks_exact_mut(m).enumerate() {
-                        let a = x[b];
-                        acc[b] += a.re * a.re + a.im * a.im;
-                        column[l] = Complex::new(a.re * w, a.im * w);
-                    }
-                }
-                *profile = acc;
             } else {
                 for (l, &w) in self.doppler_window.iter().enumerate() {
                     let base = l * virt * n + offset;

@@ -27,7 +27,9 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         Method::Doppler => Estimators::Doppler,
         Method::Both => Estimators::Both,
     };
-    let options = PipelineOptions { estimators, ..PipelineOptions::default() };
+    let mut options = PipelineOptions { estimators, ..PipelineOptions::default() };
+    // Only the dashboard draws the range profile: without it the DSP skips the profile's sums.
+    options.dsp.range_profile = args.dashboard.is_some();
     if args.allow_incomplete {
         tracing::info!(
             "--allow-incomplete is no longer needed: incomplete frames are always estimated when they can be"

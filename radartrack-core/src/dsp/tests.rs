@@ -457,6 +457,44 @@ fn output_is_the_same_to_the_bit_whatever_the_thread_count() {
     }
 }
 
+/// Without the range profile (`DspParams::range_profile = false`) the profile reads zeros and every
+/// other output keeps its bits, on one thread and on two, with 182 loops (even) and 37 (odd: the
+/// Doppler gather's last loop alone).
+#[test]
+fn skipping_the_range_profile_changes_no_other_bit() {
+    let mut odd = RadarConfig::radartrack();
+    odd.loops_per_frame = 37;
+    for config in [RadarConfig::radartrack(), odd] {
+        let frames = [sim_frame(&config, "crowd", 4), sim_frame(&config, "corridor", 9)];
+        for threads in [1, 2] {
+            let run = |range_profile: bool| -> Vec<OutputBits> {
+                let params = DspParams { threads, range_profile, ..DspParams::default() };
+                let mut plan = DspPlan::with_params(&config, params).unwrap();
+                let mut out = DspOutput::new(&plan);
+                frames
+                    .iter()
+                    .map(|frame| {
+                        plan.process(frame, &mut out);
+                        output_bits(&out)
+                    })
+                    .collect()
+            };
+            let (with, without) = (run(true), run(false));
+            for (frame, (got, expect)) in without.iter().zip(&with).enumerate() {
+                let what =
+                    format!("{} loops, {threads} threads, frame {frame}", config.loops_per_frame);
+                assert!(expect.point_bins.len() >= 3, "{what}: too few points to compare");
+                assert!(expect.range_profile.iter().any(|&p| p != 0), "{what}: profile empty");
+                assert!(got.range_profile.iter().all(|&p| p == 0), "{what}: profile not zero");
+                assert!(got.power_map == expect.power_map, "{what}: power map differs");
+                assert!(got.range_cube == expect.range_cube, "{what}: range cube differs");
+                assert!(got.point_values == expect.point_values, "{what}: points differ");
+                assert!(got.point_bins == expect.point_bins, "{what}: point bins differ");
+            }
+        }
+    }
+}
+
 /// A cloned plan starts workers of its own: it gives the one-thread plan's bits while the original
 /// is in use and after the original (and its workers) are dropped.
 #[test]
