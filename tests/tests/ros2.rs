@@ -144,6 +144,8 @@ struct Row {
     doppler_sigma: Option<f64>,
     static_points: usize,
     dynamic_points: usize,
+    yaw_rate: Option<f64>,
+    yaw_sigma: Option<f64>,
 }
 
 fn read_csv(path: &Path) -> Vec<Row> {
@@ -164,6 +166,8 @@ fn read_csv(path: &Path) -> Vec<Row> {
                 doppler_sigma: opt(f[6]),
                 static_points: f[7].parse().unwrap(),
                 dynamic_points: f[8].parse().unwrap(),
+                yaw_rate: opt(f[12]),
+                yaw_sigma: opt(f[13]),
             }
         })
         .collect()
@@ -192,7 +196,28 @@ fn check_twist(m: &Value, row: &Row, speed: f64, sigma: f64, along_heading: bool
     let v = f64s(&m["linear"]);
     let c = f64s(&m["covariance"]);
     assert_eq!(c.len(), 36);
-    assert_eq!(f64s(&m["angular"]), [0.0; 3]);
+    let angular = f64s(&m["angular"]);
+    assert_eq!(angular[..2], [0.0; 2], "roll and pitch rates are not measured");
+    match (row.yaw_rate, row.yaw_sigma) {
+        (Some(w), Some(s)) => {
+            assert!(
+                (angular[2] - w).abs() <= 5.01e-7,
+                "frame {}: ωz {} vs the CSV's {w}",
+                row.frame,
+                angular[2]
+            );
+            assert!(
+                (c[35].sqrt() - s).abs() <= 5.01e-7,
+                "frame {}: σ(ωz) {} vs {s}",
+                row.frame,
+                c[35].sqrt()
+            );
+        }
+        _ => {
+            assert_eq!(angular[2], 0.0, "frame {}: no yaw rate in the CSV", row.frame);
+            assert_eq!(c[35], UNKNOWN_VARIANCE, "frame {}: an unknown yaw rate", row.frame);
+        }
+    }
     assert_eq!(v[2], 0.0, "vz is not measured");
     let norm = v[0].hypot(v[1]);
     assert!(
@@ -210,7 +235,7 @@ fn check_twist(m: &Value, row: &Row, speed: f64, sigma: f64, along_heading: bool
     for i in 0..6 {
         for j in 0..6 {
             assert_eq!(c[i * 6 + j].to_bits(), c[j * 6 + i].to_bits(), "symmetric ({i},{j})");
-            if i >= 2 || j >= 2 {
+            if (i >= 2 || j >= 2) && (i, j) != (5, 5) {
                 let want = if i == j { UNKNOWN_VARIANCE } else { 0.0 };
                 assert_eq!(c[i * 6 + j], want, "unmeasured term ({i},{j})");
             }
