@@ -107,7 +107,7 @@ use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
     aggregate::{Aggregate, Sample, aggregate},
-    series::{SeriesGeometry, mean_slope_cubic, slope, unwrap_aided},
+    series::{FitSums, SeriesGeometry, mean_slope_cubic_with, slope_with, unwrap_aided},
     spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
     velocity::fit_velocity,
@@ -398,6 +398,8 @@ pub struct PhaseEstimator {
     /// σ of the heading given to the next estimate, rad ([`PhaseEstimator::set_heading_sigma`]).
     heading_sigma_hint: Option<f64>,
     migration: Vec<(f64, f64)>,
+    /// The fits' sums for the current series length.
+    fit_sums: FitSums,
 }
 
 impl PhaseEstimator {
@@ -451,6 +453,7 @@ impl PhaseEstimator {
             velocity_hint: None,
             heading_sigma_hint: None,
             migration: Vec::with_capacity(max_bins),
+            fit_sums: FitSums::for_len(loops),
             options,
         }
     }
@@ -909,6 +912,9 @@ impl PhaseEstimator {
         let loops = end_loop - first_loop;
         let antennas = self.layout.slots * self.layout.rx;
         let mut near_limit = 0;
+        if self.fit_sums.len() != loops {
+            self.fit_sums = FitSums::for_len(loops);
+        }
         self.samples.clear();
         for (bin_idx, candidate) in self.candidates.iter().enumerate() {
             for antenna_idx in 0..antennas {
@@ -928,7 +934,9 @@ impl PhaseEstimator {
                     near_limit += 1;
                     continue;
                 }
-                let Some((slope_rad, se)) = slope(&self.phase[..loops]) else { continue };
+                let Some((slope_rad, se)) = slope_with(&self.phase[..loops], &self.fit_sums) else {
+                    continue;
+                };
                 let sum_x2 = (loops as f64).powi(3) / 12.0;
                 if se * sum_x2.sqrt() > self.options.max_phase_rms_rad {
                     continue;
@@ -952,7 +960,8 @@ impl PhaseEstimator {
                 if let Some(speed_mps) = speed {
                     let radial_mps =
                         geometry.mps_per_rad_per_s * slope_rad / geometry.loop_period_s;
-                    let mean_slope = mean_slope_cubic(&self.phase[..loops]).unwrap_or(slope_rad);
+                    let mean_slope = mean_slope_cubic_with(&self.phase[..loops], &self.fit_sums)
+                        .unwrap_or(slope_rad);
                     let mean_radial_mps =
                         geometry.mps_per_rad_per_s * mean_slope / geometry.loop_period_s;
                     let mean_speed_mps =

@@ -133,21 +133,63 @@ fn atan2_finite(y: f64, x: f64) -> f64 {
     if usable { a } else { f64::NAN }
 }
 
+/// The sums of the least-squares fits that depend only on the series length: computed once per length
+/// (every series of a frame has the same), by the same loops in the same order as a fit would, so the
+/// fits give the same bits either way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FitSums {
+    n: usize,
+    /// `Σ (l − centre)²` of the linear fit.
+    sxx: f64,
+    /// `Σ x²`, `Σ x⁴`, `Σ x⁶` of the cubic on `x = (l − c)/c ∈ [−1, 1]`.
+    s2: f64,
+    s4: f64,
+    s6: f64,
+}
+
+impl FitSums {
+    pub(crate) fn for_len(n: usize) -> Self {
+        let centre = (n as f64 - 1.0) / 2.0;
+        let mut sxx = 0.0;
+        let (mut s2, mut s4, mut s6) = (0.0, 0.0, 0.0);
+        for l in 0..n {
+            let x = l as f64 - centre;
+            sxx += x * x;
+            let x = (l as f64 - centre) / centre;
+            let x2 = x * x;
+            s2 += x2;
+            s4 += x2 * x2;
+            s6 += x2 * x2 * x2;
+        }
+        Self { n, sxx, s2, s4, s6 }
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.n
+    }
+}
+
 /// Least-squares slope of `phase` against the loop index, rad per loop, and its standard error from the
 /// fit residuals. `None` for fewer than three points.
+#[cfg(test)]
 pub(crate) fn slope(phase: &[f64]) -> Option<(f64, f64)> {
+    slope_with(phase, &FitSums::for_len(phase.len()))
+}
+
+/// [`slope`] with the length's sums given (`sums.len() == phase.len()`).
+pub(crate) fn slope_with(phase: &[f64], sums: &FitSums) -> Option<(f64, f64)> {
     let n = phase.len();
-    if n < 3 {
+    if n < 3 || sums.n != n {
         return None;
     }
     let centre = (n as f64 - 1.0) / 2.0;
     let mean = phase.iter().sum::<f64>() / n as f64;
-    let (mut sxy, mut sxx) = (0.0, 0.0);
+    let mut sxy = 0.0;
     for (l, &p) in phase.iter().enumerate() {
         let x = l as f64 - centre;
         sxy += x * (p - mean);
-        sxx += x * x;
     }
+    let sxx = sums.sxx;
     let b = sxy / sxx;
     let rss: f64 = phase
         .iter()
@@ -164,25 +206,23 @@ pub(crate) fn slope(phase: &[f64]) -> Option<(f64, f64)> {
 /// / (n − 1)` of the fitted polynomial. Unlike the linear slope, which weights the middle of the chirp
 /// train most (a parabolic kernel on the velocity), this is the uniform mean of the velocity whenever the
 /// velocity is a quadratic in time within the frame (a shake at 12 Hz over a 39 ms chirp train, braking),
-/// at about 1.6 times the linear slope's noise. `None` for fewer than five points.
-pub(crate) fn mean_slope_cubic(phase: &[f64]) -> Option<f64> {
+/// at about 1.6 times the linear slope's noise. `None` for fewer than five points or when `sums` is not
+/// for `phase.len()`.
+pub(crate) fn mean_slope_cubic_with(phase: &[f64], sums: &FitSums) -> Option<f64> {
     let n = phase.len();
-    if n < 5 {
+    if n < 5 || sums.n != n {
         return None;
     }
     let c = (n as f64 - 1.0) / 2.0;
     // Normal equations on x ∈ [−1, 1]; odd and even powers decouple (symmetric abscissae).
-    let (mut s2, mut s4, mut s6) = (0.0, 0.0, 0.0);
     let (mut b1, mut b3) = (0.0, 0.0);
     for (l, &p) in phase.iter().enumerate() {
         let x = (l as f64 - c) / c;
         let x2 = x * x;
-        s2 += x2;
-        s4 += x2 * x2;
-        s6 += x2 * x2 * x2;
         b1 += x * p;
         b3 += x * x2 * p;
     }
+    let (s2, s4, s6) = (sums.s2, sums.s4, sums.s6);
     // [s2 s4; s4 s6]·[a1; a3] = [b1; b3].
     let det = s2 * s6 - s4 * s4;
     if det.abs() <= f64::EPSILON * s2 * s6 {
