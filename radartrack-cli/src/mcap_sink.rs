@@ -4,7 +4,8 @@
 //!
 //! The messages are radartrack-ros2's, CDR-encoded by the same serde encoder the ROS 2 publisher uses, so a
 //! file and a live topic carry the same bytes: REP-103 axes of the radar's frame (`frame_id` "radar": x
-//! forward, y left, z up), the unmeasured terms (vz and the angular block) with a large variance; see
+//! forward, y left, z up), the yaw rate as `angular.z`, the unmeasured terms (vz, the roll and pitch rates, and
+//! the yaw rate when there is none) with a large variance; see
 //! `radartrack_ros2::convert::twists` for how each method's velocity and covariance are filled.
 
 use std::{collections::BTreeMap, fs, io::BufWriter, path::Path};
