@@ -169,14 +169,15 @@ impl FitSums {
     }
 }
 
-/// Least-squares slope of `phase` against the loop index, rad per loop, and its standard error from the
-/// fit residuals. `None` for fewer than three points.
+/// [`slope_with`] computing the length's sums itself.
 #[cfg(test)]
 pub(crate) fn slope(phase: &[f64]) -> Option<(f64, f64)> {
     slope_with(phase, &FitSums::for_len(phase.len()))
 }
 
-/// [`slope`] with the length's sums given (`sums.len() == phase.len()`).
+/// Least-squares slope of `phase` against the loop index, rad per loop, and its standard error from the
+/// fit residuals, with the length's sums given. `None` for fewer than three points or when `sums` is not
+/// for `phase.len()`.
 pub(crate) fn slope_with(phase: &[f64], sums: &FitSums) -> Option<(f64, f64)> {
     let n = phase.len();
     if n < 3 || sums.n != n {
