@@ -113,6 +113,9 @@ use self::{
     velocity::fit_velocity,
 };
 
+/// Shared with the pipeline's yaw-rate match.
+pub(crate) use self::{series::median, tracking::wrap_pi};
+
 /// Sign of the range-bin phase rate of a receding reflector: `+1`, the TI convention
 /// `φ = φ₀ + 4π·r/λ` (a receding reflector's phase increases). The one place the convention lives.
 pub const PHASE_SIGN: f64 = 1.0;

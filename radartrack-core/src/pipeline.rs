@@ -299,33 +299,37 @@ impl Pipeline {
         e.yaw_rate_sigma_rad_per_s = Some(yaw.sigma_rad_per_s);
         let c = self.array_centre_m;
         let extra = (yaw.sigma_rad_per_s * c[0].hypot(c[1])).powi(2);
-        let widen = |cov: &mut [f64; 4]| {
-            cov[0] += extra;
-            cov[3] += extra;
+        // One method's velocity, its covariance, its speed (when reported) and its σ, moved.
+        let move_to_origin = |velocity: &mut Option<[f64; 2]>,
+                              covariance: &mut Option<[f64; 4]>,
+                              speed: &mut Option<f64>,
+                              sigma: &mut Option<f64>| {
+            let Some(v) = velocity.as_mut() else { return };
+            *v = at_origin(*v, c, yaw.rad_per_s);
+            if let Some(cov) = covariance.as_mut() {
+                cov[0] += extra;
+                cov[3] += extra;
+            }
+            if speed.is_some() {
+                *speed = Some(v[0].hypot(v[1]));
+                *sigma = sigma.map(|s| (s * s + extra).sqrt());
+            }
         };
-        if let Some(v) = e.velocity_mps
-            && !self.ego.zero_velocity
-        {
-            let v = at_origin(v, c, yaw.rad_per_s);
-            e.velocity_mps = Some(v);
-            if let Some(cov) = e.velocity_covariance.as_mut() {
-                widen(cov);
-            }
-            if e.doppler_speed_mps.is_some() {
-                e.doppler_speed_mps = Some(v[0].hypot(v[1]));
-                e.doppler_sigma_mps = e.doppler_sigma_mps.map(|s| (s * s + extra).sqrt());
-            }
+        if !self.ego.zero_velocity {
+            move_to_origin(
+                &mut e.velocity_mps,
+                &mut e.velocity_covariance,
+                &mut e.doppler_speed_mps,
+                &mut e.doppler_sigma_mps,
+            );
         }
-        if let Some(v) = e.phase_velocity_mps
-            && !e.stationary
-        {
-            let v = at_origin(v, c, yaw.rad_per_s);
-            e.phase_velocity_mps = Some(v);
-            if let Some(cov) = e.phase_velocity_covariance.as_mut() {
-                widen(cov);
-            }
-            e.phase_speed_mps = Some(v[0].hypot(v[1]));
-            e.phase_sigma_mps = e.phase_sigma_mps.map(|s| (s * s + extra).sqrt());
+        if !e.stationary {
+            move_to_origin(
+                &mut e.phase_velocity_mps,
+                &mut e.phase_velocity_covariance,
+                &mut e.phase_speed_mps,
+                &mut e.phase_sigma_mps,
+            );
         }
     }
 

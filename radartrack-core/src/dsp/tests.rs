@@ -404,6 +404,25 @@ fn output_bits(out: &DspOutput) -> OutputBits {
     }
 }
 
+/// The output bits of `frames`, processed one after the other through one plan with `params` and one
+/// output buffer (so that reusing them is part of what is compared), and the threads the plan uses.
+fn outputs_through_one_plan(
+    config: &RadarConfig,
+    params: DspParams,
+    frames: &[AdcFrame],
+) -> (Vec<OutputBits>, usize) {
+    let mut plan = DspPlan::with_params(config, params).unwrap();
+    let mut out = DspOutput::new(&plan);
+    let bits = frames
+        .iter()
+        .map(|frame| {
+            plan.process(frame, &mut out);
+            output_bits(&out)
+        })
+        .collect();
+    (bits, plan.params().threads)
+}
+
 /// Sharing the range FFT and the range–Doppler stage among threads changes no bit of the output, also
 /// with shares that are unequal (3 and 5 threads: 182 loops and 32 blocks of range bins do not divide)
 /// and over consecutive frames through the same plan and output buffers.
@@ -415,16 +434,9 @@ fn output_is_the_same_to_the_bit_whatever_the_thread_count() {
         .iter()
         .map(|&threads| {
             let params = DspParams { threads, ..DspParams::default() };
-            let mut plan = DspPlan::with_params(&config, params).unwrap();
-            assert_eq!(plan.params().threads, threads);
-            let mut out = DspOutput::new(&plan);
-            frames
-                .iter()
-                .map(|frame| {
-                    plan.process(frame, &mut out);
-                    output_bits(&out)
-                })
-                .collect()
+            let (bits, used) = outputs_through_one_plan(&config, params, &frames);
+            assert_eq!(used, threads);
+            bits
         })
         .collect();
     for (frame, one_thread) in outputs[0].iter().enumerate() {
@@ -467,17 +479,9 @@ fn skipping_the_range_profile_changes_no_other_bit() {
     for config in [RadarConfig::radartrack(), odd] {
         let frames = [sim_frame(&config, "crowd", 4), sim_frame(&config, "corridor", 9)];
         for threads in [1, 2] {
-            let run = |range_profile: bool| -> Vec<OutputBits> {
+            let run = |range_profile: bool| {
                 let params = DspParams { threads, range_profile, ..DspParams::default() };
-                let mut plan = DspPlan::with_params(&config, params).unwrap();
-                let mut out = DspOutput::new(&plan);
-                frames
-                    .iter()
-                    .map(|frame| {
-                        plan.process(frame, &mut out);
-                        output_bits(&out)
-                    })
-                    .collect()
+                outputs_through_one_plan(&config, params, &frames).0
             };
             let (with, without) = (run(true), run(false));
             for (frame, (got, expect)) in without.iter().zip(&with).enumerate() {

@@ -112,7 +112,8 @@ impl Tracker {
     }
 }
 
-fn wrap_pi(x: f64) -> f64 {
+/// `x` wrapped into [−π, π).
+pub(crate) fn wrap_pi(x: f64) -> f64 {
     (x + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
 }
 

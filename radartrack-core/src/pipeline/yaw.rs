@@ -17,7 +17,10 @@
 
 use std::f64::consts::PI;
 
-use crate::StaticReflector;
+use crate::{
+    StaticReflector,
+    phase::{median, wrap_pi},
+};
 
 /// Fewest matched reflectors for a yaw rate.
 const MIN_MATCHES: usize = 6;
@@ -149,21 +152,10 @@ fn median_spread(values: &mut [f64], deviations: &mut Vec<f64>) -> Option<(f64, 
     if values.len() < MIN_MATCHES {
         return None;
     }
-    values.sort_unstable_by(f64::total_cmp);
-    let median = median_sorted(values);
+    let centre = median(values)?;
     deviations.clear();
-    deviations.extend(values.iter().map(|v| (v - median).abs()));
-    deviations.sort_unstable_by(f64::total_cmp);
-    Some((median, 1.4826 * median_sorted(deviations)))
-}
-
-fn median_sorted(v: &[f64]) -> f64 {
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-}
-
-fn wrap_pi(x: f64) -> f64 {
-    (x + PI).rem_euclid(2.0 * PI) - PI
+    deviations.extend(values.iter().map(|v| (v - centre).abs()));
+    Some((centre, 1.4826 * median(deviations)?))
 }
 
 /// The velocity of the radar origin from the velocity `v_mps` measured at the array centre `c_m`
