@@ -88,6 +88,16 @@ pub struct DopplerParams {
     /// to a narrow sector also barely constrains the lateral velocity. Default 2; infinite turns the
     /// rule off (such frames stay [`NoEstimate::RivalConsensus`]).
     pub min_spread_ratio: f64,
+    /// The velocity is fitted on the core of the static set: the inliers whose residual is within this
+    /// many robust standard deviations (`1.4826·median|residual|`) of the fit, re-selected until they
+    /// settle. The static gate ([`inlier_threshold_mps`](Self::inlier_threshold_mps)) is two Doppler
+    /// bins wide, so it also passes multipath ghosts and range cells that mix a static reflector with a
+    /// mover, tens of mm/s off the profile; they count as static support (and are labelled static) but
+    /// do not pull the velocity. Default 3.5; infinite fits on the whole static set.
+    pub core_gate_sigmas: f64,
+    /// The core gate never narrows below this, m/s (noise-free points would otherwise give a zero
+    /// spread). Default 0.002.
+    pub core_gate_floor_mps: f64,
 }
 
 impl Default for DopplerParams {
@@ -122,6 +132,8 @@ impl Default for DopplerParams {
             rival_fraction: 0.5,
             skirt_db: 25.0,
             min_spread_ratio: 2.0,
+            core_gate_sigmas: 3.5,
+            core_gate_floor_mps: 0.002,
         }
     }
 }
@@ -265,7 +277,10 @@ pub struct VelocityPrior {
 #[derive(Debug, Clone, Copy)]
 struct Fit {
     v: [f64; 2],
+    /// Inliers of the static gate: the set's support.
     count: usize,
+    /// Points of the core the velocity is fitted on (at most `count`); `sse` and `inv` are theirs.
+    core: usize,
     sse: f64,
     inv: [f64; 4],
     /// Mean SNR of the inliers, dB.
@@ -281,6 +296,8 @@ pub struct DopplerEgo {
     gated: Vec<usize>,
     pool: Vec<usize>,
     abs_velocity: Vec<f64>,
+    /// |residual| scratch of the core gate.
+    residuals: Vec<f64>,
     labels: Vec<PointClass>,
 }
 
@@ -293,6 +310,7 @@ impl DopplerEgo {
             gated: Vec::new(),
             pool: Vec::new(),
             abs_velocity: Vec::new(),
+            residuals: Vec::new(),
             labels: Vec::new(),
         }
     }
@@ -452,7 +470,7 @@ impl DopplerEgo {
         let p = self.params;
         let needed = p.min_inliers.max(3);
         let v = self.ransac(points, &self.gated)?;
-        let best = self.fit_set(points, &self.gated, v)?;
+        let best = Self::fit_set(&self.params, &mut self.residuals, points, &self.gated, v)?;
         // A set must beat chance: a random velocity collects about n·2τ/(2·v_max) of n points whose
         // radial velocities spread over the unambiguous span; the best of many draws, about 3 times that.
         let span = 2.0 * p.max_radial_velocity_mps;
@@ -475,7 +493,9 @@ impl DopplerEgo {
         );
         let min_rival = needed.max((p.rival_fraction * best.count as f64).ceil() as usize);
         let rival = if pool.len() >= min_rival.max(2) {
-            self.ransac(points, &pool).ok().and_then(|v| self.fit_set(points, &pool, v).ok())
+            self.ransac(points, &pool).ok().and_then(|v| {
+                Self::fit_set(&self.params, &mut self.residuals, points, &pool, v).ok()
+            })
         } else {
             None
         };
@@ -496,7 +516,13 @@ impl DopplerEgo {
                 return Ok(best);
             }
             if rival.snr_db - best.snr_db >= p.image_weaker_db {
-                return self.fit_set(points, &self.gated, rival.v);
+                return Self::fit_set(
+                    &self.params,
+                    &mut self.residuals,
+                    points,
+                    &self.gated,
+                    rival.v,
+                );
             }
         }
         if let Some(prior) = prior {
@@ -506,7 +532,15 @@ impl DopplerEgo {
             };
             match (agrees(&best), agrees(&rival)) {
                 (true, false) => return Ok(best),
-                (false, true) => return self.fit_set(points, &self.gated, rival.v),
+                (false, true) => {
+                    return Self::fit_set(
+                        &self.params,
+                        &mut self.residuals,
+                        points,
+                        &self.gated,
+                        rival.v,
+                    );
+                }
                 _ => {}
             }
         }
@@ -517,7 +551,7 @@ impl DopplerEgo {
             return Ok(best);
         }
         if rival_spread >= p.min_spread_ratio * best_spread {
-            return self.fit_set(points, &self.gated, rival.v);
+            return Self::fit_set(&self.params, &mut self.residuals, points, &self.gated, rival.v);
         }
         Err(NoEstimate::RivalConsensus {
             best: best.count,
@@ -598,14 +632,15 @@ impl DopplerEgo {
     }
 
     /// Least squares on the inliers of `v` among `pool`, re-selecting the inliers until they settle (at
-    /// most 4 rounds).
+    /// most 4 rounds); then the velocity is refitted on the set's core
+    /// ([`core_gate_sigmas`](DopplerParams::core_gate_sigmas)), the support staying the whole set.
     fn fit_set(
-        &self,
+        p: &DopplerParams,
+        residuals: &mut Vec<f64>,
         points: &[Point],
         pool: &[usize],
         mut v: [f64; 2],
     ) -> Result<Fit, NoEstimate> {
-        let p = self.params;
         let needed = p.min_inliers.max(3);
         let mut previous = usize::MAX;
         for _ in 0..4 {
@@ -626,14 +661,63 @@ impl DopplerEgo {
             }
             previous = normal.count;
         }
+        let mut count = 0;
+        let mut snr_sum = 0.0;
+        for &i in pool {
+            if fit::residual(&points[i], v).abs() < p.inlier_threshold_mps {
+                count += 1;
+                snr_sum += points[i].snr_db;
+            }
+        }
+        if count < needed {
+            return Err(NoEstimate::TooFewInliers { inliers: count, needed });
+        }
+        // The set is fixed by the static gate at the whole-set fit; its core is re-selected around
+        // the core's own fit, from the residuals' robust spread.
+        let in_set = |i: usize, v_set: [f64; 2]| {
+            fit::residual(&points[i], v_set).abs() < p.inlier_threshold_mps
+        };
+        let v_set = v;
+        let mut gate = p.inlier_threshold_mps;
+        let mut previous = count;
+        let rounds = if p.core_gate_sigmas.is_finite() { 4 } else { 0 };
+        for _ in 0..rounds {
+            residuals.clear();
+            residuals.extend(
+                pool.iter()
+                    .filter(|&&i| in_set(i, v_set))
+                    .map(|&i| fit::residual(&points[i], v).abs()),
+            );
+            let mid = residuals.len() / 2;
+            let spread = 1.4826 * *residuals.select_nth_unstable_by(mid, f64::total_cmp).1;
+            let next = (p.core_gate_sigmas * spread).max(p.core_gate_floor_mps);
+            if next.partial_cmp(&gate) != Some(std::cmp::Ordering::Less) {
+                break;
+            }
+            let mut normal = Normal::default();
+            for &i in pool {
+                if in_set(i, v_set) && fit::residual(&points[i], v).abs() < next {
+                    normal.add(&points[i]);
+                }
+            }
+            let Some(core_v) =
+                (normal.count >= needed).then(|| normal.solve(p.max_condition)).flatten()
+            else {
+                break;
+            };
+            (v, gate) = (core_v, next);
+            if normal.count == previous {
+                break;
+            }
+            previous = normal.count;
+        }
         let mut normal = Normal::default();
-        let (mut sse, mut snr_sum) = (0.0, 0.0);
+        let mut sse = 0.0;
         for &i in pool {
             let e = fit::residual(&points[i], v);
-            if e.abs() < p.inlier_threshold_mps {
+            if in_set(i, v_set) && e.abs() < gate {
                 sse += e * e;
                 normal.add(&points[i]);
-                snr_sum += points[i].snr_db;
             }
         }
         if normal.count < needed {
@@ -641,7 +725,7 @@ impl DopplerEgo {
         }
         let inv =
             normal.inverse().ok_or(NoEstimate::IllConditioned { condition: normal.condition() })?;
-        Ok(Fit { v, count: normal.count, sse, inv, snr_db: snr_sum / normal.count as f64 })
+        Ok(Fit { v, count, core: normal.count, sse, inv, snr_db: snr_sum / count as f64 })
     }
 
     /// Labels the points by `fit`, fills `out`, and applies the σ and unambiguous-speed gates.
@@ -661,7 +745,7 @@ impl DopplerEgo {
                 out.outliers.push(i);
             }
         }
-        let n = fit.count;
+        let n = fit.core;
         let var = fit.sse / (n - 2).max(1) as f64;
         let inv = fit.inv;
         let offset = p.sigma_offset_mps.powi(2);

@@ -279,3 +279,34 @@ fn ransac_finds_a_static_set_that_is_a_quarter_of_the_points() {
         assert!(static_found >= 18, "seed {seed}: {static_found} of 20 static points");
     }
 }
+
+/// Ghosts and mixed range cells a few cm/s off the static profile pass the 0.1 m/s static gate; the
+/// velocity comes from the points the residuals' own spread keeps, so four of them among thirty
+/// static points pull it by less than the static points' noise, not by their share of 40 mm/s.
+#[test]
+fn ghosts_inside_the_static_gate_do_not_pull_the_fit() {
+    let v = [0.2, 0.8];
+    let whole_set = DopplerParams { core_gate_sigmas: f64::INFINITY, ..DopplerParams::default() };
+    let mut worst_whole_set = 0f64;
+    for seed in 0..10 {
+        let (mut pts, _) = cloud(v, 30, 0, 0.001, SEED + seed);
+        let mut g = Gen(seed + 100);
+        for _ in 0..4 {
+            let az = (g.uniform() - 0.5) * 100f64.to_radians();
+            let vr = -(v[0] * az.sin() + v[1] * az.cos()) + 0.04;
+            pts.push(point(2.0 + 4.0 * g.uniform(), az, vr));
+        }
+        let error =
+            |ego: &EgoVelocity| (ego.velocity_mps[0] - v[0]).hypot(ego.velocity_mps[1] - v[1]);
+        let ego = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+        let err = error(&ego);
+        assert!(err < 0.0015, "seed {seed}: {:?} off by {:.2} mm/s", ego.velocity_mps, err * 1e3);
+        assert_eq!(ego.inliers.len(), 34, "seed {seed}: the ghosts still count as static support");
+        // The σ covers the error that is left.
+        assert!(err < 3.0 * ego.sigma_mps() + 1e-4, "seed {seed}: {err} vs σ {}", ego.sigma_mps());
+        worst_whole_set =
+            worst_whole_set.max(error(&DopplerEgo::new(whole_set).estimate(&pts).unwrap()));
+    }
+    // Fitted on the whole static set instead, the ghosts pull the velocity by several mm/s.
+    assert!(worst_whole_set > 0.004, "whole-set fit off by at most {worst_whole_set}");
+}
