@@ -37,6 +37,19 @@ fn free_port(ip: [u8; 4]) -> u16 {
     UdpSocket::bind(SocketAddr::from((ip, 0))).unwrap().local_addr().unwrap().port()
 }
 
+/// A port free on both addresses: the card's control port is served on the card's address and the
+/// host binds the same port number on its own (as the DCA1000 protocol has it), so one free on the
+/// card's side alone can be taken on the host's by another test's socket.
+fn free_port_on_both(card: [u8; 4], host: [u8; 4]) -> u16 {
+    for _ in 0..100 {
+        let port = free_port(card);
+        if UdpSocket::bind(SocketAddr::from((host, port))).is_ok() {
+            return port;
+        }
+    }
+    panic!("no UDP port free on both {card:?} and {host:?} in 100 tries");
+}
+
 pub(crate) fn small_config() -> RadarConfig {
     iwr1843_config::to_radar_config(&iwr1843_config::CfgFile::parse(SMALL_CFG).unwrap()).unwrap()
 }
@@ -54,7 +67,7 @@ pub(crate) fn rig(frames: u64, tweak: impl FnOnce(&mut EmulatorConfig)) -> Rig {
     let cfg_path = dir.path().join("small.cfg");
     fs::write(&cfg_path, SMALL_CFG).unwrap();
     let config = small_config();
-    let config_port = free_port([127, 0, 0, 2]);
+    let config_port = free_port_on_both([127, 0, 0, 2], [127, 0, 0, 1]);
     let data_port = free_port([127, 0, 0, 1]);
     let mut emu = EmulatorConfig::loopback(SocketAddr::from(([127, 0, 0, 1], data_port)));
     emu.config_addr = SocketAddr::from(([127, 0, 0, 2], config_port));
