@@ -57,8 +57,10 @@ pub struct DopplerParams {
     /// Seed of the RANSAC draws (reset every frame, so results are reproducible).
     pub seed: u64,
     /// The configuration's unambiguous radial speed `λ/(4·T_loop)`, m/s: a fit faster than this is
-    /// refused (its boresight points would alias). [`Pipeline`](crate::Pipeline) sets it from the
-    /// configuration; infinite by default.
+    /// refused (its boresight points would alias). Points up to twice as fast are kept: the DSP
+    /// unfolds a Doppler that wrapped by one span ([`DspParams::unfold_doppler`](crate::DspParams)),
+    /// and a static world seen that fast must give a fit beyond the limit, not a wrong one within it.
+    /// [`Pipeline`](crate::Pipeline) sets it from the configuration; infinite by default.
     pub max_radial_velocity_mps: f64,
     /// Range bins of the range FFT (complex baseband: an IQ-imbalance image of bin `k` sits at `N − k`),
     /// for the mirror-pair gate; 0 turns the gate off. [`Pipeline`](crate::Pipeline) sets it.
@@ -396,7 +398,7 @@ impl DopplerEgo {
                 && pt.snr_db >= p.min_snr_db
                 && pt.azimuth_rad.abs() <= p.max_azimuth_rad
                 && pt.radial_velocity_mps.is_finite()
-                && pt.radial_velocity_mps.abs() <= p.max_radial_velocity_mps
+                && pt.radial_velocity_mps.abs() <= 2.0 * p.max_radial_velocity_mps
                 && !(pt.range_m < p.leakage_range_m
                     && pt.radial_velocity_mps.abs() < p.leakage_velocity_mps)
                 && !self.is_image(points, pt)
@@ -473,9 +475,15 @@ impl DopplerEgo {
         let best = Self::fit_set(&self.params, &mut self.residuals, points, &self.gated, v)?;
         // A set must beat chance: a random velocity collects about n·2τ/(2·v_max) of n points whose
         // radial velocities spread over the unambiguous span; the best of many draws, about 3 times that.
+        // The few points the DSP unfolded beyond the span do not add to the density within it.
         let span = 2.0 * p.max_radial_velocity_mps;
+        let within = self
+            .gated
+            .iter()
+            .filter(|&&i| points[i].radial_velocity_mps.abs() <= p.max_radial_velocity_mps)
+            .count();
         let chance = if span.is_finite() && span > 0.0 {
-            (3.0 * self.gated.len() as f64 * 2.0 * p.inlier_threshold_mps / span).ceil() as usize
+            (3.0 * within as f64 * 2.0 * p.inlier_threshold_mps / span).ceil() as usize
         } else {
             0
         };

@@ -100,7 +100,30 @@ pub struct DspParams {
     /// (it is for display, e.g. the live dashboard); without it the Doppler stage skips one power sum
     /// per range-cube sample and the profile reads all zeros. Every other output is the same to the bit.
     pub range_profile: bool,
+    /// Whether a detection's Doppler is unfolded beyond the unambiguous span (the default). With TDM
+    /// MIMO the slots of one loop start at different times, so each slot's phase is corrected for the
+    /// Doppler before the beam scan; a Doppler that wrapped by one span (the platform faster than
+    /// `λ / (4·T_loop)`) leaves every slot after the first with the wrong correction, the beam splits
+    /// and the azimuth is wrong, and the point looks like a mover. The beam power is compared for the
+    /// measured Doppler and for one span up or down; a hypothesis with 1.4 times the power wins, and the
+    /// point gets that radial velocity (beyond the span) and that beam's azimuth. Configurations with one azimuth slot have nothing to compare and are left as they are.
+    pub unfold_doppler: bool,
 }
+
+/// How many times more beam power a Doppler folded by one span must give than the measured one to be
+/// taken ([`DspParams::unfold_doppler`]). Noise-free, a wrong slot correction keeps 54 % of the beam's
+/// power with two azimuth slots half a loop apart (the second turned by π) and 77 % with slots a third
+/// of a loop apart, so the right hypothesis is 1.85 or 1.3 times stronger; 1.4 unfolds the first and
+/// leaves the second (whose unambiguous span is wide: ±4.4 m/s on the RadarTrack profile) alone.
+const UNFOLD_POWER_RATIO: f32 = 1.4;
+
+/// Folds up and down whose beam powers are within this ratio are the same hypothesis.
+const UNFOLD_TIE_RATIO: f32 = 1.05;
+
+/// Every how many grid angles the folded hypotheses' beams are evaluated (the beam of 8 elements is
+/// about 14° wide, so a 4° step loses at most a few tenths of a dB at the peak, which only makes a
+/// fold harder to take).
+const UNFOLD_GRID_STRIDE: usize = 4;
 
 impl Default for DspParams {
     /// CFAR defaults, range bins from 1, 512 points, ±80° in 1° steps, as many threads as
@@ -116,6 +139,7 @@ impl Default for DspParams {
                 .map_or(1, std::num::NonZeroUsize::get)
                 .min(Self::DEFAULT_MAX_THREADS),
             range_profile: true,
+            unfold_doppler: true,
         }
     }
 }
@@ -246,6 +270,12 @@ pub struct DspPlan {
     doppler_twiddles: Vec<Complex<f32>>,
     /// Start of each slot after slot 0, in loop periods.
     slot_delay_loops: Vec<f64>,
+    /// Per azimuth element, the slot phase of a Doppler one span up and one span down
+    /// (`e^{∓j2π·delay}`); empty when the Doppler is not unfolded.
+    unfold_phases: Vec<[Complex<f32>; 2]>,
+    /// The same for the elevation pairs.
+    unfold_elevation_phases: Vec<[Complex<f32>; 2]>,
+    unfold_values: Vec<Complex<f32>>,
     doppler_interpolator: window::HannInterpolator,
     beam: BeamScan,
     /// Lateral offset of the azimuth array's phase centre from the radar origin, m: the beam scan
@@ -318,8 +348,21 @@ impl DspPlan {
         let doppler_window =
             window::hann_periodic(layout.loops, 1.0 / (HANN_COHERENT_GAIN * layout.loops as f64));
         let loop_period_s = config.loop_period_s();
-        let slot_delay_loops =
+        let slot_delay_loops: Vec<f64> =
             (0..layout.slots).map(|s| config.chirp_start_s(0, s) / loop_period_s).collect();
+        let fold_phase = |slot: usize| {
+            let delay = slot_delay_loops[slot];
+            [1.0, -1.0].map(|k: f64| Complex::from_polar(1.0, (-TAU * k * delay) as f32))
+        };
+        let several_slots = elements.iter().any(|e| e.slot != elements[0].slot);
+        let (unfold_phases, unfold_elevation_phases) = if params.unfold_doppler && several_slots {
+            (
+                elements.iter().map(|e| fold_phase(e.slot)).collect(),
+                elevation_pairs.iter().map(|p| fold_phase(p.slot)).collect(),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let wavelength_m = config.wavelength_m();
         // The threads share the blocks of range bins of the Doppler stage.
         let threads = params.threads.min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
@@ -357,6 +400,9 @@ impl DspPlan {
             elevation_pairs,
             elements,
             slot_delay_loops,
+            unfold_values: vec![Complex::default(); unfold_phases.len()],
+            unfold_phases,
+            unfold_elevation_phases,
             doppler_interpolator: window::HannInterpolator::new(layout.loops, doppler_bins),
             // Local maxima of a 3 × 3 neighbourhood are never adjacent, so there are at most
             // ⌈N/2⌉·⌈M/2⌉ of them: the detection list never grows past this.
@@ -501,6 +547,45 @@ impl DspPlan {
         for (value, pair) in self.elevation_values.iter_mut().zip(&self.elevation_pairs) {
             *value = element_value(pair.slot, pair.rx_idx);
         }
+        let (mut azimuth_from_array_rad, power) =
+            self.beam.estimate_with_power(&self.element_values);
+        let mut spans = 0i8;
+        if !self.unfold_phases.is_empty() {
+            let mut folded = [0f32; 2];
+            for (k, power) in folded.iter_mut().enumerate() {
+                for ((u, v), p) in
+                    self.unfold_values.iter_mut().zip(&self.element_values).zip(&self.unfold_phases)
+                {
+                    *u = v * p[k];
+                }
+                *power = self.beam.coarse_peak_power(&self.unfold_values, UNFOLD_GRID_STRIDE);
+            }
+            let [up, down] = folded;
+            if up.max(down) > UNFOLD_POWER_RATIO * power {
+                // Two slots half a loop apart cannot tell a span up from a span down (both turn the
+                // second slot by π): then the fold nearer zero, which is right while the true radial
+                // speed is below two spans' worth (2·v_max).
+                let tie = up <= UNFOLD_TIE_RATIO * down && down <= UNFOLD_TIE_RATIO * up;
+                let toward_zero = if signed_bin > 0.0 { -1 } else { 1 };
+                spans = if tie {
+                    toward_zero
+                } else if up > down {
+                    1
+                } else {
+                    -1
+                };
+            }
+            if spans != 0 {
+                let k = usize::from(spans < 0);
+                for (v, p) in self.element_values.iter_mut().zip(&self.unfold_phases) {
+                    *v *= p[k];
+                }
+                for (v, p) in self.elevation_values.iter_mut().zip(&self.unfold_elevation_phases) {
+                    *v *= p[k];
+                }
+                azimuth_from_array_rad = self.beam.estimate(&self.element_values);
+            }
+        }
         // An element at height z sees the phase −2π·z·sin φ/λ relative to the one below it.
         let across: Complex<f64> = self
             .elevation_values
@@ -520,7 +605,7 @@ impl DspPlan {
         let range_m = (r as f64 + dr) * self.range_bin_m;
         // The scan measures the direction cosine along x (sin θ·cos φ) as seen from the azimuth array's
         // phase centre; the point's angles are from the radar origin.
-        let along_x = self.beam.estimate(&self.element_values).sin();
+        let along_x = azimuth_from_array_rad.sin();
         let forward = (1.0 - along_x * along_x - up * up).max(0.0).sqrt();
         let x = self.azimuth_centre_x_m + range_m * along_x;
         let (y, z) = (range_m * forward, range_m * up);
@@ -530,7 +615,7 @@ impl DspPlan {
             range_m,
             azimuth_rad,
             elevation_rad,
-            radial_velocity_mps: signed_bin * self.velocity_bin_mps,
+            radial_velocity_mps: (signed_bin + f64::from(spans) * m as f64) * self.velocity_bin_mps,
             snr_db: 10.0
                 * (f64::from(det.power) / f64::from(det.noise).max(f64::MIN_POSITIVE)).log10(),
             power: f64::from(det.power),

@@ -149,3 +149,51 @@ fn estimate_of_random_bytes_is_an_error_or_garbage_estimates_never_a_panic() {
     assert!(!stderr(&res).contains("panicked"), "{}", stderr(&res));
     assert!(res.status.code() == Some(0) || res.status.code() == Some(1));
 }
+
+/// `radartrack info`'s unambiguous radial speed of `cfg`, m/s.
+fn max_radial_speed_mps(cfg: &str) -> f64 {
+    let res = run(&["info", "--cfg", cfg]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let text = String::from_utf8(res.stdout).unwrap();
+    let line = text.lines().find(|l| l.starts_with("max radial speed")).expect("a speed line");
+    let value = line.split('±').nth(1).and_then(|v| v.split_whitespace().next()).unwrap();
+    value.parse().unwrap()
+}
+
+/// The fixture's 2-TX visualizer configuration can measure radial speeds up to ±0.97 m/s, and the
+/// walk scene speeds up to 1.5 m/s. A Doppler that wrapped by one span used to leave the static
+/// points near the heading split-beamed and looking like movers, and the rest fitted a wrong
+/// velocity (frame 38: 0.81 m/s backwards for 1.5 m/s forwards, σ 17 mm/s). The DSP now unfolds it,
+/// so each frame above the limit says `beyond_unambiguous` and every estimate below it is right.
+#[test]
+fn a_walk_faster_than_the_configuration_can_measure_is_beyond_unambiguous_never_wrong() {
+    let cfg = crate::util::fixture("cfg/xwr18xx_visualizer_2tx_256.cfg");
+    let cfg = cfg.to_str().unwrap();
+    let v_max = max_radial_speed_mps(cfg);
+    assert!((0.9..1.1).contains(&v_max), "{v_max}");
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("cap");
+    let cap_s = cap.to_str().unwrap();
+    let res = run(&["simulate", "--scene", "walk", "--cfg", cfg, "--out", cap_s, "--frames", "40"]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let csv = cap.join("est.csv");
+    let res = run(&["estimate", cap_s, "--out", csv.to_str().unwrap()]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let est = fs::read_to_string(&csv).unwrap();
+    let truth = fs::read_to_string(cap.join("truth.csv")).unwrap();
+    let (mut above, mut below) = (0, 0);
+    for (e, t) in est.lines().skip(1).zip(truth.lines().skip(1)) {
+        let e: Vec<&str> = e.split(',').collect();
+        let speed: f64 = t.split(',').nth(2).unwrap().parse().unwrap();
+        for (value, reason) in [(e[2], e[10]), (e[3], e[11])] {
+            if speed > v_max {
+                assert_eq!((value, reason), ("", "beyond_unambiguous"), "{e:?} at {speed} m/s");
+            } else {
+                let v: f64 = value.parse().unwrap_or_else(|_| panic!("{e:?} at {speed} m/s"));
+                assert!((v - speed).abs() < 0.01, "{e:?} at {speed} m/s");
+            }
+        }
+        if speed > v_max { above += 1 } else { below += 1 }
+    }
+    assert!(above >= 15 && below >= 15, "{above} frames above the limit, {below} below");
+}

@@ -141,6 +141,26 @@ impl BeamScan {
     ///
     /// If `values.len()` differs from the number of elements.
     pub(super) fn estimate(&mut self, values: &[Complex<f32>]) -> f64 {
+        self.estimate_with_power(values).0
+    }
+
+    /// The highest beam power in `values` over every `stride`-th angle of the grid: a cheap test of how
+    /// coherent the elements are (a wrong TDM slot phase splits the beam and lowers it).
+    ///
+    /// # Panics
+    ///
+    /// If `values.len()` differs from the number of elements, or `stride` is 0.
+    pub(super) fn coarse_peak_power(&self, values: &[Complex<f32>], stride: usize) -> f32 {
+        assert_eq!(values.len(), self.elements, "one value per azimuth element");
+        self.weights
+            .chunks_exact(self.elements)
+            .step_by(stride)
+            .map(|row| row.iter().zip(values).map(|(w, v)| w * v).sum::<Complex<f32>>().norm_sqr())
+            .fold(0.0, f32::max)
+    }
+
+    /// As [`estimate`](Self::estimate), with the beam power at the best grid angle.
+    pub(super) fn estimate_with_power(&mut self, values: &[Complex<f32>]) -> (f64, f32) {
         assert_eq!(values.len(), self.elements, "one value per azimuth element");
         let (mut best, mut best_power) = (0, f32::NEG_INFINITY);
         for (i, (row, p)) in
@@ -162,7 +182,7 @@ impl BeamScan {
         } else {
             0.0
         };
-        (self.angles_rad[best] + offset * step).clamp(-PI / 2.0, PI / 2.0)
+        ((self.angles_rad[best] + offset * step).clamp(-PI / 2.0, PI / 2.0), best_power)
     }
 }
 

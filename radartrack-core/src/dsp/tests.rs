@@ -586,3 +586,88 @@ fn without_the_elevated_tx_the_elevation_is_zero() {
     assert!(!out.points().is_empty());
     assert!(out.points().iter().all(|p| p.elevation_rad == 0.0));
 }
+
+/// Two azimuth TX (slots half a loop apart) and a long idle time: an unambiguous radial speed of
+/// about 1 m/s, which a walking platform exceeds.
+fn slow_two_tx_config() -> RadarConfig {
+    RadarConfig {
+        tx_of_slot: vec![0, 2],
+        idle_time_s: 400e-6,
+        loops_per_frame: 32,
+        ..RadarConfig::radartrack()
+    }
+}
+
+#[test]
+fn a_doppler_folded_by_one_span_is_unfolded_with_its_azimuth() {
+    let config = slow_two_tx_config();
+    let v_max = config.max_radial_velocity_mps();
+    assert!((0.9..1.2).contains(&v_max), "{v_max}");
+    let reflectors = [
+        Reflector {
+            range_m: 2.2,
+            azimuth_rad: 20f64.to_radians(),
+            radial_velocity_mps: -1.4 * v_max,
+            amplitude: 300.0,
+        },
+        Reflector {
+            range_m: 4.1,
+            azimuth_rad: (-35f64).to_radians(),
+            radial_velocity_mps: 1.3 * v_max,
+            amplitude: 300.0,
+        },
+        Reflector {
+            range_m: 6.3,
+            azimuth_rad: 10f64.to_radians(),
+            radial_velocity_mps: -0.5 * v_max,
+            amplitude: 300.0,
+        },
+    ];
+    let frame = synth_frame(&config, &reflectors, 10.0, SEED);
+    let (plan, out) = run(&config, &frame);
+    for refl in &reflectors {
+        assert_detected(&config, &plan, out.points(), refl);
+    }
+    // Without the unfolding the fast two read one span off, at a split beam's azimuth.
+    let params = DspParams { unfold_doppler: false, ..DspParams::default() };
+    let mut plan = DspPlan::with_params(&config, params).unwrap();
+    let mut folded = DspOutput::new(&plan);
+    plan.process(&frame, &mut folded);
+    for refl in &reflectors[..2] {
+        let p = folded
+            .points()
+            .iter()
+            .min_by(|a, b| {
+                (a.range_m - refl.range_m).abs().total_cmp(&(b.range_m - refl.range_m).abs())
+            })
+            .unwrap();
+        let off_spans = (p.radial_velocity_mps - refl.radial_velocity_mps) / (2.0 * v_max);
+        assert!((off_spans.abs() - 1.0).abs() < 0.05, "{p:?} for {refl:?}");
+    }
+}
+
+#[test]
+fn three_slot_configurations_are_not_unfolded_by_noise() {
+    // The RadarTrack profile's slots are a third of a loop apart: a wrong fold keeps 77 % of the beam,
+    // below the 1.4 ratio, so no reflector within the span is moved out of it.
+    let config = RadarConfig::radartrack();
+    let v_max = config.max_radial_velocity_mps();
+    let reflectors: Vec<Reflector> = (0..8)
+        .map(|i| Reflector {
+            range_m: 1.5 + 1.1 * f64::from(i),
+            azimuth_rad: (-50.0 + 14.0 * f64::from(i)).to_radians(),
+            radial_velocity_mps: (-0.9 + 0.25 * f64::from(i)) * v_max,
+            amplitude: 120.0,
+        })
+        .collect();
+    let frame = synth_frame(&config, &reflectors, 20.0, SEED);
+    let (plan, out) = run(&config, &frame);
+    for refl in &reflectors {
+        assert_detected(&config, &plan, out.points(), refl);
+    }
+    assert!(
+        out.points().iter().all(|p| p.radial_velocity_mps.abs() <= v_max),
+        "{:?}",
+        out.points()
+    );
+}
