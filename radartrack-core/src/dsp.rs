@@ -106,7 +106,9 @@ pub struct DspParams {
     /// `λ / (4·T_loop)`) leaves every slot after the first with the wrong correction, the beam splits
     /// and the azimuth is wrong, and the point looks like a mover. The beam power is compared for the
     /// measured Doppler and for one span up or down; a hypothesis with 1.4 times the power wins, and the
-    /// point gets that radial velocity (beyond the span) and that beam's azimuth. Configurations with one azimuth slot have nothing to compare and are left as they are.
+    /// point gets that radial velocity (beyond the span) and that beam's azimuth. Configurations whose
+    /// slots cannot tell the folds apart that clearly (one azimuth slot; the RadarTrack profile's
+    /// slots a third of a loop apart, where a wrong fold keeps 77 % of the power) are left as they are.
     pub unfold_doppler: bool,
 }
 
@@ -116,6 +118,12 @@ pub struct DspParams {
 /// of a loop apart, so the right hypothesis is 1.85 or 1.3 times stronger; 1.4 unfolds the first and
 /// leaves the second (whose unambiguous span is wide: ±4.4 m/s on the RadarTrack profile) alone.
 const UNFOLD_POWER_RATIO: f32 = 1.4;
+
+/// A configuration's folds are compared only where, noise-free, the wrong slot correction keeps at most
+/// this fraction of the power the ratio needs (`UNFOLD_POWER_RATIO × kept ≤ 0.8`): two slots half a
+/// loop apart keep 54 % (0.76); slots a third of a loop apart keep 77 % (1.07), below what the ratio
+/// can tell, so those configurations skip the two extra scans per point.
+const UNFOLD_MIN_SEPARATION: f32 = 0.8;
 
 /// Folds up and down whose beam powers are within this ratio are the same hypothesis.
 const UNFOLD_TIE_RATIO: f32 = 1.05;
@@ -354,16 +362,23 @@ impl DspPlan {
             let delay = slot_delay_loops[slot];
             [1.0, -1.0].map(|k: f64| Complex::from_polar(1.0, (-TAU * k * delay) as f32))
         };
-        let several_slots = elements.iter().any(|e| e.slot != elements[0].slot);
-        let (unfold_phases, unfold_elevation_phases) = if params.unfold_doppler && several_slots {
-            (
-                elements.iter().map(|e| fold_phase(e.slot)).collect(),
-                elevation_pairs.iter().map(|p| fold_phase(p.slot)).collect(),
-            )
+        let wavelength_m = config.wavelength_m();
+        let beam =
+            BeamScan::new(&elements, wavelength_m, params.max_azimuth_rad, params.azimuth_grid_len);
+        // The folds are told apart only where a wrong slot correction costs the beam enough power:
+        // a plane wave from the boresight, scanned with each fold's slot phases.
+        let phases: Vec<[Complex<f32>; 2]> = elements.iter().map(|e| fold_phase(e.slot)).collect();
+        let coherent = (elements.len() * elements.len()) as f32;
+        let kept = |k: usize| {
+            let folded: Vec<Complex<f32>> = phases.iter().map(|p| p[k]).collect();
+            beam.coarse_peak_power(&folded, 1) / coherent
+        };
+        let separable = UNFOLD_POWER_RATIO * kept(0).max(kept(1)) <= UNFOLD_MIN_SEPARATION;
+        let (unfold_phases, unfold_elevation_phases) = if params.unfold_doppler && separable {
+            (phases, elevation_pairs.iter().map(|p| fold_phase(p.slot)).collect())
         } else {
             (Vec::new(), Vec::new())
         };
-        let wavelength_m = config.wavelength_m();
         // The threads share the blocks of range bins of the Doppler stage.
         let threads = params.threads.min(layout.samples.div_ceil(DOPPLER_BLOCK)).max(1);
         let transforms = Arc::new(Transforms {
@@ -382,12 +397,7 @@ impl DspPlan {
             transforms,
             element_values: vec![Complex::default(); elements.len()],
             doppler_twiddles: vec![Complex::default(); layout.loops],
-            beam: BeamScan::new(
-                &elements,
-                wavelength_m,
-                params.max_azimuth_rad,
-                params.azimuth_grid_len,
-            ),
+            beam,
             // Each element's phase centre is half its virtual position (TX + RX).
             azimuth_centre_x_m: 0.5 * elements.iter().map(|e| e.x_m).sum::<f64>()
                 / elements.len().max(1) as f64,
@@ -437,6 +447,12 @@ impl DspPlan {
     /// than the resolution λ/(2·loops·T_loop) when the loops are zero-padded.
     pub fn velocity_bin_mps(&self) -> f64 {
         self.velocity_bin_mps
+    }
+
+    /// Whether this plan unfolds Doppler that wrapped by one span ([`DspParams::unfold_doppler`], and a
+    /// configuration whose slots tell the folds apart).
+    pub fn unfolds_doppler(&self) -> bool {
+        !self.unfold_phases.is_empty()
     }
 
     /// The azimuth virtual array.

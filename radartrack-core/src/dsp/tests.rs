@@ -647,10 +647,22 @@ fn a_doppler_folded_by_one_span_is_unfolded_with_its_azimuth() {
 }
 
 #[test]
-fn three_slot_configurations_are_not_unfolded_by_noise() {
-    // The RadarTrack profile's slots are a third of a loop apart: a wrong fold keeps 77 % of the beam,
-    // below the 1.4 ratio, so no reflector within the span is moved out of it.
-    let config = RadarConfig::radartrack();
+fn only_configurations_whose_slots_tell_the_folds_apart_unfold() {
+    assert!(DspPlan::new(&slow_two_tx_config()).unwrap().unfolds_doppler());
+    let off = DspParams { unfold_doppler: false, ..DspParams::default() };
+    assert!(!DspPlan::with_params(&slow_two_tx_config(), off).unwrap().unfolds_doppler());
+    // Slots a third of a loop apart: a wrong fold keeps 77 % of the beam.
+    assert!(!DspPlan::new(&RadarConfig::radartrack()).unwrap().unfolds_doppler());
+    // One TX: nothing to compare.
+    let one_tx = RadarConfig { tx_of_slot: vec![0], ..slow_two_tx_config() };
+    assert!(!DspPlan::new(&one_tx).unwrap().unfolds_doppler());
+}
+
+#[test]
+fn reflectors_within_the_span_are_not_unfolded_by_noise() {
+    // Slots half a loop apart, weak reflectors over the span and the field of view: none is moved
+    // out of the span.
+    let config = slow_two_tx_config();
     let v_max = config.max_radial_velocity_mps();
     let reflectors: Vec<Reflector> = (0..8)
         .map(|i| Reflector {
