@@ -6,6 +6,14 @@
 //!
 //! `cargo run --release -p radartrack-core --example integrity -- [FRAMES] [SEEDS] [SCENE…]`
 //! (defaults 40 and 3, every scene). The truth of a frame is the radar's mean velocity over its chirps.
+//!
+//! The availability in brackets counts the frames with at least 8 static reflectors in view (in front,
+//! within ±60°, 0.5 m to 90 % of the maximum range) and slower than the configuration's unambiguous
+//! radial speed.
+//!
+//! A scene may be named `SCENE@CFG`: the scene on the real configuration `shared/fixtures/cfg/CFG.cfg`
+//! (found beside the checkout) instead of its own; `fixtures` stands for a set of scenes on each of the
+//! fixture configurations.
 
 #![allow(
     clippy::expect_used,
@@ -138,11 +146,45 @@ fn peak_bin_doppler(
     }
 }
 
+/// The fixture configurations (`shared/fixtures/cfg/`) and the scenes `fixtures` runs on each.
+const FIXTURE_CFGS: [&str; 3] =
+    ["xwr18xx_visualizer_2tx_256", "xwr_raw_ros_1843_doppler_v0", "xwr_raw_ros_1843_range_v0"];
+const FIXTURE_SCENES: [&str; 6] =
+    ["corridor", "walk", "crowd", "real-corridor", "turn-lever", "decel-iq"];
+
+/// The radar configuration of `shared/fixtures/cfg/<stem>.cfg`, looked for beside the checkout.
+fn fixture_config(stem: &str) -> radar_hal::RadarConfig {
+    let rel = format!("shared/fixtures/cfg/{stem}.cfg");
+    let mut dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let path = loop {
+        let candidate = dir.join(&rel);
+        if candidate.exists() {
+            break candidate;
+        }
+        assert!(dir.pop(), "{rel} not found beside the checkout");
+    };
+    let text = std::fs::read_to_string(&path).unwrap();
+    let cfg = iwr1843_config::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    iwr1843_config::to_radar_config(&cfg).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// `scene` or `scene@cfg` (see the module documentation).
+fn radar(name: &str, seed: u64, frames: u64) -> radar_hal::sim::SimRadar {
+    match name.split_once('@') {
+        None => worlds::radar(name, seed, frames),
+        Some((scene, cfg)) => {
+            radar_hal::sim::SimRadar::new(fixture_config(cfg), worlds::scene(scene), seed)
+                .expect("a valid scene")
+                .with_frame_limit(frames)
+        }
+    }
+}
+
 fn run(name: &str, frames: u64, seeds: u64) -> (Method, Method, Method) {
     let (mut phase, mut doppler, mut peak) =
         (Method::default(), Method::default(), Method::default());
     for seed in 1..=seeds {
-        let mut sim = worlds::radar(name, seed, frames);
+        let mut sim = radar(name, seed, frames);
         let config = sim.config().clone();
         let mut pipeline = Pipeline::new(&config).expect("valid");
         let mut peak_ego = DopplerEgo::new(DopplerParams {
@@ -156,7 +198,9 @@ fn run(name: &str, frames: u64, seeds: u64) -> (Method, Method, Method) {
         let mut frame = AdcFrame::new(config.layout());
         while let Ok(meta) = sim.read_frame(&mut frame) {
             let truth = sim.truth(meta.index).velocity_mps;
-            let in_view = worlds::static_in_view(&sim, meta.index) >= 8;
+            // A frame faster than the configuration can measure has no right estimate to give.
+            let in_view = worlds::static_in_view(&sim, meta.index) >= 8
+                && truth[0].hypot(truth[1]) <= config.max_radial_velocity_mps();
             let e = pipeline.process(&frame, &meta);
             if std::env::var_os("INTEGRITY_TRACE").is_some() {
                 let iq: Vec<String> =
@@ -212,8 +256,19 @@ fn main() {
     let frames: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(40);
     let seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(3);
     let only: Vec<String> = args.collect();
-    let mut all = worlds::names();
-    all.retain(|w| only.is_empty() || only.iter().any(|o| o == w));
+    let mut all: Vec<String> = worlds::names().into_iter().map(str::to_owned).collect();
+    if !only.is_empty() {
+        all = only
+            .iter()
+            .flat_map(|o| match o.as_str() {
+                "fixtures" => FIXTURE_CFGS
+                    .iter()
+                    .flat_map(|c| FIXTURE_SCENES.iter().map(move |s| format!("{s}@{c}")))
+                    .collect(),
+                _ => vec![o.clone()],
+            })
+            .collect();
+    }
     println!(
         "{frames} frames × {seeds} seeds per scene; errors in mm/s; availability: all frames (frames with ≥ 8 static reflectors in view)"
     );
@@ -242,7 +297,7 @@ fn main() {
     for (i, (mut p, mut d, mut k)) in results {
         println!("| {} | phase | {} |", all[i], p.row());
         println!("| {} | Doppler | {} |", all[i], d.row());
-        if with_peak_bin_row(all[i]) {
+        if with_peak_bin_row(&all[i]) {
             println!("| {} | Doppler (peak bin) | {} |", all[i], k.row());
         }
     }
