@@ -284,10 +284,32 @@ impl Pipeline {
             self.last_heading_rad,
         ) {
             Ok(p) => self.accept_phase(meta, &p, &mut e),
-            Err(why) => e.phase_reason = Some(phase_reason(&why)),
+            Err(why) => {
+                e.phase_reason = Some(phase_reason(&why));
+                if matches!(why, PhaseNoEstimate::BeyondUnambiguous { .. }) {
+                    // The static set's own phases advance by about half a turn per loop: the platform
+                    // is at or beyond the span, and the Doppler fit that chose them fitted a world whose
+                    // boresight points had folded.
+                    self.withdraw_doppler(&mut e);
+                    return e;
+                }
+            }
         }
         self.correct_for_yaw(yaw, &mut e);
         e
+    }
+
+    /// Takes back this frame's Doppler estimate (and the yaw rate measured with it) as beyond the
+    /// unambiguous span, and forgets the Doppler prior it set.
+    fn withdraw_doppler(&mut self, e: &mut SpeedEstimate) {
+        e.doppler_speed_mps = None;
+        e.doppler_sigma_mps = None;
+        e.velocity_mps = None;
+        e.velocity_covariance = None;
+        e.heading_rad = None;
+        e.doppler_reason = Some(Reason::BeyondUnambiguous);
+        self.doppler_prior = Prior::default();
+        self.yaw.reset();
     }
 
     /// Moves both velocities from the array centre, where they were measured, to the radar origin

@@ -261,6 +261,23 @@ fn doppler_never_reports_beyond_the_unambiguous_speed() {
     assert_never_confidently_wrong("fast", &frames);
 }
 
+/// Past the unambiguous span the static points near the heading fold; the Doppler fit of the rest
+/// once gave 3.15 m/s (σ 39 mm/s) for a true 5.41 m/s, while the phase series of the same static set
+/// said they were at the span's edge. Now that frame has no estimate from either, with the reason.
+#[test]
+fn a_platform_faster_than_the_span_never_gets_a_wrong_estimate() {
+    let (frames, config) = run("overspeed", 1, 60);
+    let limit = config.max_radial_velocity_mps();
+    assert_never_confidently_wrong("overspeed", &frames);
+    let beyond = frames.iter().filter(|f| speed(f.truth) > limit).count();
+    assert!(beyond >= 40, "{beyond} frames beyond ±{limit:.2} m/s");
+    for (i, f) in frames.iter().enumerate() {
+        for v in [f.estimate.phase_speed_mps, f.estimate.doppler_speed_mps].into_iter().flatten() {
+            assert!(v <= limit, "frame {i}: {v:.3} m/s beyond ±{limit:.3} m/s");
+        }
+    }
+}
+
 #[test]
 fn a_still_radar_in_real_clutter_reads_zero_with_an_estimate() {
     let (frames, _) = run("still-clutter", 13, 12);

@@ -6,20 +6,25 @@
 
 use radar_hal::sim::{BUILTIN_SCENES, Impairments, Scene, SimRadar, Trajectory};
 
-/// The named scenes, then `empty`.
+/// The named scenes, then `empty` and `overspeed`.
 pub(crate) fn names() -> Vec<&'static str> {
     let mut v: Vec<&'static str> = BUILTIN_SCENES.iter().map(|(n, _)| *n).collect();
-    v.push("empty");
+    v.extend(["empty", "overspeed"]);
     v
 }
 
-/// The scene `name`: a built-in one, or `empty` (no reflector, only the TX→RX leakage, moving at
-/// 0.43 m/s: CFAR finds nothing beyond the leakage).
+/// The scene `name`: a built-in one, `empty` (no reflector, only the TX→RX leakage, moving at
+/// 0.43 m/s: CFAR finds nothing beyond the leakage), or `overspeed` (the walk's room and people, the
+/// platform speeding up from 4 to 6 m/s, past the RadarTrack profile's ±4.4 m/s).
 pub(crate) fn scene(name: &str) -> Scene {
     match name {
         "empty" => Scene {
             trajectory: Trajectory::constant(0.43, 0.0),
             ..Scene::new("empty").with_impairments(Impairments::leakage_only())
+        },
+        "overspeed" => Scene {
+            trajectory: Trajectory::piecewise(&[(0.0, 4.0, 0.0), (6.0, 6.0, 0.0)]),
+            ..Scene::builtin("walk").expect("a built-in scene")
         },
         _ => Scene::builtin(name).expect("a built-in scene"),
     }
