@@ -11,9 +11,8 @@
 //! within ±60°, 0.5 m to 90 % of the maximum range) and slower than the configuration's unambiguous
 //! radial speed.
 //!
-//! A scene may be named `SCENE@CFG`: the scene on the real configuration `shared/fixtures/cfg/CFG.cfg`
-//! (found beside the checkout) instead of its own; `fixtures` stands for a set of scenes on each of the
-//! fixture configurations.
+//! The same table on the real configurations of `shared/fixtures/cfg/` is the `radartrack-tests`
+//! example `fixture_integrity` (it needs the `.cfg` parser, which this crate does not depend on).
 
 #![allow(
     clippy::expect_used,
@@ -26,7 +25,7 @@
 )]
 
 #[path = "../tests/worlds.rs"]
-mod worlds;
+pub(crate) mod worlds;
 
 use std::collections::BTreeMap;
 
@@ -146,41 +145,10 @@ fn peak_bin_doppler(
     }
 }
 
-/// The fixture configurations (`shared/fixtures/cfg/`) and the scenes `fixtures` runs on each.
-const FIXTURE_CFGS: [&str; 3] =
-    ["xwr18xx_visualizer_2tx_256", "xwr_raw_ros_1843_doppler_v0", "xwr_raw_ros_1843_range_v0"];
-const FIXTURE_SCENES: [&str; 6] =
-    ["corridor", "walk", "crowd", "real-corridor", "turn-lever", "decel-iq"];
+/// Makes the simulated radar of a scene name, a noise seed and a frame count.
+pub(crate) type MakeRadar = dyn Fn(&str, u64, u64) -> radar_hal::sim::SimRadar + Sync;
 
-/// The radar configuration of `shared/fixtures/cfg/<stem>.cfg`, looked for beside the checkout.
-fn fixture_config(stem: &str) -> radar_hal::RadarConfig {
-    let rel = format!("shared/fixtures/cfg/{stem}.cfg");
-    let mut dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let path = loop {
-        let candidate = dir.join(&rel);
-        if candidate.exists() {
-            break candidate;
-        }
-        assert!(dir.pop(), "{rel} not found beside the checkout");
-    };
-    let text = std::fs::read_to_string(&path).unwrap();
-    let cfg = iwr1843_config::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    iwr1843_config::to_radar_config(&cfg).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-/// `scene` or `scene@cfg` (see the module documentation).
-fn radar(name: &str, seed: u64, frames: u64) -> radar_hal::sim::SimRadar {
-    match name.split_once('@') {
-        None => worlds::radar(name, seed, frames),
-        Some((scene, cfg)) => {
-            radar_hal::sim::SimRadar::new(fixture_config(cfg), worlds::scene(scene), seed)
-                .expect("a valid scene")
-                .with_frame_limit(frames)
-        }
-    }
-}
-
-fn run(name: &str, frames: u64, seeds: u64) -> (Method, Method, Method) {
+fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Method, Method) {
     let (mut phase, mut doppler, mut peak) =
         (Method::default(), Method::default(), Method::default());
     for seed in 1..=seeds {
@@ -257,18 +225,13 @@ fn main() {
     let seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(3);
     let only: Vec<String> = args.collect();
     let mut all: Vec<String> = worlds::names().into_iter().map(str::to_owned).collect();
-    if !only.is_empty() {
-        all = only
-            .iter()
-            .flat_map(|o| match o.as_str() {
-                "fixtures" => FIXTURE_CFGS
-                    .iter()
-                    .flat_map(|c| FIXTURE_SCENES.iter().map(move |s| format!("{s}@{c}")))
-                    .collect(),
-                _ => vec![o.clone()],
-            })
-            .collect();
-    }
+    all.retain(|w| only.is_empty() || only.contains(w));
+    table(&all, frames, seeds, &worlds::radar);
+}
+
+/// Prints the table of `names` (`frames` frames × `seeds` seeds each, two scenes at a time), the
+/// radars made by `radar`.
+pub(crate) fn table(names: &[String], frames: u64, seeds: u64, radar: &MakeRadar) {
     println!(
         "{frames} frames × {seeds} seeds per scene; errors in mm/s; availability: all frames (frames with ≥ 8 static reflectors in view)"
     );
@@ -283,8 +246,8 @@ fn main() {
             let mut done = Vec::new();
             loop {
                 let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(w) = all.get(i) else { return done };
-                done.push((i, run(w, frames, seeds)));
+                let Some(w) = names.get(i) else { return done };
+                done.push((i, run(w, frames, seeds, radar)));
             }
         };
         let a = s.spawn(work);
@@ -295,10 +258,10 @@ fn main() {
     });
     results.sort_by_key(|(i, _)| *i);
     for (i, (mut p, mut d, mut k)) in results {
-        println!("| {} | phase | {} |", all[i], p.row());
-        println!("| {} | Doppler | {} |", all[i], d.row());
-        if with_peak_bin_row(&all[i]) {
-            println!("| {} | Doppler (peak bin) | {} |", all[i], k.row());
+        println!("| {} | phase | {} |", names[i], p.row());
+        println!("| {} | Doppler | {} |", names[i], d.row());
+        if with_peak_bin_row(&names[i]) {
+            println!("| {} | Doppler (peak bin) | {} |", names[i], k.row());
         }
     }
 }
