@@ -148,7 +148,9 @@ impl Cell<'_> {
         let Self { map, range_bins, doppler_bins, params, scale, sidelobe } = *self;
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         let p = row[d];
-        if !is_local_max(map, range_bins, doppler_bins, r, d) {
+        // The caller found that the cell beats its two Doppler neighbours: the rest of the 3 × 3
+        // neighbourhood is in the rows before and after.
+        if !beats_adjacent_rows(map, range_bins, doppler_bins, r, d) {
             return;
         }
         let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
@@ -188,8 +190,31 @@ fn is_sidelobe(
     in_row || (lo..=hi).any(|rr| map[rr * doppler_bins + d] > limit)
 }
 
+/// [`is_local_max`] for a cell already known to beat its two neighbours on its own row (the earlier
+/// strictly, the later or a tie): the six cells of the rows before (strictly) and after (or a tie).
+#[inline(always)]
+fn beats_adjacent_rows(
+    map: &[f32],
+    range_bins: usize,
+    doppler_bins: usize,
+    r: usize,
+    d: usize,
+) -> bool {
+    let p = map[r * doppler_bins + d];
+    let (before, after) = (wrap_sub(d, 1, doppler_bins), wrap_add(d, 1, doppler_bins));
+    let three = |rr: usize| {
+        let row = &map[rr * doppler_bins..(rr + 1) * doppler_bins];
+        [row[before], row[d], row[after]]
+    };
+    if r > 0 && three(r - 1).iter().any(|&q| q >= p) {
+        return false;
+    }
+    !(r + 1 < range_bins && three(r + 1).iter().any(|&q| q > p))
+}
+
 /// Whether (r, d) beats its earlier neighbours strictly and its later ones or ties, so a plateau
 /// yields exactly one maximum.
+#[cfg(test)]
 fn is_local_max(map: &[f32], range_bins: usize, doppler_bins: usize, r: usize, d: usize) -> bool {
     let p = map[r * doppler_bins + d];
     for dr in -1isize..=1 {
@@ -224,10 +249,16 @@ fn range_noise(
     let (g, t) = (params.guard_cells, params.training_cells);
     let (mut lead, mut lag) = (Side::default(), Side::default());
     if r >= g + t && r + g + t < range_bins {
-        // Away from the map's edges every training cell exists: no tests per cell.
-        for k in g + 1..=g + t {
-            lead.add(map[(r - k) * doppler_bins + d]);
-            lag.add(map[(r + k) * doppler_bins + d]);
+        // Away from the map's edges every training cell exists: no tests per cell. The column's
+        // cells r − g − 1 down to r − g − t and r + g + 1 up to r + g + t, by index steps.
+        let (mut before, mut after) =
+            ((r - g - 1) * doppler_bins + d, (r + g + 1) * doppler_bins + d);
+        for _ in 0..t {
+            lead.add(map[before]);
+            lag.add(map[after]);
+            // (Past the last cell `before` may wrap; it is not read again.)
+            before = before.wrapping_sub(doppler_bins);
+            after += doppler_bins;
         }
         return combine(lead, lag, params.mode);
     }
@@ -368,6 +399,40 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_adjacent_rows_test_is_the_local_maximum_test_after_the_row_neighbours() {
+        // Noise with plateaus (ties in every direction), each edge and the Doppler wrap.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 61) as f32
+        };
+        let mut maxima = 0;
+        for (nr, nd) in [(1, 3), (2, 3), (3, 4), (20, 7), (40, 192)] {
+            let map: Vec<f32> = (0..nr * nd).map(|_| next()).collect();
+            for r in 0..nr {
+                for d in 0..nd {
+                    let p = map[r * nd + d];
+                    let prev = map[r * nd + wrap_sub(d, 1, nd)];
+                    let next = map[r * nd + wrap_add(d, 1, nd)];
+                    if prev >= p || next > p {
+                        continue;
+                    }
+                    let want = is_local_max(&map, nr, nd, r, d);
+                    maxima += usize::from(want);
+                    assert_eq!(
+                        beats_adjacent_rows(&map, nr, nd, r, d),
+                        want,
+                        "{nr}×{nd} ({r}, {d})"
+                    );
+                }
+            }
+        }
+        assert!(maxima > 100, "{maxima} local maxima");
     }
 
     #[test]
