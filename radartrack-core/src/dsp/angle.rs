@@ -103,9 +103,14 @@ pub(super) fn azimuth_elements(config: &RadarConfig) -> Result<Vec<AzimuthElemen
 #[derive(Debug, Clone)]
 pub(super) struct BeamScan {
     angles_rad: Vec<f64>,
-    /// conj(steering), `angles × elements`, row-major.
-    weights: Vec<Complex<f32>>,
+    /// conj(steering), `elements × angles`, row-major by element, real and imaginary parts apart, so
+    /// the scan runs over the angles in SIMD lanes.
+    weights_re: Vec<f32>,
+    weights_im: Vec<f32>,
     elements: usize,
+    /// The correlation per angle (the scan's scratch), real and imaginary parts.
+    sum_re: Vec<f32>,
+    sum_im: Vec<f32>,
     power: Vec<f32>,
 }
 
@@ -125,14 +130,25 @@ impl BeamScan {
         let step = 2.0 * max_azimuth_rad / (grid_len - 1) as f64;
         let angles_rad: Vec<f64> =
             (0..grid_len).map(|i| -max_azimuth_rad + step * i as f64).collect();
-        let mut weights = Vec::with_capacity(grid_len * elements.len());
-        for &theta in &angles_rad {
-            for e in elements {
+        let mut weights_re = Vec::with_capacity(grid_len * elements.len());
+        let mut weights_im = Vec::with_capacity(grid_len * elements.len());
+        for e in elements {
+            for &theta in &angles_rad {
                 let phase = TAU * e.x_m * theta.sin() / wavelength_m;
-                weights.push(Complex::from_polar(1.0, phase as f32));
+                let w = Complex::from_polar(1.0, phase as f32);
+                weights_re.push(w.re);
+                weights_im.push(w.im);
             }
         }
-        Self { angles_rad, weights, elements: elements.len(), power: vec![0.0; grid_len] }
+        Self {
+            angles_rad,
+            weights_re,
+            weights_im,
+            elements: elements.len(),
+            sum_re: vec![0.0; grid_len],
+            sum_im: vec![0.0; grid_len],
+            power: vec![0.0; grid_len],
+        }
     }
 
     /// The azimuth of the strongest arrival in `values` (one per element, in element order), rad.
@@ -142,14 +158,28 @@ impl BeamScan {
     /// If `values.len()` differs from the number of elements.
     pub(super) fn estimate(&mut self, values: &[Complex<f32>]) -> f64 {
         assert_eq!(values.len(), self.elements, "one value per azimuth element");
+        // Per angle Σ w·v over the elements in their order from 0, the products and sums rounded as
+        // `Complex<f32>`'s (`(w.re·v.re − w.im·v.im, w.re·v.im + w.im·v.re)`), all angles at once.
+        let grid = self.power.len();
+        let (sum_re, sum_im) = (&mut self.sum_re[..grid], &mut self.sum_im[..grid]);
+        sum_re.fill(0.0);
+        sum_im.fill(0.0);
+        let rows = self.weights_re.chunks_exact(grid).zip(self.weights_im.chunks_exact(grid));
+        for (v, (w_re, w_im)) in values.iter().zip(rows) {
+            for (((s_re, s_im), &wr), &wi) in
+                sum_re.iter_mut().zip(sum_im.iter_mut()).zip(w_re).zip(w_im)
+            {
+                *s_re += wr * v.re - wi * v.im;
+                *s_im += wr * v.im + wi * v.re;
+            }
+        }
+        for ((p, &re), &im) in self.power.iter_mut().zip(&*sum_re).zip(&*sum_im) {
+            *p = re * re + im * im;
+        }
         let (mut best, mut best_power) = (0, f32::NEG_INFINITY);
-        for (i, (row, p)) in
-            self.weights.chunks_exact(self.elements).zip(&mut self.power).enumerate()
-        {
-            let sum: Complex<f32> = row.iter().zip(values).map(|(w, v)| w * v).sum();
-            *p = sum.norm_sqr();
-            if *p > best_power {
-                (best, best_power) = (i, *p);
+        for (i, &p) in self.power.iter().enumerate() {
+            if p > best_power {
+                (best, best_power) = (i, p);
             }
         }
         let step = self.angles_rad[1] - self.angles_rad[0];
@@ -169,6 +199,46 @@ impl BeamScan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn beam_scan_powers_are_the_complex_sums_per_angle_to_the_bit() {
+        let config = RadarConfig::radartrack();
+        let el = azimuth_elements(&config).unwrap();
+        let mut scan = BeamScan::new(&el, config.wavelength_m(), 80f64.to_radians(), 161);
+        let grid = scan.power.len();
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 1e3
+        };
+        for _ in 0..20 {
+            let values: Vec<Complex<f32>> =
+                (0..el.len()).map(|_| Complex::new(next(), next())).collect();
+            // The scan as one `Complex<f32>` sum per angle, over the elements in order.
+            let want: Vec<f32> = (0..grid)
+                .map(|i| {
+                    let sum: Complex<f32> = values
+                        .iter()
+                        .enumerate()
+                        .map(|(e, v)| {
+                            Complex::new(
+                                scan.weights_re[e * grid + i],
+                                scan.weights_im[e * grid + i],
+                            ) * v
+                        })
+                        .sum();
+                    sum.norm_sqr()
+                })
+                .collect();
+            scan.estimate(&values);
+            assert_eq!(
+                scan.power.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
+                want.iter().map(|p| p.to_bits()).collect::<Vec<_>>()
+            );
+        }
+    }
 
     #[test]
     fn radartrack_profile_has_eight_azimuth_elements_in_a_row() {
