@@ -116,9 +116,17 @@ pub(super) fn detect(
         for (chunk, ((l, m), n)) in
             left.chunks(64).zip(middle.chunks(64)).zip(right.chunks(64)).enumerate()
         {
+            // One flag byte per cell (the comparisons in SIMD lanes), then eight bytes of 0 or 1 at a
+            // time packed into eight bits by one multiplication: byte j lands on bit 56 + j and
+            // no two products overlap.
+            let mut flags = [0u8; 64];
+            for (((f, &prev), &p), &next) in flags.iter_mut().zip(l).zip(m).zip(n) {
+                *f = u8::from(!(prev >= p || next > p));
+            }
             let mut mask = 0u64;
-            for (j, ((&prev, &p), &next)) in l.iter().zip(m).zip(n).enumerate() {
-                mask |= u64::from(!(prev >= p || next > p)) << j;
+            for (k, bytes) in flags.as_chunks::<8>().0.iter().enumerate() {
+                let bits = u64::from_le_bytes(*bytes).wrapping_mul(0x0102_0408_1020_4080) >> 56;
+                mask |= bits << (8 * k);
             }
             while mask != 0 {
                 let j = mask.trailing_zeros() as usize;
