@@ -242,6 +242,8 @@ pub struct DspPlan {
     pool: Pool,
     elements: Vec<AzimuthElement>,
     element_values: Vec<Complex<f32>>,
+    /// Every virtual antenna's windowed DFT at one detection's refined Doppler frequency.
+    antenna_values: Vec<Complex<f32>>,
     /// Windowed DFT kernel at one detection's refined Doppler frequency.
     doppler_twiddles: Vec<Complex<f32>>,
     /// Start of each slot after slot 0, in loop periods.
@@ -338,6 +340,7 @@ impl DspPlan {
             pool: Pool::new(Arc::clone(&transforms), threads - 1),
             transforms,
             element_values: vec![Complex::default(); elements.len()],
+            antenna_values: vec![Complex::default(); layout.slots * layout.rx],
             doppler_twiddles: vec![Complex::default(); layout.loops],
             beam: BeamScan::new(
                 &elements,
@@ -485,15 +488,33 @@ impl DspPlan {
             twiddle *= step;
         }
         let (virt, rx) = (self.layout.slots * self.layout.rx, self.layout.rx);
-        let (twiddles, slot_delay_loops) = (&self.doppler_twiddles, &self.slot_delay_loops);
-        let element_value = |slot: usize, rx_idx: usize| {
-            let v = slot * rx + rx_idx;
-            let mut sum = Complex::new(0.0f32, 0.0);
-            for (l, t) in twiddles.iter().enumerate() {
-                sum += out.range_cube[(l * virt + v) * n + r] * t;
+        // All virtual antennas loop by loop (each antenna's sum over the loops in their order, as
+        // one antenna at a time would add them): one loop's antennas share its twiddle.
+        self.antenna_values.fill(Complex::new(0.0, 0.0));
+        let cube = &out.range_cube;
+        for (l, &t) in self.doppler_twiddles.iter().enumerate() {
+            let mut at = l * virt * n + r;
+            // Two antennas at a time, their products `x·t` written out as `Complex`'s
+            // (`(x.re·t.re − x.im·t.im, x.re·t.im + x.im·t.re)`) in one vector each.
+            let (sums, rest) = self.antenna_values.as_chunks_mut::<2>();
+            for s in sums {
+                let (x0, x1) = (cube[at], cube[at + n]);
+                let a = [x0.re * t.re, x0.im * t.re, x1.re * t.re, x1.im * t.re];
+                let b = [x0.im * t.im, x0.re * t.im, x1.im * t.im, x1.re * t.im];
+                s[0].re += a[0] - b[0];
+                s[0].im += b[1] + a[1];
+                s[1].re += a[2] - b[2];
+                s[1].im += b[3] + a[3];
+                at += 2 * n;
             }
+            for sum in rest {
+                *sum += cube[at] * t;
+            }
+        }
+        let (sums, slot_delay_loops) = (&self.antenna_values, &self.slot_delay_loops);
+        let element_value = |slot: usize, rx_idx: usize| {
             let phase = -TAU * cycles_per_loop * slot_delay_loops[slot];
-            sum * Complex::from_polar(1.0, phase as f32)
+            sums[slot * rx + rx_idx] * Complex::from_polar(1.0, phase as f32)
         };
         for (value, e) in self.element_values.iter_mut().zip(&self.elements) {
             *value = element_value(e.slot, e.rx_idx);
