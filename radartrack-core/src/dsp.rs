@@ -572,7 +572,7 @@ impl Transforms {
     ) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
         let virt = slots * rx;
-        out.power_map.fill(0.0);
+        // (Antenna 0's Doppler rows write the whole power map.)
         out.range_profile.fill(0.0);
         // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
         // when the Doppler pass reads them back across loops.
@@ -606,7 +606,7 @@ impl Transforms {
         profile: &mut [f32],
         scratch: &mut Scratch,
     ) {
-        power_rows.fill(0.0);
+        // (Antenna 0's Doppler rows write the whole of `power_rows`.)
         profile.fill(0.0);
         for v in 0..self.layout.slots * self.layout.rx {
             self.doppler_rows(cube, v, block * DOPPLER_BLOCK, power_rows, profile, scratch);
@@ -688,7 +688,8 @@ impl Transforms {
     }
 
     /// Doppler FFT of virtual antenna `v` for the range bins `first_bin …` of `profile` (whose rows of
-    /// the power map are `power_rows`), added non-coherently into the (fft-shifted) power map; the range
+    /// the power map are `power_rows`), added non-coherently into the (fft-shifted) power map (antenna 0's
+    /// written over whatever the rows held); the range
     /// profile is accumulated from the same reads of the range cube. `first_bin` is a multiple of
     /// `DOPPLER_BLOCK`.
     fn doppler_rows(
@@ -734,11 +735,24 @@ impl Transforms {
                 let row = &mut power_rows[(rb + b) * m..(rb + b + 1) * m];
                 // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
                 // negative bins m − half … m − 1 to 0 … half − 1.
-                for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
-                    *p += x.norm_sqr();
-                }
-                for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
-                    *p += x.norm_sqr();
+                let (positive, negative) = row.split_at_mut(half);
+                let (spectrum_positive, spectrum_negative) = spectrum.split_at(m - half);
+                if v == 0 {
+                    // The first antenna's powers written, not added to zeros: the same bits, as a
+                    // power is never −0.
+                    for (p, x) in negative.iter_mut().zip(spectrum_positive) {
+                        *p = x.norm_sqr();
+                    }
+                    for (p, x) in positive.iter_mut().zip(spectrum_negative) {
+                        *p = x.norm_sqr();
+                    }
+                } else {
+                    for (p, x) in negative.iter_mut().zip(spectrum_positive) {
+                        *p += x.norm_sqr();
+                    }
+                    for (p, x) in positive.iter_mut().zip(spectrum_negative) {
+                        *p += x.norm_sqr();
+                    }
                 }
             }
         }
