@@ -121,7 +121,8 @@ pub(super) fn detect(
             // no two products overlap.
             let mut flags = [0u8; 64];
             for (((f, &prev), &p), &next) in flags.iter_mut().zip(l).zip(m).zip(n) {
-                *f = u8::from(!(prev >= p || next > p));
+                // `!(prev >= p || next > p)` with both comparisons made, so no branch.
+                *f = u8::from((prev >= p) | (next > p)) ^ 1;
             }
             let mut mask = 0u64;
             for (k, bytes) in flags.as_chunks::<8>().0.iter().enumerate() {
