@@ -199,8 +199,9 @@ fn is_sidelobe(
     in_row || (lo..=hi).any(|rr| map[rr * doppler_bins + d] > limit)
 }
 
-/// [`is_local_max`] for a cell already known to beat its two neighbours on its own row (the earlier
-/// strictly, the later or a tie): the six cells of the rows before (strictly) and after (or a tie).
+/// The local-maximum test (the test-only `is_local_max`) for a cell already known to beat its two
+/// neighbours on its own row (the earlier strictly, the later or a tie): the six cells of the rows
+/// before (strictly) and after (or a tie).
 #[inline(always)]
 fn beats_adjacent_rows(
     map: &[f32],
