@@ -274,6 +274,8 @@ pub struct DspPlan {
     pool: Pool,
     elements: Vec<AzimuthElement>,
     element_values: Vec<Complex<f32>>,
+    /// Every virtual antenna's windowed DFT at one detection's refined Doppler frequency.
+    antenna_values: Vec<Complex<f32>>,
     /// Windowed DFT kernel at one detection's refined Doppler frequency.
     doppler_twiddles: Vec<Complex<f32>>,
     /// Start of each slot after slot 0, in loop periods.
@@ -396,6 +398,7 @@ impl DspPlan {
             pool: Pool::new(Arc::clone(&transforms), threads - 1),
             transforms,
             element_values: vec![Complex::default(); elements.len()],
+            antenna_values: vec![Complex::default(); layout.slots * layout.rx],
             doppler_twiddles: vec![Complex::default(); layout.loops],
             beam,
             // Each element's phase centre is half its virtual position (TX + RX).
@@ -547,15 +550,33 @@ impl DspPlan {
             twiddle *= step;
         }
         let (virt, rx) = (self.layout.slots * self.layout.rx, self.layout.rx);
-        let (twiddles, slot_delay_loops) = (&self.doppler_twiddles, &self.slot_delay_loops);
-        let element_value = |slot: usize, rx_idx: usize| {
-            let v = slot * rx + rx_idx;
-            let mut sum = Complex::new(0.0f32, 0.0);
-            for (l, t) in twiddles.iter().enumerate() {
-                sum += out.range_cube[(l * virt + v) * n + r] * t;
+        // All virtual antennas loop by loop (each antenna's sum over the loops in their order, as
+        // one antenna at a time would add them): one loop's antennas share its twiddle.
+        self.antenna_values.fill(Complex::new(0.0, 0.0));
+        let cube = &out.range_cube;
+        for (l, &t) in self.doppler_twiddles.iter().enumerate() {
+            let mut at = l * virt * n + r;
+            // Two antennas at a time, their products `x·t` written out as `Complex`'s
+            // (`(x.re·t.re − x.im·t.im, x.re·t.im + x.im·t.re)`) in one vector each.
+            let (sums, rest) = self.antenna_values.as_chunks_mut::<2>();
+            for s in sums {
+                let (x0, x1) = (cube[at], cube[at + n]);
+                let a = [x0.re * t.re, x0.im * t.re, x1.re * t.re, x1.im * t.re];
+                let b = [x0.im * t.im, x0.re * t.im, x1.im * t.im, x1.re * t.im];
+                s[0].re += a[0] - b[0];
+                s[0].im += b[1] + a[1];
+                s[1].re += a[2] - b[2];
+                s[1].im += b[3] + a[3];
+                at += 2 * n;
             }
+            for sum in rest {
+                *sum += cube[at] * t;
+            }
+        }
+        let (sums, slot_delay_loops) = (&self.antenna_values, &self.slot_delay_loops);
+        let element_value = |slot: usize, rx_idx: usize| {
             let phase = -TAU * cycles_per_loop * slot_delay_loops[slot];
-            sum * Complex::from_polar(1.0, phase as f32)
+            sums[slot * rx + rx_idx] * Complex::from_polar(1.0, phase as f32)
         };
         for (value, e) in self.element_values.iter_mut().zip(&self.elements) {
             *value = element_value(e.slot, e.rx_idx);
@@ -652,7 +673,7 @@ impl Transforms {
     ) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
         let virt = slots * rx;
-        out.power_map.fill(0.0);
+        // (Antenna 0's Doppler rows write the whole power map.)
         out.range_profile.fill(0.0);
         // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
         // when the Doppler pass reads them back across loops.
@@ -686,7 +707,7 @@ impl Transforms {
         profile: &mut [f32],
         scratch: &mut Scratch,
     ) {
-        power_rows.fill(0.0);
+        // (Antenna 0's Doppler rows write the whole of `power_rows`.)
         profile.fill(0.0);
         for v in 0..self.layout.slots * self.layout.rx {
             self.doppler_rows(cube, v, block * DOPPLER_BLOCK, power_rows, profile, scratch);
@@ -768,7 +789,8 @@ impl Transforms {
     }
 
     /// Doppler FFT of virtual antenna `v` for the range bins `first_bin …` of `profile` (whose rows of
-    /// the power map are `power_rows`), added non-coherently into the (fft-shifted) power map; the range
+    /// the power map are `power_rows`), added non-coherently into the (fft-shifted) power map (antenna 0's
+    /// written over whatever the rows held); the range
     /// profile is accumulated from the same reads of the range cube. `first_bin` is a multiple of
     /// `DOPPLER_BLOCK`.
     fn doppler_rows(
@@ -814,11 +836,24 @@ impl Transforms {
                 let row = &mut power_rows[(rb + b) * m..(rb + b + 1) * m];
                 // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the
                 // negative bins m − half … m − 1 to 0 … half − 1.
-                for (p, x) in row[half..].iter_mut().zip(&spectrum[..m - half]) {
-                    *p += x.norm_sqr();
-                }
-                for (p, x) in row[..half].iter_mut().zip(&spectrum[m - half..]) {
-                    *p += x.norm_sqr();
+                let (positive, negative) = row.split_at_mut(half);
+                let (spectrum_positive, spectrum_negative) = spectrum.split_at(m - half);
+                if v == 0 {
+                    // The first antenna's powers written, not added to zeros: the same bits, as a
+                    // power is never −0.
+                    for (p, x) in negative.iter_mut().zip(spectrum_positive) {
+                        *p = x.norm_sqr();
+                    }
+                    for (p, x) in positive.iter_mut().zip(spectrum_negative) {
+                        *p = x.norm_sqr();
+                    }
+                } else {
+                    for (p, x) in negative.iter_mut().zip(spectrum_positive) {
+                        *p += x.norm_sqr();
+                    }
+                    for (p, x) in positive.iter_mut().zip(spectrum_negative) {
+                        *p += x.norm_sqr();
+                    }
                 }
             }
         }
