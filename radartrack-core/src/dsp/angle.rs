@@ -168,10 +168,19 @@ impl BeamScan {
     /// If `values.len()` differs from the number of elements, or `stride` is 0.
     pub(super) fn coarse_peak_power(&self, values: &[Complex<f32>], stride: usize) -> f32 {
         assert_eq!(values.len(), self.elements, "one value per azimuth element");
-        self.weights
-            .chunks_exact(self.elements)
+        let grid = self.power.len();
+        (0..grid)
             .step_by(stride)
-            .map(|row| row.iter().zip(values).map(|(w, v)| w * v).sum::<Complex<f32>>().norm_sqr())
+            .map(|i| {
+                let sum: Complex<f32> = values
+                    .iter()
+                    .enumerate()
+                    .map(|(e, v)| {
+                        Complex::new(self.weights_re[e * grid + i], self.weights_im[e * grid + i]) * v
+                    })
+                    .sum();
+                sum.norm_sqr()
+            })
             .fold(0.0, f32::max)
     }
 
