@@ -521,6 +521,48 @@ impl DspPlan {
         }
     }
 
+    /// [`DspParams::unfold_doppler`] for one detection whose element values (slot phases corrected at
+    /// the measured Doppler) gave the beam `power` at `azimuth_from_array_rad`: the spans its Doppler
+    /// folded by (0, 1 or −1) and the azimuth of the beam then, the element and elevation values
+    /// corrected for that fold.
+    fn unfold(&mut self, signed_bin: f64, power: f32, azimuth_from_array_rad: f64) -> (i8, f64) {
+        if self.unfold_phases.is_empty() {
+            return (0, azimuth_from_array_rad);
+        }
+        let mut folded = [0f32; 2];
+        for (k, power) in folded.iter_mut().enumerate() {
+            for ((u, v), p) in
+                self.unfold_values.iter_mut().zip(&self.element_values).zip(&self.unfold_phases)
+            {
+                *u = v * p[k];
+            }
+            *power = self.beam.coarse_peak_power(&self.unfold_values, UNFOLD_GRID_STRIDE);
+        }
+        let [up, down] = folded;
+        if up.max(down) <= UNFOLD_POWER_RATIO * power {
+            return (0, azimuth_from_array_rad);
+        }
+        // Two slots half a loop apart cannot tell a span up from a span down (both turn the second
+        // slot by π): then the fold nearer zero, which is right while the true radial speed is below
+        // two spans' worth (2·v_max).
+        let tie = up <= UNFOLD_TIE_RATIO * down && down <= UNFOLD_TIE_RATIO * up;
+        let spans: i8 = if tie {
+            if signed_bin > 0.0 { -1 } else { 1 }
+        } else if up > down {
+            1
+        } else {
+            -1
+        };
+        let k = usize::from(spans < 0);
+        for (v, p) in self.element_values.iter_mut().zip(&self.unfold_phases) {
+            *v *= p[k];
+        }
+        for (v, p) in self.elevation_values.iter_mut().zip(&self.unfold_elevation_phases) {
+            *v *= p[k];
+        }
+        (spans, self.beam.estimate(&self.element_values))
+    }
+
     /// Refines one detection and estimates its azimuth.
     fn point_of(&mut self, det: Detection, out: &DspOutput) -> Point {
         let (n, m) = (self.layout.samples, self.doppler_bins);
@@ -584,45 +626,9 @@ impl DspPlan {
         for (value, pair) in self.elevation_values.iter_mut().zip(&self.elevation_pairs) {
             *value = element_value(pair.slot, pair.rx_idx);
         }
-        let (mut azimuth_from_array_rad, power) =
-            self.beam.estimate_with_power(&self.element_values);
-        let mut spans = 0i8;
-        if !self.unfold_phases.is_empty() {
-            let mut folded = [0f32; 2];
-            for (k, power) in folded.iter_mut().enumerate() {
-                for ((u, v), p) in
-                    self.unfold_values.iter_mut().zip(&self.element_values).zip(&self.unfold_phases)
-                {
-                    *u = v * p[k];
-                }
-                *power = self.beam.coarse_peak_power(&self.unfold_values, UNFOLD_GRID_STRIDE);
-            }
-            let [up, down] = folded;
-            if up.max(down) > UNFOLD_POWER_RATIO * power {
-                // Two slots half a loop apart cannot tell a span up from a span down (both turn the
-                // second slot by π): then the fold nearer zero, which is right while the true radial
-                // speed is below two spans' worth (2·v_max).
-                let tie = up <= UNFOLD_TIE_RATIO * down && down <= UNFOLD_TIE_RATIO * up;
-                let toward_zero = if signed_bin > 0.0 { -1 } else { 1 };
-                spans = if tie {
-                    toward_zero
-                } else if up > down {
-                    1
-                } else {
-                    -1
-                };
-            }
-            if spans != 0 {
-                let k = usize::from(spans < 0);
-                for (v, p) in self.element_values.iter_mut().zip(&self.unfold_phases) {
-                    *v *= p[k];
-                }
-                for (v, p) in self.elevation_values.iter_mut().zip(&self.unfold_elevation_phases) {
-                    *v *= p[k];
-                }
-                azimuth_from_array_rad = self.beam.estimate(&self.element_values);
-            }
-        }
+        let (azimuth_from_array_rad, power) = self.beam.estimate_with_power(&self.element_values);
+        let (spans, azimuth_from_array_rad) =
+            self.unfold(signed_bin, power, azimuth_from_array_rad);
         // An element at height z sees the phase −2π·z·sin φ/λ relative to the one below it.
         let across: Complex<f64> = self
             .elevation_values

@@ -176,7 +176,8 @@ impl BeamScan {
                     .iter()
                     .enumerate()
                     .map(|(e, v)| {
-                        Complex::new(self.weights_re[e * grid + i], self.weights_im[e * grid + i]) * v
+                        Complex::new(self.weights_re[e * grid + i], self.weights_im[e * grid + i])
+                            * v
                     })
                     .sum();
                 sum.norm_sqr()
