@@ -11,6 +11,8 @@ mod cube;
 mod pool;
 mod window;
 
+pub(crate) use self::window::hann_peak_offset;
+
 #[cfg(test)]
 mod tests;
 #[cfg(test)]

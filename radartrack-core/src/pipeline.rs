@@ -9,6 +9,7 @@ use crate::{
 };
 
 pub mod lossy;
+mod range_rate;
 mod yaw;
 
 use self::yaw::{YawRate, YawTracker, at_origin};
@@ -119,6 +120,8 @@ pub struct Pipeline {
     /// range–Doppler map integrates the whole train, so a point sits where its reflector was half way
     /// through it (at 3.5 m/s the platform moves 7 cm by then, more than a range bin).
     points_time_s: f64,
+    /// One loop of the chirp train (every slot once), s.
+    loop_period_s: f64,
     last_heading_rad: f64,
     doppler_prior: Prior<[f64; 2]>,
     phase_prior: Prior<f64>,
@@ -210,6 +213,7 @@ impl Pipeline {
             ego: EgoVelocity::default(),
             reflectors: Vec::new(),
             points_time_s: chirp_train_centre_s(config),
+            loop_period_s: config.loop_period_s(),
             last_heading_rad: 0.0,
             repair: None,
             yaw: YawTracker::new(
@@ -255,6 +259,14 @@ impl Pipeline {
         } else {
             self.fit_doppler(meta, &mut e).err()
         };
+        if doppler_fit.is_none() && !self.ego.zero_velocity && self.range_rates_contradict() {
+            // The fit's radial velocities are whole spans off the static reflectors' range rates: the
+            // Doppler folded (by two spans or more, which two TDM slots cannot reveal).
+            self.withdraw_doppler(&mut e);
+            e.phase_reason = Some(Reason::BeyondUnambiguous);
+            self.phase.reset();
+            return e;
+        }
         let yaw = if doppler_fit.is_none() {
             self.yaw.update(meta.index, self.ego.velocity_mps, &self.reflectors)
         } else {
@@ -297,6 +309,22 @@ impl Pipeline {
         }
         self.correct_for_yaw(yaw, &mut e);
         e
+    }
+
+    /// Whether the static reflectors' range rates over the frame differ from the Doppler fit's radial
+    /// velocities by more than the unambiguous speed (a fold by one span makes it twice that).
+    fn range_rates_contradict(&self) -> bool {
+        let limit = self.doppler.params().max_radial_velocity_mps;
+        range_rate::range_rate_mismatch_mps(
+            self.out.range_cube().as_slice(),
+            self.dsp.layout(),
+            self.loop_period_s,
+            self.dsp.range_bin_m(),
+            self.out.points(),
+            &self.ego.inliers,
+            self.ego.velocity_mps,
+        )
+        .is_some_and(|m| m.abs() > limit)
     }
 
     /// Takes back this frame's Doppler estimate (and the yaw rate measured with it) as beyond the

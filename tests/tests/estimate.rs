@@ -197,3 +197,37 @@ fn a_walk_faster_than_the_configuration_can_measure_is_beyond_unambiguous_never_
     }
     assert!(above >= 15 && below >= 15, "{above} frames above the limit, {below} below");
 }
+
+/// Faster than twice the span, a fold by two spans turns the second TDM slot by 2π and cannot be
+/// seen in the beam, and a fold by one is unfolded to the wrong side; six points of the hall then
+/// formed a rigid set at 0.43 m/s for a true 2.40 m/s (σ 2.5 mm/s). The static reflectors' range
+/// rates over the frame show the fold: every frame of the fast ramp (1 to 4 m/s, up to four times the
+/// visualizer cfg's ±0.97 m/s) is either right or without an estimate.
+#[test]
+fn a_ramp_to_four_times_the_span_is_never_misread_by_whole_folds() {
+    let cfg = crate::util::fixture("cfg/xwr18xx_visualizer_2tx_256.cfg");
+    let cfg = cfg.to_str().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("cap");
+    let cap_s = cap.to_str().unwrap();
+    let res = run(&["simulate", "--scene", "fast", "--cfg", cfg, "--out", cap_s, "--frames", "40"]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let csv = cap.join("est.csv");
+    let res = run(&["estimate", cap_s, "--out", csv.to_str().unwrap()]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let est = fs::read_to_string(&csv).unwrap();
+    let truth = fs::read_to_string(cap.join("truth.csv")).unwrap();
+    let mut beyond = 0;
+    for (e, t) in est.lines().skip(1).zip(truth.lines().skip(1)) {
+        let e: Vec<&str> = e.split(',').collect();
+        let speed: f64 = t.split(',').nth(2).unwrap().parse().unwrap();
+        for (value, reason) in [(e[2], e[10]), (e[3], e[11])] {
+            match value.parse::<f64>() {
+                Ok(v) => assert!((v - speed).abs() < 0.05, "{e:?} at {speed} m/s"),
+                Err(_) => assert!(!reason.is_empty(), "{e:?}: no estimate and no reason"),
+            }
+            beyond += usize::from(reason == "beyond_unambiguous");
+        }
+    }
+    assert!(beyond >= 40, "{beyond} method-frames beyond the span");
+}

@@ -23,7 +23,7 @@ pub(super) fn hann_periodic(len: usize, scale: f64) -> Vec<f32> {
 /// largest. For a single tone at k + δ the larger neighbour over the peak is α = (1 + |δ|)/(2 − |δ|), so
 /// |δ| = (2α − 1)/(α + 1), exactly (up to the leakage of the negative-frequency image). The
 /// non-coherent sum of several antennas keeps this shape, since each antenna sees the same tone.
-pub(super) fn hann_peak_offset(left: f64, peak: f64, right: f64) -> f64 {
+pub(crate) fn hann_peak_offset(left: f64, peak: f64, right: f64) -> f64 {
     if peak.is_nan() || peak <= 0.0 {
         return 0.0;
     }
