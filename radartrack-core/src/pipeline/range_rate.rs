@@ -98,3 +98,88 @@ pub(super) fn range_rate_mismatch_mps(
     let mid = count / 2;
     Some(*mismatch.select_nth_unstable_by(mid, f64::total_cmp).1)
 }
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::TAU;
+
+    use super::*;
+
+    const N: usize = 64;
+    const LOOP_S: f64 = 1e-3;
+    const BIN_M: f64 = 0.05;
+
+    /// A range cube of tones (Hann-windowed direct DFT) at the reflectors' ranges, each moving at its
+    /// range rate, and the points at their mid-frame bins.
+    fn cube(
+        layout: FrameLayout,
+        reflectors: &[(f64, f64, f64)],
+    ) -> (Vec<Complex<f32>>, Vec<Point>) {
+        let virt = layout.slots * layout.rx;
+        let mut cube = vec![Complex::new(0.0f32, 0.0); layout.loops * virt * N];
+        let hann: Vec<f64> =
+            (0..N).map(|i| 0.5 - 0.5 * (TAU * i as f64 / N as f64).cos()).collect();
+        for &(range_m, rate_mps, _) in reflectors {
+            for l in 0..layout.loops {
+                let bin = (range_m + rate_mps * l as f64 * LOOP_S) / BIN_M;
+                for k in 0..N {
+                    let z: Complex<f64> = (0..N)
+                        .map(|i| {
+                            let phase = TAU * (bin - k as f64) * i as f64 / N as f64;
+                            Complex::from_polar(hann[i], phase)
+                        })
+                        .sum();
+                    for v in 0..virt {
+                        let c = &mut cube[(l * virt + v) * N + k];
+                        *c += Complex::new(z.re as f32, z.im as f32);
+                    }
+                }
+            }
+        }
+        let mid_s = layout.loops as f64 * LOOP_S / 2.0;
+        let points = reflectors
+            .iter()
+            .map(|&(range_m, rate_mps, azimuth_rad)| {
+                let range_m = range_m + rate_mps * mid_s;
+                Point {
+                    range_m,
+                    azimuth_rad,
+                    radial_velocity_mps: rate_mps,
+                    power: 1.0,
+                    range_bin: (range_m / BIN_M).round() as usize,
+                    ..Point::default()
+                }
+            })
+            .collect();
+        (cube, points)
+    }
+
+    #[test]
+    fn range_rates_agree_with_the_true_velocity_and_show_a_fold() {
+        let layout = FrameLayout { loops: 24, slots: 2, rx: 2, samples: N };
+        // Static reflectors seen from (0, 2.4) m/s: range rate −2.4·cos θ.
+        let v = [0.0, 2.4];
+        let reflectors: Vec<(f64, f64, f64)> = [-40.0f64, -20.0, 0.0, 15.0, 35.0]
+            .iter()
+            .enumerate()
+            .map(|(i, deg)| {
+                let az = deg.to_radians();
+                (0.8 + 0.45 * i as f64, -(v[0] * az.sin() + v[1] * az.cos()), az)
+            })
+            .collect();
+        let (cube, points) = cube(layout, &reflectors);
+        let inliers: Vec<usize> = (0..points.len()).collect();
+        let mismatch = |fit: [f64; 2]| {
+            range_rate_mismatch_mps(&cube, layout, LOOP_S, BIN_M, &points, &inliers, fit).unwrap()
+        };
+        assert!(mismatch(v).abs() < 0.1, "true velocity: {}", mismatch(v));
+        // A fit 1.95 m/s slower (a fold of a ±0.97 m/s span): the range rates are 1.95·cos θ faster.
+        let folded = mismatch([0.0, 0.45]);
+        assert!((folded + 1.95 * 0.94).abs() < 0.2, "folded fit: {folded}");
+        // Too few reflectors measured: no verdict.
+        assert!(
+            range_rate_mismatch_mps(&cube, layout, LOOP_S, BIN_M, &points, &inliers[..2], v)
+                .is_none()
+        );
+    }
+}
