@@ -472,7 +472,7 @@ impl DopplerEgo {
         let p = self.params;
         let needed = p.min_inliers.max(3);
         let v = self.ransac(points, &self.gated)?;
-        let best = Self::fit_set(&self.params, &mut self.residuals, points, &self.gated, v)?;
+        let best = self.fit_gated(points, v)?;
         // A set must beat chance: a random velocity collects about n·2τ/(2·v_max) of n points whose
         // radial velocities spread over the unambiguous span; the best of many draws, about 3 times that.
         // The few points the DSP unfolded beyond the span do not add to the density within it.
@@ -524,13 +524,7 @@ impl DopplerEgo {
                 return Ok(best);
             }
             if rival.snr_db - best.snr_db >= p.image_weaker_db {
-                return Self::fit_set(
-                    &self.params,
-                    &mut self.residuals,
-                    points,
-                    &self.gated,
-                    rival.v,
-                );
+                return self.fit_gated(points, rival.v);
             }
         }
         if let Some(prior) = prior {
@@ -541,13 +535,7 @@ impl DopplerEgo {
             match (agrees(&best), agrees(&rival)) {
                 (true, false) => return Ok(best),
                 (false, true) => {
-                    return Self::fit_set(
-                        &self.params,
-                        &mut self.residuals,
-                        points,
-                        &self.gated,
-                        rival.v,
-                    );
+                    return self.fit_gated(points, rival.v);
                 }
                 _ => {}
             }
@@ -559,7 +547,7 @@ impl DopplerEgo {
             return Ok(best);
         }
         if rival_spread >= p.min_spread_ratio * best_spread {
-            return Self::fit_set(&self.params, &mut self.residuals, points, &self.gated, rival.v);
+            return self.fit_gated(points, rival.v);
         }
         Err(NoEstimate::RivalConsensus {
             best: best.count,
@@ -637,6 +625,11 @@ impl DopplerEgo {
             pool.iter().for_each(|&i| all.add(&points[i]));
             NoEstimate::IllConditioned { condition: all.condition() }
         })
+    }
+
+    /// [`fit_set`](Self::fit_set) on every gated point, from `v`.
+    fn fit_gated(&mut self, points: &[Point], v: [f64; 2]) -> Result<Fit, NoEstimate> {
+        Self::fit_set(&self.params, &mut self.residuals, points, &self.gated, v)
     }
 
     /// Least squares on the inliers of `v` among `pool`, re-selecting the inliers until they settle (at
