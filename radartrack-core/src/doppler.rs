@@ -275,6 +275,15 @@ pub struct VelocityPrior {
     pub tolerance_mps: f64,
 }
 
+/// The core gate's buffers, reused from frame to frame.
+#[derive(Debug, Clone, Default)]
+struct CoreScratch {
+    /// The static set: indices into the points, in pool order.
+    set: Vec<usize>,
+    /// |residual| of each member against the core's fit.
+    residuals: Vec<f64>,
+}
+
 /// One least-squares fit on a set of points.
 #[derive(Debug, Clone, Copy)]
 struct Fit {
@@ -298,8 +307,8 @@ pub struct DopplerEgo {
     gated: Vec<usize>,
     pool: Vec<usize>,
     abs_velocity: Vec<f64>,
-    /// |residual| scratch of the core gate.
-    residuals: Vec<f64>,
+    /// Scratch of the core gate.
+    core: CoreScratch,
     labels: Vec<PointClass>,
 }
 
@@ -312,7 +321,7 @@ impl DopplerEgo {
             gated: Vec::new(),
             pool: Vec::new(),
             abs_velocity: Vec::new(),
-            residuals: Vec::new(),
+            core: CoreScratch::default(),
             labels: Vec::new(),
         }
     }
@@ -501,9 +510,9 @@ impl DopplerEgo {
         );
         let min_rival = needed.max((p.rival_fraction * best.count as f64).ceil() as usize);
         let rival = if pool.len() >= min_rival.max(2) {
-            self.ransac(points, &pool).ok().and_then(|v| {
-                Self::fit_set(&self.params, &mut self.residuals, points, &pool, v).ok()
-            })
+            self.ransac(points, &pool)
+                .ok()
+                .and_then(|v| Self::fit_set(&self.params, &mut self.core, points, &pool, v).ok())
         } else {
             None
         };
@@ -629,7 +638,7 @@ impl DopplerEgo {
 
     /// [`fit_set`](Self::fit_set) on every gated point, from `v`.
     fn fit_gated(&mut self, points: &[Point], v: [f64; 2]) -> Result<Fit, NoEstimate> {
-        Self::fit_set(&self.params, &mut self.residuals, points, &self.gated, v)
+        Self::fit_set(&self.params, &mut self.core, points, &self.gated, v)
     }
 
     /// Least squares on the inliers of `v` among `pool`, re-selecting the inliers until they settle (at
@@ -637,7 +646,7 @@ impl DopplerEgo {
     /// ([`core_gate_sigmas`](DopplerParams::core_gate_sigmas)), the support staying the whole set.
     fn fit_set(
         p: &DopplerParams,
-        residuals: &mut Vec<f64>,
+        scratch: &mut CoreScratch,
         points: &[Point],
         pool: &[usize],
         mut v: [f64; 2],
@@ -662,33 +671,26 @@ impl DopplerEgo {
             }
             previous = normal.count;
         }
-        let mut count = 0;
-        let mut snr_sum = 0.0;
-        for &i in pool {
-            if fit::residual(&points[i], v).abs() < p.inlier_threshold_mps {
-                count += 1;
-                snr_sum += points[i].snr_db;
-            }
-        }
+        // The set is fixed by the static gate at the whole-set fit; its core is re-selected around
+        // the core's own fit, from the residuals' robust spread.
+        let CoreScratch { set, residuals } = scratch;
+        set.clear();
+        set.extend(
+            pool.iter()
+                .copied()
+                .filter(|&i| fit::residual(&points[i], v).abs() < p.inlier_threshold_mps),
+        );
+        let count = set.len();
         if count < needed {
             return Err(NoEstimate::TooFewInliers { inliers: count, needed });
         }
-        // The set is fixed by the static gate at the whole-set fit; its core is re-selected around
-        // the core's own fit, from the residuals' robust spread.
-        let in_set = |i: usize, v_set: [f64; 2]| {
-            fit::residual(&points[i], v_set).abs() < p.inlier_threshold_mps
-        };
-        let v_set = v;
+        let snr_sum: f64 = set.iter().map(|&i| points[i].snr_db).sum();
         let mut gate = p.inlier_threshold_mps;
         let mut previous = count;
         let rounds = if p.core_gate_sigmas.is_finite() { 4 } else { 0 };
         for _ in 0..rounds {
             residuals.clear();
-            residuals.extend(
-                pool.iter()
-                    .filter(|&&i| in_set(i, v_set))
-                    .map(|&i| fit::residual(&points[i], v).abs()),
-            );
+            residuals.extend(set.iter().map(|&i| fit::residual(&points[i], v).abs()));
             let mid = residuals.len() / 2;
             let spread = 1.4826 * *residuals.select_nth_unstable_by(mid, f64::total_cmp).1;
             let next = (p.core_gate_sigmas * spread).max(p.core_gate_floor_mps);
@@ -696,8 +698,8 @@ impl DopplerEgo {
                 break;
             }
             let mut normal = Normal::default();
-            for &i in pool {
-                if in_set(i, v_set) && fit::residual(&points[i], v).abs() < next {
+            for &i in set.iter() {
+                if fit::residual(&points[i], v).abs() < next {
                     normal.add(&points[i]);
                 }
             }
@@ -714,9 +716,9 @@ impl DopplerEgo {
         }
         let mut normal = Normal::default();
         let mut sse = 0.0;
-        for &i in pool {
+        for &i in set.iter() {
             let e = fit::residual(&points[i], v);
-            if in_set(i, v_set) && e.abs() < gate {
+            if e.abs() < gate {
                 sse += e * e;
                 normal.add(&points[i]);
             }

@@ -160,6 +160,29 @@ fn max_radial_speed_mps(cfg: &str) -> f64 {
     value.parse().unwrap()
 }
 
+/// `simulate --scene SCENE --cfg CFG` for 40 frames, then `estimate`: each frame's estimate CSV
+/// fields with the true speed from `truth.csv`, m/s.
+fn estimated_with_truth(scene: &str, cfg: &str) -> Vec<(Vec<String>, f64)> {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("cap");
+    let cap_s = cap.to_str().unwrap();
+    let res = run(&["simulate", "--scene", scene, "--cfg", cfg, "--out", cap_s, "--frames", "40"]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let csv = cap.join("est.csv");
+    let res = run(&["estimate", cap_s, "--out", csv.to_str().unwrap()]);
+    assert!(res.status.success(), "{}", stderr(&res));
+    let est = fs::read_to_string(&csv).unwrap();
+    let truth = fs::read_to_string(cap.join("truth.csv")).unwrap();
+    est.lines()
+        .skip(1)
+        .zip(truth.lines().skip(1))
+        .map(|(e, t)| {
+            let fields = e.split(',').map(str::to_owned).collect();
+            (fields, t.split(',').nth(2).unwrap().parse().unwrap())
+        })
+        .collect()
+}
+
 /// The fixture's 2-TX visualizer configuration can measure radial speeds up to ±0.97 m/s, and the
 /// walk scene speeds up to 1.5 m/s. A Doppler that wrapped by one span used to leave the static
 /// points near the heading split-beamed and looking like movers, and the rest fitted a wrong
@@ -171,21 +194,9 @@ fn a_walk_faster_than_the_configuration_can_measure_is_beyond_unambiguous_never_
     let cfg = cfg.to_str().unwrap();
     let v_max = max_radial_speed_mps(cfg);
     assert!((0.9..1.1).contains(&v_max), "{v_max}");
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("cap");
-    let cap_s = cap.to_str().unwrap();
-    let res = run(&["simulate", "--scene", "walk", "--cfg", cfg, "--out", cap_s, "--frames", "40"]);
-    assert!(res.status.success(), "{}", stderr(&res));
-    let csv = cap.join("est.csv");
-    let res = run(&["estimate", cap_s, "--out", csv.to_str().unwrap()]);
-    assert!(res.status.success(), "{}", stderr(&res));
-    let est = fs::read_to_string(&csv).unwrap();
-    let truth = fs::read_to_string(cap.join("truth.csv")).unwrap();
     let (mut above, mut below) = (0, 0);
-    for (e, t) in est.lines().skip(1).zip(truth.lines().skip(1)) {
-        let e: Vec<&str> = e.split(',').collect();
-        let speed: f64 = t.split(',').nth(2).unwrap().parse().unwrap();
-        for (value, reason) in [(e[2], e[10]), (e[3], e[11])] {
+    for (e, speed) in estimated_with_truth("walk", cfg) {
+        for (value, reason) in [(e[2].as_str(), e[10].as_str()), (e[3].as_str(), e[11].as_str())] {
             if speed > v_max {
                 assert_eq!((value, reason), ("", "beyond_unambiguous"), "{e:?} at {speed} m/s");
             } else {
@@ -206,22 +217,9 @@ fn a_walk_faster_than_the_configuration_can_measure_is_beyond_unambiguous_never_
 #[test]
 fn a_ramp_to_four_times_the_span_is_never_misread_by_whole_folds() {
     let cfg = crate::util::fixture("cfg/xwr18xx_visualizer_2tx_256.cfg");
-    let cfg = cfg.to_str().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("cap");
-    let cap_s = cap.to_str().unwrap();
-    let res = run(&["simulate", "--scene", "fast", "--cfg", cfg, "--out", cap_s, "--frames", "40"]);
-    assert!(res.status.success(), "{}", stderr(&res));
-    let csv = cap.join("est.csv");
-    let res = run(&["estimate", cap_s, "--out", csv.to_str().unwrap()]);
-    assert!(res.status.success(), "{}", stderr(&res));
-    let est = fs::read_to_string(&csv).unwrap();
-    let truth = fs::read_to_string(cap.join("truth.csv")).unwrap();
     let mut beyond = 0;
-    for (e, t) in est.lines().skip(1).zip(truth.lines().skip(1)) {
-        let e: Vec<&str> = e.split(',').collect();
-        let speed: f64 = t.split(',').nth(2).unwrap().parse().unwrap();
-        for (value, reason) in [(e[2], e[10]), (e[3], e[11])] {
+    for (e, speed) in estimated_with_truth("fast", cfg.to_str().unwrap()) {
+        for (value, reason) in [(e[2].as_str(), e[10].as_str()), (e[3].as_str(), e[11].as_str())] {
             match value.parse::<f64>() {
                 Ok(v) => assert!((v - speed).abs() < 0.05, "{e:?} at {speed} m/s"),
                 Err(_) => assert!(!reason.is_empty(), "{e:?}: no estimate and no reason"),
