@@ -38,7 +38,14 @@
 //!    re-fits against movers; the fitted heading replaces the given one when it is within
 //!    [`PhaseOptions::max_heading_correction_rad`], and step 4 is redone along it. This removes the
 //!    given heading's error, which otherwise costs `tan(θ − α)·δα` (in simulation, 2° of heading noise
-//!    cost 5–10 mm/s at 0.5–1.5 m/s without it).
+//!    cost 5–10 mm/s at 0.5–1.5 m/s without it). Before the first fit, up to two reflectors whose
+//!    range rate the others contradict (leave-one-out, beyond the narrow gate and 5 robust σ of the
+//!    rest: a multipath ghost at a wide angle) are left out, so they cannot tilt the start.
+//!
+//! The σ is the modal samples' `1.4826·MAD/√reflectors`, at least the same spread of the per-reflector
+//! speeds of every reflector the heading fit kept (the modal window holds those that agree best), with
+//! the within-frame model error and the heading's uncertainty (`tan(θ − α)·σ_α` over the samples) in
+//! quadrature; an unrefined speed carries the given heading's σ the same way.
 //!
 //! A frame's range spectra can also come from a range-FFT cube the caller already has
 //! ([`PhaseEstimator::estimate_range_fft`]), which skips this estimator's own FFTs.
@@ -106,12 +113,15 @@ use num_complex::Complex;
 use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
-    aggregate::{Aggregate, Sample, aggregate},
+    aggregate::{Aggregate, Sample, aggregate, between_reflectors_sigma_mps},
     series::{FitSums, SeriesGeometry, mean_slope_cubic_with, slope_with, unwrap_aided},
     spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
     velocity::fit_velocity,
 };
+
+/// The heading refinement's residual gates on the range rates, in modal-bin widths: wide, then narrow.
+const GATES: [f64; 2] = [10.0, 3.0];
 
 /// Shared with the pipeline's yaw-rate match.
 pub(crate) use self::{series::median, tracking::wrap_pi};
@@ -263,7 +273,8 @@ pub struct PhaseSpeed {
     /// heading is kept within 90° of the given one, so the sign keeps its meaning). Exactly 0 when
     /// `stationary`.
     pub speed_mps: f64,
-    /// One-sigma uncertainty of `speed_mps`, m/s (`1.4826·MAD/√reflectors_used` of the modal samples).
+    /// One-sigma uncertainty of `speed_mps`, m/s: the modal samples' `1.4826·MAD/√reflectors_used`
+    /// (at least the spread of the fitted reflectors' speeds), with the model and heading errors.
     pub sigma_mps: f64,
     /// Distinct reflectors among the samples that formed the estimate.
     pub reflectors_used: usize,
@@ -393,6 +404,10 @@ pub struct PhaseEstimator {
     roots: Vec<f64>,
     samples: Vec<Sample>,
     inliers: Vec<Sample>,
+    /// One sample per reflector for the heading refinement's outlier test.
+    summaries: Vec<Sample>,
+    /// Per reflector index: among the heading fit's inliers.
+    fitted: Vec<bool>,
     scratch: Vec<f64>,
     seen: Vec<bool>,
     antennas_seen: Vec<bool>,
@@ -449,7 +464,9 @@ impl PhaseEstimator {
             roots: vec![0.0; loops],
             samples: Vec::with_capacity(max_bins * antennas),
             inliers: Vec::with_capacity(max_bins * antennas),
-            scratch: vec![0.0; max_bins * antennas],
+            summaries: Vec::with_capacity(max_bins),
+            fitted: vec![false; max_bins],
+            scratch: vec![0.0; max_bins * antennas + max_bins],
             seen: vec![false; max_bins],
             antennas_seen: vec![false; antennas],
             last_frame: None,
@@ -691,6 +708,20 @@ impl PhaseEstimator {
             loops_used: self.loops_used.1 - self.loops_used.0,
             within_frame_mps,
         };
+        if !stationary {
+            // Until the refinement below replaces it, the speed is along the given heading, whose error
+            // moves each series' speed by tan(θ − α)·δα: the modal samples' share of that is in the σ.
+            let (lo, hi) = agg.window_mps;
+            let first = self.samples.partition_point(|s| s.speed_mps < lo);
+            let last = self.samples.partition_point(|s| s.speed_mps <= hi);
+            let heading_sigma_mps = heading::speed_sigma_mps(
+                &self.samples[first..last],
+                heading_rad,
+                agg.speed_mps,
+                self.heading_sigma_hint.unwrap_or(0.0),
+            );
+            speed.sigma_mps = speed.sigma_mps.hypot(heading_sigma_mps);
+        }
         if !stationary && self.options.refine_heading && self.options.method == PhaseMethod::Slope {
             self.refine_heading(&agg, heading_rad, model_sigma_mps, &mut speed);
         }
@@ -717,12 +748,41 @@ impl PhaseEstimator {
         let last = self.samples.partition_point(|s| s.speed_mps <= hi);
         let initial = [agg.speed_mps * sh, agg.speed_mps * ch];
         let min_spread = self.options.min_azimuth_spread;
-        let Some(mut v) = fit_velocity(&self.samples[first..last], initial, min_spread) else {
+        let window = &self.samples[first..last];
+        // Without the reflectors that the rest contradict (at most two, each by more than the narrow
+        // gate and many times the others' spread): one multipath ghost at a wide angle tilts a
+        // least-squares heading by degrees, and the gates then keep the wrong reflectors. A scene whose
+        // reflectors agree fits what it fitted before.
+        let floor_mps = GATES[1]
+            * self
+                .options
+                .mode_width_abs_mps
+                .max(self.options.mode_width_rel * agg.speed_mps.abs());
+        let mut excluded = [usize::MAX; 2];
+        for k in 0..excluded.len() {
+            match velocity::outlier_reflector(
+                window,
+                initial,
+                min_spread,
+                floor_mps,
+                &excluded[..k],
+                &mut self.summaries,
+                &mut self.scratch,
+            ) {
+                Some(idx) => excluded[k] = idx,
+                None => break,
+            }
+        }
+        self.inliers.clear();
+        self.inliers.extend(window.iter().filter(|s| !excluded.contains(&s.reflector_idx)));
+        let Some(mut v) = fit_velocity(&self.inliers, initial, min_spread)
+            .or_else(|| fit_velocity(window, initial, min_spread))
+        else {
             return;
         };
         // Passes 2 and 3: every series whose range rate the fitted velocity explains, within a gate
         // that narrows from 10 to 3 modal-bin widths.
-        for gate in [10.0, 3.0] {
+        for gate in GATES {
             let norm_v = v[0].hypot(v[1]);
             let tolerance =
                 gate * self.options.mode_width_abs_mps.max(self.options.mode_width_rel * norm_v);
@@ -758,6 +818,7 @@ impl PhaseEstimator {
             }
         }
         let reflectors = self.seen.iter().filter(|&&b| b).count();
+        self.fitted.copy_from_slice(&self.seen);
         let fitted_sigma = heading::fitted_heading_sigma_rad(&self.inliers, v, reflectors);
         let (refined, heading_sigma) =
             heading::combine(heading_rad, self.heading_sigma_hint, refined, fitted_sigma);
@@ -788,9 +849,19 @@ impl PhaseEstimator {
             again.speed_mps,
             heading_sigma.unwrap_or(0.0),
         );
+        // The modal window keeps the reflectors that agree best, so its spread says nothing of a
+        // reflector set that disagrees (ghosts, bad azimuths): the spread of every fitted reflector's
+        // speed bounds the σ from below.
+        let between_mps =
+            between_reflectors_sigma_mps(&self.samples, &self.fitted, &mut self.scratch)
+                .unwrap_or(0.0);
         *speed = PhaseSpeed {
             speed_mps: again.speed_mps,
-            sigma_mps: again.sigma_mps.hypot(model_sigma_mps).hypot(heading_sigma_mps),
+            sigma_mps: again
+                .sigma_mps
+                .max(between_mps)
+                .hypot(model_sigma_mps)
+                .hypot(heading_sigma_mps),
             reflectors_used: again.reflectors,
             antennas_used: again.antennas,
             series_used: again.samples,
@@ -999,6 +1070,7 @@ impl PhaseEstimator {
             (self.roots.as_ptr() as usize, self.roots.capacity()),
             (self.samples.as_ptr() as usize, self.samples.capacity()),
             (self.inliers.as_ptr() as usize, self.inliers.capacity()),
+            (self.summaries.as_ptr() as usize, self.summaries.capacity()),
             (self.scratch.as_ptr() as usize, self.scratch.capacity()),
             self.tracker.buffer_fingerprint(),
         ];

@@ -209,6 +209,22 @@ fn a_walk_faster_than_the_configuration_can_measure_is_beyond_unambiguous_never_
     assert!(above >= 15 && below >= 15, "{above} frames above the limit, {below} below");
 }
 
+/// Beside a reflecting wall on the 20-loop fixture configuration, a ghost at −50° whose echo's range
+/// rate belongs to another line of sight tilted the phase heading fit by 10°, and frame 1 read
+/// 0.562 m/s for a true 0.500 with σ 2.7 mm/s (22 σ off, with the Doppler σ wide enough to pass the
+/// methods' agreement). Every phase estimate must now hold its truth within 5 σ + 1 mm/s.
+#[test]
+fn a_ghost_beside_a_reflecting_wall_never_gives_a_confident_wrong_phase_speed() {
+    let cfg = crate::util::fixture("cfg/xwr_raw_ros_1843_doppler_v0.cfg");
+    let mut estimates = 0;
+    for (e, speed) in estimated_with_truth("multipath", cfg.to_str().unwrap()) {
+        let (Ok(v), Ok(sigma)) = (e[2].parse::<f64>(), e[5].parse::<f64>()) else { continue };
+        estimates += 1;
+        assert!((v - speed).abs() <= 5.0 * sigma + 0.001, "{e:?} for {speed} m/s");
+    }
+    assert!(estimates >= 36, "{estimates} phase estimates of 40 frames");
+}
+
 /// Faster than twice the span, a fold by two spans turns the second TDM slot by 2π and cannot be
 /// seen in the beam, and a fold by one is unfolded to the wrong side; six points of the hall then
 /// formed a rigid set at 0.43 m/s for a true 2.40 m/s (σ 2.5 mm/s). The static reflectors' range

@@ -117,6 +117,40 @@ pub(crate) fn aggregate(
     })
 }
 
+/// `1.4826·MAD/√n` of the `n` reflectors' speeds (each the median of its samples' speeds) among the
+/// reflector indices flagged in `include`: the σ of the frame speed when the reflectors disagree more
+/// than the modal window shows. `None` with fewer than three such reflectors.
+///
+/// `scratch` holds at least `samples.len() + include.len()` values.
+pub(crate) fn between_reflectors_sigma_mps(
+    samples: &[Sample],
+    include: &[bool],
+    scratch: &mut [f64],
+) -> Option<f64> {
+    let (values, medians) = scratch.split_at_mut(samples.len());
+    let mut n = 0;
+    for (r, _) in include.iter().enumerate().filter(|(_, flag)| **flag) {
+        let mut m = 0;
+        for s in samples.iter().filter(|s| s.reflector_idx == r) {
+            values[m] = s.speed_mps;
+            m += 1;
+        }
+        if let Some(v) = median(&mut values[..m]) {
+            medians[n] = v;
+            n += 1;
+        }
+    }
+    if n < 3 {
+        return None;
+    }
+    let centre = median(&mut medians[..n])?;
+    for v in &mut medians[..n] {
+        *v = (*v - centre).abs();
+    }
+    let mad = median(&mut medians[..n])?;
+    Some(1.4826 * mad / (n as f64).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,5 +207,33 @@ mod tests {
     #[test]
     fn empty_input_has_no_aggregate() {
         assert_eq!(aggregate(&mut [], 0.002, 0.01, &mut [], &mut [], &mut []), None);
+    }
+
+    #[test]
+    fn disagreeing_reflectors_set_the_between_reflector_sigma() {
+        // Five reflectors whose own series agree to 0.1 mm/s but whose speeds are 0.48 … 0.52 m/s:
+        // median 0.50, |deviations| 0.02 0.01 0 0.01 0.02, MAD 0.01.
+        let mut values = Vec::new();
+        for (r, v) in [0.48, 0.49, 0.50, 0.51, 0.52].iter().enumerate() {
+            values.extend([(v - 0.0001, r), (*v, r), (v + 0.0001, r)]);
+        }
+        // A sixth reflector far off, not among the fitted ones.
+        values.extend([(0.9, 5), (0.9, 5), (0.9, 5)]);
+        let s = samples(&values);
+        let mut include = [true; 6];
+        include[5] = false;
+        let mut scratch = vec![0.0; s.len() + include.len()];
+        let sigma = between_reflectors_sigma_mps(&s, &include, &mut scratch).unwrap();
+        let expected = 1.4826 * 0.01 / 5f64.sqrt();
+        assert!((sigma - expected).abs() < 1e-6, "{sigma} vs {expected}");
+        // The modal window of the same samples holds the reflectors that agree best, and a σ ten
+        // times smaller.
+        let mut all = s.clone();
+        let (mut seen, mut antennas) = ([false; 6], [false; 3]);
+        let agg = aggregate(&mut all, 0.002, 0.01, &mut scratch, &mut seen, &mut antennas).unwrap();
+        assert!(agg.sigma_mps * 10.0 < sigma, "{agg:?}");
+        // Fewer than three reflectors give none.
+        let two = [true, true, false, false, false, false];
+        assert_eq!(between_reflectors_sigma_mps(&s, &two, &mut scratch), None);
     }
 }

@@ -391,3 +391,34 @@ fn reflectors_near_the_heading_are_preferred_over_far_ones_with_angle_errors() {
     assert!(e_preferring < 0.003, "{preferring:?}");
     assert!(e_all > 2.0 * e_preferring, "{all:?} vs {preferring:?}");
 }
+
+/// A multipath ghost: a reflector whose range rate follows one line of sight (its echo's path) while
+/// its reported position is at another, wide angle. Least squares over it tilted the heading by 10°
+/// and the mode then settled on a wrong speed with a σ of 3 mm/s (the fixture configuration
+/// `xwr_raw_ros_1843_doppler_v0`, scene `multipath`, 0.56 m/s for 0.50).
+#[test]
+fn a_ghost_at_a_wide_angle_does_not_tilt_the_heading() {
+    let deg = f64::to_radians;
+    let mut synth = Synthetic::new(0.5, 0.0);
+    let good = [(2.1, -2.0), (4.5, 9.0), (4.2, 10.0), (2.5, 28.0), (3.1, 29.0), (5.6, -12.0)];
+    // Its echo's range rate is that of a reflector at −29°; it is reported at −50°.
+    let (ghost_range, ghost_true_az, ghost_reported_az) = (3.7, -29.0, -50.0);
+    synth.reflectors = good
+        .iter()
+        .chain(&[(ghost_range, ghost_true_az)])
+        .map(|&(r, a): &(f64, f64)| ([r * deg(a).sin(), r * deg(a).cos(), 0.0], 250.0))
+        .collect();
+    let (frame, meta) = synth.frame(0);
+    let reported: Vec<StaticReflector> = good
+        .iter()
+        .chain(&[(ghost_range, ghost_reported_az)])
+        .map(|&(r, a)| StaticReflector::new(r, deg(a)))
+        .collect();
+    // The Doppler stage's heading is off by the same ghost.
+    let got =
+        PhaseEstimator::new(&synth.config).estimate(&frame, &meta, &reported, deg(-10.0)).unwrap();
+    assert!(got.heading_refined, "{got:?}");
+    assert!(got.heading_rad.abs() < deg(1.0), "{got:?}");
+    let error = (got.speed_mps - 0.5).abs();
+    assert!(error < 0.003 && error <= 3.0 * got.sigma_mps + 0.001, "{got:?}");
+}

@@ -45,6 +45,86 @@ pub(crate) fn fit_velocity(
     Some(v)
 }
 
+/// The reflector whose range rate breaks the static model, when one does: a multipath ghost's mixed
+/// Doppler seen at a wide angle has the leverage to tilt a least-squares heading by degrees, after
+/// which the residual gates keep the wrong reflectors.
+///
+/// Each reflector (its median range rate over its series) is left out in turn and the others fitted;
+/// the one worst explained by the others is returned when its residual exceeds both `floor_mps` and
+/// [`OUTLIER_SIGMAS`] robust σ (1.4826·median |residual|) of the others about that fit. Reflectors
+/// already in `excluded` are left out of everything. `None` with fewer than five reflectors, or when
+/// every reflector agrees with the rest.
+///
+/// `summaries` is filled with one sample per reflector (its capacity bounds their number); `scratch`
+/// holds at least `samples.len()` values.
+pub(crate) fn outlier_reflector(
+    samples: &[Sample],
+    initial_mps: [f64; 2],
+    min_spread: f64,
+    floor_mps: f64,
+    excluded: &[usize],
+    summaries: &mut Vec<Sample>,
+    scratch: &mut [f64],
+) -> Option<usize> {
+    summaries.clear();
+    for (k, s) in samples.iter().enumerate() {
+        if summaries.len() == summaries.capacity()
+            || excluded.contains(&s.reflector_idx)
+            || samples[..k].iter().any(|t| t.reflector_idx == s.reflector_idx)
+        {
+            continue;
+        }
+        let mut m = 0;
+        for t in samples[k..].iter().filter(|t| t.reflector_idx == s.reflector_idx) {
+            scratch[m] = t.radial_mps;
+            m += 1;
+        }
+        let radial_mps = super::series::median(&mut scratch[..m])?;
+        summaries.push(Sample { radial_mps, ..*s });
+    }
+    let n = summaries.len();
+    if n < 5 {
+        return None;
+    }
+    let mut worst: Option<(f64, usize)> = None;
+    for i in 0..n {
+        let left_out = summaries[i];
+        summaries.swap_remove(i);
+        let fit = fit_velocity(summaries, initial_mps, min_spread);
+        summaries.push(left_out);
+        let last = summaries.len() - 1;
+        summaries.swap(i, last);
+        let Some(v) = fit else { continue };
+        let mut m = 0;
+        for (k, s) in summaries.iter().enumerate() {
+            if k != i {
+                scratch[m] = residual_mps(s, v);
+                m += 1;
+            }
+        }
+        let Some(spread) = super::series::median(&mut scratch[..m]) else { continue };
+        let own = residual_mps(&left_out, v);
+        if own > floor_mps
+            && own > OUTLIER_SIGMAS * 1.4826 * spread
+            && worst.is_none_or(|(w, _)| own > w)
+        {
+            worst = Some((own, left_out.reflector_idx));
+        }
+    }
+    worst.map(|(_, idx)| idx)
+}
+
+/// How many robust σ of the other reflectors' residuals a reflector's own residual must exceed to be
+/// left out of the heading fit.
+pub(crate) const OUTLIER_SIGMAS: f64 = 5.0;
+
+/// `|ṙ + p̂·V|`: how far the sample's range rate is from a static reflector's seen from a platform
+/// moving at `v`, m/s (infinite at zero range).
+pub(crate) fn residual_mps(s: &Sample, v: [f64; 2]) -> f64 {
+    line_of_sight(s, v)
+        .map_or(f64::INFINITY, |(ux, uy)| (s.radial_mps + ux * v[0] + uy * v[1]).abs())
+}
+
 /// The horizontal components of the unit line of sight from the antenna to the sample's reflector at
 /// the sample's time, the platform moving at `v` (a static reflector's position relative to the radar
 /// moves by −v·t); `None` at zero range.
@@ -95,5 +175,49 @@ mod tests {
         let samples: Vec<Sample> =
             (1..5).map(|i| sample([0.0, f64::from(i), 0.0], [0.0, 1.0], 0.02)).collect();
         assert_eq!(fit_velocity(&samples, [0.0, 1.0], 0.01), None);
+    }
+
+    /// Six reflectors spread over ±30° with exact range rates, and `ghost`: one more at `position`
+    /// whose range rate is `residual` off the static model.
+    fn with_ghost(v: [f64; 2], ghost: [f64; 3], residual: f64) -> Vec<Sample> {
+        let deg = f64::to_radians;
+        let mut samples: Vec<Sample> =
+            [(2.1, -2.0), (4.5, 9.0), (4.2, 14.0), (2.5, 28.0), (3.1, -25.0), (5.6, -12.0)]
+                .iter()
+                .map(|&(r, a): &(f64, f64)| {
+                    sample([r * deg(a).sin(), r * deg(a).cos(), 0.0], v, 0.01)
+                })
+                .collect();
+        let mut g = sample(ghost, v, 0.01);
+        g.radial_mps += residual;
+        samples.push(g);
+        for (i, s) in samples.iter_mut().enumerate() {
+            s.reflector_idx = i;
+        }
+        samples
+    }
+
+    #[test]
+    fn a_ghost_reflector_is_found_and_a_consistent_set_has_none() {
+        let v = [0.0, 0.5];
+        let ghost = [-3.0, 2.5, 0.0];
+        let samples = with_ghost(v, ghost, -0.115);
+        // Least squares over all of them is pulled well off.
+        let pulled = fit_velocity(&samples, v, 0.002).unwrap();
+        assert!(pulled[0].abs() > 0.02, "{pulled:?}");
+        let mut summaries = Vec::with_capacity(24);
+        let mut scratch = vec![0.0; samples.len()];
+        let found = outlier_reflector(&samples, v, 0.002, 0.015, &[], &mut summaries, &mut scratch);
+        assert_eq!(found, Some(6));
+        // Without it the rest is not accused again.
+        let again =
+            outlier_reflector(&samples, v, 0.002, 0.015, &[6], &mut summaries, &mut scratch);
+        assert_eq!(again, None);
+        // A ghost within the floor, and a clean set, accuse nobody.
+        let slight = with_ghost(v, ghost, -0.01);
+        assert_eq!(
+            outlier_reflector(&slight, v, 0.002, 0.015, &[], &mut summaries, &mut scratch),
+            None
+        );
     }
 }
