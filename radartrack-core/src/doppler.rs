@@ -482,9 +482,11 @@ impl DopplerEgo {
         let needed = p.min_inliers.max(3);
         let v = self.ransac(points, &self.gated)?;
         let best = self.fit_gated(points, v)?;
-        // A set must beat chance: a random velocity collects about n·2τ/(2·v_max) of n points whose
-        // radial velocities spread over the unambiguous span; the best of many draws, about 3 times that.
-        // The few points the DSP unfolded beyond the span do not add to the density within it.
+        // A set must beat chance: a velocity drawn through two points is met within the gate by each
+        // of the other points whose radial velocities spread over the unambiguous span with probability
+        // 2τ/(2·v_max); the set needs more than the best of the RANSAC's draws would collect by chance
+        // (a binomial tail, 1 % over all the draws). The few points the DSP unfolded beyond the span do
+        // not add to the density within it.
         let span = 2.0 * p.max_radial_velocity_mps;
         let within = self
             .gated
@@ -492,12 +494,15 @@ impl DopplerEgo {
             .filter(|&&i| points[i].radial_velocity_mps.abs() <= p.max_radial_velocity_mps)
             .count();
         let chance = if span.is_finite() && span > 0.0 {
-            (3.0 * within as f64 * 2.0 * p.inlier_threshold_mps / span).ceil() as usize
+            let pairs = within * within.saturating_sub(1) / 2;
+            let draws = pairs.min(16 * self.iterations).max(1);
+            2 + chance_inliers(within.saturating_sub(2), 2.0 * p.inlier_threshold_mps / span, draws)
         } else {
             0
         };
-        if best.count < needed + chance {
-            return Err(NoEstimate::TooFewInliers { inliers: best.count, needed: needed + chance });
+        let needed = needed.max(chance);
+        if best.count < needed {
+            return Err(NoEstimate::TooFewInliers { inliers: best.count, needed });
         }
         // The points the best set leaves out, and the best rigid set among them.
         let mut pool = std::mem::take(&mut self.pool);
@@ -769,4 +774,30 @@ impl DopplerEgo {
         }
         Ok(())
     }
+}
+
+/// The chance that a RANSAC draw's velocity collects points it was not drawn through may have, over all
+/// its draws: below this the set is taken as real.
+const CHANCE_FALSE_ALARM: f64 = 0.01;
+
+/// The fewest points `k` such that `draws` velocity hypotheses, each meeting each of `others` points with
+/// probability `p`, have together less than [`CHANCE_FALSE_ALARM`] of collecting `k` or more of them
+/// (a union bound on the binomial tail `P(X ≥ k)`); `others + 1` when no count is that unlikely.
+fn chance_inliers(others: usize, p: f64, draws: usize) -> usize {
+    if others == 0 || p.is_nan() || p <= 0.0 {
+        return 0;
+    }
+    if p >= 1.0 {
+        return others + 1;
+    }
+    let (mut below, mut pmf) = (0.0, (1.0 - p).powi(others.min(i32::MAX as usize) as i32));
+    for k in 0..=others {
+        // `below` is P(X < k).
+        if draws as f64 * (1.0 - below) < CHANCE_FALSE_ALARM {
+            return k;
+        }
+        below += pmf;
+        pmf *= (others - k) as f64 / (k + 1) as f64 * p / (1.0 - p);
+    }
+    others + 1
 }

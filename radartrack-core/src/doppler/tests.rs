@@ -310,3 +310,57 @@ fn ghosts_inside_the_static_gate_do_not_pull_the_fit() {
     // Fitted on the whole static set instead, the ghosts pull the velocity by several mm/s.
     assert!(worst_whole_set > 0.004, "whole-set fit off by at most {worst_whole_set}");
 }
+
+/// The binomial tail against a direct sum: the fewest `k` with `draws · P(X ≥ k) < 1 %`.
+#[test]
+fn chance_inliers_is_the_binomial_tail_over_the_draws() {
+    let direct = |n: usize, p: f64, draws: usize| {
+        let choose =
+            |n: usize, k: usize| (0..k).fold(1.0, |c, i| c * (n - i) as f64 / (i + 1) as f64);
+        (0..=n)
+            .find(|&k| {
+                let tail: f64 = (k..=n)
+                    .map(|j| choose(n, j) * p.powi(j as i32) * (1.0 - p).powi((n - j) as i32))
+                    .sum();
+                draws as f64 * tail < CHANCE_FALSE_ALARM
+            })
+            .unwrap_or(n + 1)
+    };
+    for &(n, p, draws) in
+        &[(4, 0.0847, 15), (16, 0.103, 153), (98, 0.0228, 1600), (3, 0.5, 3), (40, 0.01, 780)]
+    {
+        assert_eq!(chance_inliers(n, p, draws), direct(n, p, draws), "{n} {p} {draws}");
+    }
+    // By hand: 4 others at p = 0.0847 over 15 draws: P(X ≥ 3) = 0.0023 (× 15 = 3.4 %), P(X ≥ 4) = 5.1e-5.
+    assert_eq!(chance_inliers(4, 0.0847, 15), 4);
+    assert_eq!(chance_inliers(0, 0.1, 10), 0);
+    assert_eq!(chance_inliers(5, 1.0, 10), 6);
+}
+
+/// A short-range configuration whose Doppler field of view is ±1.18 m/s (the fixture
+/// `xwr_raw_ros_1843_doppler_v0`): six static points at 42–54° either side and one walker. The
+/// chance rule used to ask for 5 + ⌈3·6·0.2/2.36⌉ = 7 inliers, so the right fit of six points was
+/// "too few static" in 34 of 80 frames; six points on two sides of a 2-D fit are far beyond chance.
+#[test]
+fn six_static_points_on_a_narrow_doppler_span_are_a_fit_not_chance() {
+    let v = [0.0, 0.4277];
+    let mut pts: Vec<Point> = [-50.3, -53.9, -48.9, -45.3, 41.8, 52.7]
+        .iter()
+        .zip([2.52, 4.20, 4.67, 4.97, 5.24, 4.42])
+        .map(|(&az, r)| {
+            let a = f64::to_radians(az);
+            point(r, a, -(v[0] * a.sin() + v[1] * a.cos()))
+        })
+        .collect();
+    pts.push(point(3.22, f64::to_radians(-20.7), -1.0));
+    let params = DopplerParams { max_radial_velocity_mps: 1.18, ..DopplerParams::default() };
+    let ego = DopplerEgo::new(params).estimate(&pts).unwrap();
+    assert!(
+        (ego.velocity_mps[1] - v[1]).abs() < 0.005 && ego.velocity_mps[0].abs() < 0.005,
+        "{ego:?}"
+    );
+    assert_eq!(ego.inliers.len(), 6);
+    // Five of them are not enough.
+    pts.remove(0);
+    assert!(DopplerEgo::new(params).estimate(&pts).is_err());
+}
