@@ -226,6 +226,12 @@ pub struct PhaseOptions {
     pub min_azimuth_spread: f64,
     /// A fitted heading further than this from the given one is not trusted, rad. Default 15°.
     pub max_heading_correction_rad: f64,
+    /// On an array with no elevation aperture (every virtual antenna at one height: two azimuth TX),
+    /// the reflectors' elevations are unknown and taken as 0, and a reflector at elevation `e` reads
+    /// `cos e` of its radial speed; the σ allows for reflectors up to this far above or below the radar
+    /// (within the antennas' ±20° elevation beam), m. Default 0.5. Arrays that measure elevation do not
+    /// use it.
+    pub unknown_elevation_height_m: f64,
     /// The platform counts as stationary when `|speed| ≤ stationary_sigmas × σ`. Default 3.
     pub stationary_sigmas: f64,
     /// Most reflectors followed at once. Default 128.
@@ -257,6 +263,7 @@ impl Default for PhaseOptions {
             refine_heading: true,
             min_azimuth_spread: 0.002,
             max_heading_correction_rad: 15f64.to_radians(),
+            unknown_elevation_height_m: 0.5,
             stationary_sigmas: 3.0,
             max_tracks: 128,
             track_max_misses: 3,
@@ -391,6 +398,8 @@ pub struct PhaseEstimator {
     loop_ok: Vec<bool>,
     /// Per virtual antenna (slot-major): phase centre, m, and TX slot start within a loop, s.
     antenna_centres_m: Vec<[f64; 3]>,
+    /// Whether the array cannot measure elevation (every phase centre at one height).
+    elevation_unknown: bool,
     slot_offsets_s: Vec<f64>,
     geometry_base: SeriesGeometry,
     spectrum: RangeSpectrum,
@@ -433,6 +442,8 @@ impl PhaseEstimator {
         let loops = layout.loops;
         let max_bins = options.max_bins.max(1);
         let antenna_centres_m = antenna_phase_centres_m(config);
+        let elevation_unknown =
+            antenna_centres_m.iter().all(|c| (c[2] - antenna_centres_m[0][2]).abs() < 1e-6);
         let slot_offsets_s =
             (0..antennas).map(|a| (a / layout.rx) as f64 * config.chirp_period_s()).collect();
         let geometry_base = SeriesGeometry {
@@ -451,6 +462,7 @@ impl PhaseEstimator {
             loops_used: (0, loops),
             loop_ok: vec![true; loops],
             antenna_centres_m,
+            elevation_unknown,
             slot_offsets_s,
             geometry_base,
             spectrum: RangeSpectrum::new(layout),
@@ -720,7 +732,8 @@ impl PhaseEstimator {
                 agg.speed_mps,
                 self.heading_sigma_hint.unwrap_or(0.0),
             );
-            speed.sigma_mps = speed.sigma_mps.hypot(heading_sigma_mps);
+            let elevation_sigma_mps = self.elevation_sigma_mps(agg.window_mps, agg.speed_mps);
+            speed.sigma_mps = speed.sigma_mps.hypot(heading_sigma_mps).hypot(elevation_sigma_mps);
         }
         if !stationary && self.options.refine_heading && self.options.method == PhaseMethod::Slope {
             self.refine_heading(&agg, heading_rad, model_sigma_mps, &mut speed);
@@ -855,13 +868,15 @@ impl PhaseEstimator {
         let between_mps =
             between_reflectors_sigma_mps(&self.samples, &self.fitted, &mut self.scratch)
                 .unwrap_or(0.0);
+        let elevation_sigma_mps = self.elevation_sigma_mps(again.window_mps, again.speed_mps);
         *speed = PhaseSpeed {
             speed_mps: again.speed_mps,
             sigma_mps: again
                 .sigma_mps
                 .max(between_mps)
                 .hypot(model_sigma_mps)
-                .hypot(heading_sigma_mps),
+                .hypot(heading_sigma_mps)
+                .hypot(elevation_sigma_mps),
             reflectors_used: again.reflectors,
             antennas_used: again.antennas,
             series_used: again.samples,
@@ -869,6 +884,32 @@ impl PhaseEstimator {
             heading_refined: true,
             ..*speed
         };
+    }
+
+    /// The speed's σ from the reflectors' unknown elevations on an array that cannot measure them, m/s:
+    /// a reflector at elevation `e` reads `cos e` of its radial speed, so with `e` anywhere within
+    /// `±e_max(r)`, `e_max = min(atan(h/r), 20°)` ([`PhaseOptions::unknown_elevation_height_m`]), every
+    /// speed reads low by `1 − cos e`, on average `e_max²/6`; the mean of that over `samples`, times the
+    /// speed. The bias is common to the reflectors (all low), so their spread does not show it. 0 when
+    /// the array measures elevation. `samples` are those with speeds within `window` (sorted).
+    fn elevation_sigma_mps(&self, (lo, hi): (f64, f64), speed_mps: f64) -> f64 {
+        const BEAM_HALF_WIDTH_RAD: f64 = 20.0 * PI / 180.0;
+        let first = self.samples.partition_point(|s| s.speed_mps < lo);
+        let last = self.samples.partition_point(|s| s.speed_mps <= hi);
+        let samples = &self.samples[first..last];
+        let h = self.options.unknown_elevation_height_m;
+        if !self.elevation_unknown || samples.is_empty() || h.is_nan() || h <= 0.0 {
+            return 0.0;
+        }
+        let mean: f64 = samples
+            .iter()
+            .map(|s| {
+                let e = h.atan2(norm(s.position_m)).min(BEAM_HALF_WIDTH_RAD);
+                e * e / 6.0
+            })
+            .sum::<f64>()
+            / samples.len() as f64;
+        speed_mps.abs() * mean
     }
 
     /// Motion within the frame: the common difference between each series' uniform-mean speed (cubic

@@ -422,3 +422,56 @@ fn a_ghost_at_a_wide_angle_does_not_tilt_the_heading() {
     let error = (got.speed_mps - 0.5).abs();
     assert!(error < 0.003 && error <= 3.0 * got.sigma_mps + 0.001, "{got:?}");
 }
+
+/// Two azimuth TX (the real still capture's configuration) cannot measure elevation, so reflectors
+/// above or below the radar are reported at elevation 0 and each reads `cos e` of its radial speed:
+/// every speed is low by the same sign, which the reflectors' spread does not show. The σ carries it.
+#[test]
+fn unknown_elevations_on_an_azimuth_only_array_are_in_the_sigma() {
+    let deg = f64::to_radians;
+    let mut synth = Synthetic::new(1.0, 0.0);
+    synth.config = radar_hal::sim::still_capture_config();
+    // 0.4 m above or below the radar at 1.8–3.6 m: 6–13° of elevation.
+    let polar = [
+        (1.8, -25.0, 0.4),
+        (2.2, 10.0, -0.4),
+        (2.6, 35.0, 0.4),
+        (3.0, -5.0, 0.4),
+        (3.3, -40.0, -0.4),
+        (3.6, 20.0, 0.4),
+    ];
+    synth.reflectors = polar
+        .iter()
+        .map(|&(r, a, z): &(f64, f64, f64)| {
+            let h = (r * r - z * z).sqrt();
+            ([h * deg(a).sin(), h * deg(a).cos(), z], 250.0)
+        })
+        .collect();
+    let (frame, meta) = synth.frame(0);
+    let reported: Vec<StaticReflector> =
+        polar.iter().map(|&(r, a, _)| StaticReflector::new(r, deg(a))).collect();
+    let got = PhaseEstimator::new(&synth.config).estimate(&frame, &meta, &reported, 0.0).unwrap();
+    let error = (got.speed_mps - 1.0).abs();
+    assert!(got.speed_mps < 1.0 && error <= 3.0 * got.sigma_mps + 0.001, "{got:?}");
+    // Without the allowance the same speed claims far more than it has.
+    let options = PhaseOptions { unknown_elevation_height_m: 0.0, ..PhaseOptions::default() };
+    let blind = PhaseEstimator::with_options(&synth.config, options.clone())
+        .estimate(&frame, &meta, &reported, 0.0)
+        .unwrap();
+    assert!((blind.speed_mps - got.speed_mps).abs() < 1e-12, "{blind:?} vs {got:?}");
+    assert!(error > 3.0 * blind.sigma_mps + 0.001, "{blind:?}");
+    // An array that measures elevation (the RadarTrack profile's) gets no allowance.
+    let mut with_elevation = Synthetic::new(1.0, 0.0);
+    with_elevation.reflectors = synth.reflectors.clone();
+    let (frame, meta) = with_elevation.frame(0);
+    let reflectors = with_elevation.truth_reflectors(0);
+    let a = PhaseEstimator::new(&with_elevation.config).estimate(&frame, &meta, &reflectors, 0.0);
+    let b = PhaseEstimator::with_options(&with_elevation.config, options).estimate(
+        &frame,
+        &meta,
+        &reflectors,
+        0.0,
+    );
+    let (a, b) = (a.unwrap(), b.unwrap());
+    assert!((a.sigma_mps - b.sigma_mps).abs() < 1e-15, "{a:?} vs {b:?}");
+}
