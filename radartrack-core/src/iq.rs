@@ -1,4 +1,4 @@
-//! Blind IQ-imbalance correction per RX, from the frame's own second-order statistics.
+//! Blind IQ-imbalance correction per RX, from the second-order statistics of the last frames.
 //!
 //! An RX whose I and Q paths differ in gain and phase receives `y = μ·x + ν·conj(x)`
 //! (`reference/receiver-impairments.md`): every reflector gets an image at the negated beat frequency
@@ -13,6 +13,11 @@
 //! near-zero-frequency tone that is not circular over one chirp, by about 33 dB, while reflectors keep
 //! their weight. A frame is corrected only when some RX's `|w|` exceeds [`MIN_IMAGE_RATIO`], so a
 //! balanced receiver's frames pass bit for bit.
+//!
+//! The imbalance belongs to the receiver, not the scene, so the statistics need not be the frame's own:
+//! each frame adds one part of its loops (one loop in [`PARTS`]) and the estimate is that of the last
+//! [`PARTS`] frames' parts together, as many samples as one frame (the same noise) at a [`PARTS`]-th of
+//! the arithmetic, and over more varied scenes (less of a reflector's own non-circularity).
 
 use num_complex::Complex;
 use radar_hal::AdcFrame;
@@ -21,12 +26,24 @@ use radar_hal::AdcFrame;
 /// has about −33 dB; noise alone puts the estimate near 0.001 on the RadarTrack profile's frames).
 pub const MIN_IMAGE_RATIO: f64 = 0.005;
 
+/// The number of parts the loops are dealt into for the moments: loop `l` belongs to part `l % PARTS`.
+///
+/// The imbalance is a property of the receiver's hardware, constant over seconds, so each frame refreshes
+/// the moments of one part only (one loop in [`PARTS`], every slot and RX) and the estimate sums the last
+/// [`PARTS`] frames' parts: as many samples as one whole frame, a [`PARTS`]-th of the arithmetic.
+pub(crate) const PARTS: usize = 8;
+
 /// Per-RX image ratios and the corrected frame.
 #[derive(Debug, Clone)]
 pub(crate) struct IqCorrector {
     ratios: Vec<Complex<f64>>,
-    /// `[Σ dr², Σ di², Σ dr·di]` per RX of the last frame (see [`difference_moments`]).
-    moments: Vec<[f64; 3]>,
+    /// `[Σ dr², Σ di², Σ dr·di]` per part and RX (`parts[part * rx + r]`, see [`difference_moments`]),
+    /// each from the frame that last refreshed that part.
+    parts: Vec<[f64; 3]>,
+    /// The part the next frame refreshes.
+    next: usize,
+    /// The index of the last frame seen; `None` before the first.
+    last_index: Option<u64>,
     corrected: AdcFrame,
 }
 
@@ -35,7 +52,9 @@ impl IqCorrector {
         let rx = frame.layout().rx;
         Self {
             ratios: vec![Complex::new(0.0, 0.0); rx],
-            moments: vec![[0.0; 3]; rx],
+            parts: vec![[0.0; 3]; PARTS * rx],
+            next: 0,
+            last_index: None,
             corrected: frame.clone(),
         }
     }
@@ -45,38 +64,59 @@ impl IqCorrector {
         &self.ratios
     }
 
-    /// Estimates the imbalance of `frame`; returns the corrected frame when any RX needs it.
-    pub(crate) fn correct<'a>(&'a mut self, frame: &'a AdcFrame) -> &'a AdcFrame {
+    /// Estimates the imbalance from the moments of the last [`PARTS`] frames, `frame` (number `index` of
+    /// its stream) refreshing one part; returns the corrected frame when any RX needs it.
+    ///
+    /// The first frame, and a frame whose index does not follow the last one's (a new stream), fill every
+    /// part from its own loops: its estimate is the whole frame's, as if each frame were estimated alone.
+    pub(crate) fn correct<'a>(&'a mut self, frame: &'a AdcFrame, index: u64) -> &'a AdcFrame {
         let layout = frame.layout();
         if self.corrected.layout() != layout {
             return frame;
         }
-        let mut any = false;
-        // Σ dr², Σ di², Σ dr·di per RX over every chirp's first differences.
-        self.moments.fill([0.0; 3]);
-        for (c, chirp) in frame.samples().chunks_exact(layout.samples.max(1)).enumerate() {
-            let m = difference_moments(chirp);
-            for (acc, v) in self.moments[c % layout.rx].iter_mut().zip(m) {
-                *acc += v;
+        let restart = self.last_index.is_none_or(|last| index <= last);
+        self.last_index = Some(index);
+        let rx = layout.rx;
+        let samples = layout.samples.max(1);
+        let loop_len = layout.slots * rx * samples;
+        if restart {
+            self.parts.fill([0.0; 3]);
+            self.next = 0;
+        } else {
+            self.parts[self.next * rx..(self.next + 1) * rx].fill([0.0; 3]);
+        }
+        let (first, step) = if restart { (0, 1) } else { (self.next, PARTS) };
+        for l in (first..layout.loops).step_by(step) {
+            let part = &mut self.parts[(l % PARTS) * rx..(l % PARTS + 1) * rx];
+            let one_loop = &frame.samples()[l * loop_len..(l + 1) * loop_len];
+            for (c, chirp) in one_loop.chunks_exact(samples).enumerate() {
+                for (acc, v) in part[c % rx].iter_mut().zip(difference_moments(chirp)) {
+                    *acc += v;
+                }
             }
         }
-        for (rx, &[a, b, cross]) in self.moments.iter().enumerate() {
+        self.next = (self.next + 1) % PARTS;
+        let mut any = false;
+        for r in 0..rx {
+            // Σ dr², Σ di², Σ dr·di over the parts: exact integers, so the order does not matter.
+            let [a, b, cross] = self.parts[r..]
+                .iter()
+                .step_by(rx)
+                .fold([0.0; 3], |s, m| [s[0] + m[0], s[1] + m[1], s[2] + m[2]]);
             // E[d²] = Σ(dr² − di²) + 2i·Σ dr·di, E[|d|²] = Σ(dr² + di²).
             let (s2, p) = (Complex::new(a - b, 2.0 * cross), a + b);
             let c = if p > 0.0 { s2 / p } else { Complex::new(0.0, 0.0) };
             // The small root of c = 2w/(1 + |w|²).
             let w = c / (1.0 + (1.0 - c.norm_sqr()).max(0.0).sqrt());
-            self.ratios[rx] = if w.norm().is_finite() { w } else { Complex::new(0.0, 0.0) };
-            any |= self.ratios[rx].norm() > MIN_IMAGE_RATIO;
+            self.ratios[r] = if w.norm().is_finite() { w } else { Complex::new(0.0, 0.0) };
+            any |= self.ratios[r].norm() > MIN_IMAGE_RATIO;
         }
         if !any {
             return frame;
         }
-        let chirps = self.corrected.samples_mut().chunks_exact_mut(layout.samples.max(1));
-        for (c, (dst, src)) in
-            chirps.zip(frame.samples().chunks_exact(layout.samples.max(1))).enumerate()
-        {
-            let w = self.ratios[c % layout.rx];
+        let chirps = self.corrected.samples_mut().chunks_exact_mut(samples);
+        for (c, (dst, src)) in chirps.zip(frame.samples().chunks_exact(samples)).enumerate() {
+            let w = self.ratios[c % rx];
             for (o, y) in dst.iter_mut().zip(src) {
                 let y = Complex::new(f64::from(y.re), f64::from(y.im));
                 let z = y - w * y.conj();
@@ -90,7 +130,7 @@ impl IqCorrector {
 /// `[Σ dr², Σ di², Σ dr·di]` over the first differences `d[n] = y[n+1] − y[n]` of one chirp.
 ///
 /// Every term is an integer of magnitude below 2³², so while an RX's sums stay below 2⁵³ (always for
-/// fewer than 2²⁰ sample pairs per RX and frame; the RadarTrack profile has 139,000) every f64 addition
+/// fewer than 2²⁰ sample pairs per RX and estimate; the RadarTrack profile has 139,000) every f64 addition
 /// is exact and the sums do not depend on the order of the additions: they are split over independent
 /// lanes, which the compiler vectorises, and give the same bits as one running sum in sample order.
 fn difference_moments(chirp: &[Complex<i16>]) -> [f64; 3] {
@@ -142,6 +182,175 @@ fn quantize(v: f64) -> i16 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use radar_hal::FrameLayout;
+
+    /// A small frame layout with a loop count that is not a multiple of [`PARTS`].
+    const LAYOUT: FrameLayout = FrameLayout { loops: 42, slots: 3, rx: 4, samples: 64 };
+
+    /// One RX's `(μ, ν)`.
+    type MuNu = (Complex<f64>, Complex<f64>);
+
+    struct Xorshift(u64);
+
+    impl Xorshift {
+        /// Uniform in [0, 1).
+        fn unit(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// A frame of six tones per chirp between 0.05 and 0.45 of the sampling rate (random bins and
+    /// phases: away from DC and from the band's middle, where a tone's square would be near DC) and
+    /// uniform noise, received
+    /// as `μ·x + ν·conj(x)` with RX `r`'s `(μ, ν)` = `mu_nu[r]`, then quantised.
+    fn frame(seed: u64, mu_nu: &[MuNu]) -> AdcFrame {
+        let mut g = Xorshift(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+        let mut f = AdcFrame::new(LAYOUT);
+        let n = LAYOUT.samples as f64;
+        let tones: Vec<(f64, f64, f64)> =
+            (0..6).map(|_| ((0.05 + 0.4 * g.unit()) * n, 300.0 + 3000.0 * g.unit(), 0.0)).collect();
+        for (c, chirp) in f.samples_mut().chunks_exact_mut(LAYOUT.samples).enumerate() {
+            let (mu, nu) = mu_nu[c % LAYOUT.rx];
+            let phases: Vec<f64> = tones.iter().map(|_| std::f64::consts::TAU * g.unit()).collect();
+            for (k, s) in chirp.iter_mut().enumerate() {
+                let mut x = Complex::new(40.0 * (g.unit() - 0.5), 40.0 * (g.unit() - 0.5));
+                for (&(bin, amp, _), &ph) in tones.iter().zip(&phases) {
+                    x += Complex::from_polar(amp, std::f64::consts::TAU * bin * k as f64 / n + ph);
+                }
+                let y = mu * x + nu * x.conj();
+                *s = Complex::new(quantize(y.re), quantize(y.im));
+            }
+        }
+        f
+    }
+
+    /// `(μ, ν)` of a Q path with gain `g` and phase error `phi` (the simulator's model), and its
+    /// `w = ν/μ*`.
+    fn imbalance(g: f64, phi: f64) -> (MuNu, Complex<f64>) {
+        let mu = (Complex::new(1.0, 0.0) + Complex::from_polar(g, -phi)) * 0.5;
+        let nu = (Complex::new(1.0, 0.0) - Complex::from_polar(g, phi)) * 0.5;
+        ((mu, nu), nu / mu.conj())
+    }
+
+    /// The ratios of `frame` alone: the moments over every chirp in order, one running sum per RX.
+    fn single_frame_ratios(frame: &AdcFrame) -> Vec<Complex<f64>> {
+        let mut m = [[0.0f64; 3]; LAYOUT.rx];
+        for (c, chirp) in frame.samples().chunks_exact(LAYOUT.samples).enumerate() {
+            for pair in chirp.windows(2) {
+                let dr = f64::from(pair[1].re) - f64::from(pair[0].re);
+                let di = f64::from(pair[1].im) - f64::from(pair[0].im);
+                let acc = &mut m[c % LAYOUT.rx];
+                acc[0] += dr * dr;
+                acc[1] += di * di;
+                acc[2] += dr * di;
+            }
+        }
+        m.iter()
+            .map(|&[a, b, cross]| {
+                let c = Complex::new(a - b, 2.0 * cross) / (a + b);
+                c / (1.0 + (1.0 - c.norm_sqr()).sqrt())
+            })
+            .collect()
+    }
+
+    fn bits(w: &[Complex<f64>]) -> Vec<(u64, u64)> {
+        w.iter().map(|w| (w.re.to_bits(), w.im.to_bits())).collect()
+    }
+
+    fn balanced() -> Vec<MuNu> {
+        vec![(Complex::new(1.0, 0.0), Complex::new(0.0, 0.0)); LAYOUT.rx]
+    }
+
+    /// Four RXs' `(μ, ν)` and their `w`, 30–36 dB from balance.
+    fn skewed() -> (Vec<MuNu>, Vec<Complex<f64>>) {
+        [(1.02, 2.0f64), (1.015, 1.5), (1.025, 2.5), (0.98, -1.0)]
+            .iter()
+            .map(|&(g, deg)| imbalance(g, deg.to_radians()))
+            .unzip()
+    }
+
+    #[test]
+    fn the_first_frame_is_estimated_from_all_its_loops() {
+        let (mu_nu, _) = skewed();
+        let f = frame(1, &mu_nu);
+        let mut iq = IqCorrector::new(&AdcFrame::new(LAYOUT));
+        iq.correct(&f, 0);
+        assert_eq!(bits(iq.ratios()), bits(&single_frame_ratios(&f)));
+    }
+
+    #[test]
+    fn each_frame_refreshes_one_part_and_parts_frames_replace_them_all() {
+        let (mu_nu, _) = skewed();
+        let (a, b) = (frame(1, &mu_nu), frame(2, &mu_nu));
+        let mut iq = IqCorrector::new(&AdcFrame::new(LAYOUT));
+        iq.correct(&a, 0);
+        let mut previous = bits(iq.ratios());
+        for index in 1..=PARTS as u64 {
+            iq.correct(&b, index);
+            let now = bits(iq.ratios());
+            // Every part holds loops of this layout (42 loops, 8 parts), so each frame moves the estimate.
+            assert_ne!(now, previous, "frame {index}");
+            previous = now;
+        }
+        // After PARTS frames of `b` no loop of `a` is left in the moments.
+        assert_eq!(previous, bits(&single_frame_ratios(&b)));
+        iq.correct(&b, PARTS as u64 + 1);
+        assert_eq!(bits(iq.ratios()), previous);
+    }
+
+    #[test]
+    fn a_frame_index_that_does_not_follow_starts_the_moments_again() {
+        let (mu_nu, _) = skewed();
+        let (a, b) = (frame(1, &mu_nu), frame(2, &mu_nu));
+        for restart_index in [0, 3, 5] {
+            let mut iq = IqCorrector::new(&AdcFrame::new(LAYOUT));
+            for index in 0..=5 {
+                iq.correct(&a, index);
+            }
+            // A new stream (index back to 0, or a repeated index): the estimate is its first frame's.
+            iq.correct(&b, restart_index);
+            assert_eq!(bits(iq.ratios()), bits(&single_frame_ratios(&b)), "{restart_index}");
+        }
+    }
+
+    #[test]
+    fn the_estimate_over_changing_frames_stays_near_a_known_imbalance() {
+        let (mu_nu, truth) = skewed();
+        let mut iq = IqCorrector::new(&AdcFrame::new(LAYOUT));
+        let (mut worst_single, mut worst) = (0.0f64, 0.0f64);
+        for index in 0..5 * PARTS as u64 {
+            let f = frame(100 + index, &mu_nu);
+            let single = single_frame_ratios(&f);
+            let corrected = iq.correct(&f, index);
+            // Every RX is 30–36 dB from balance: every frame is corrected.
+            assert!(!std::ptr::eq(corrected, &f), "frame {index} was not corrected");
+            for (r, ((w, s), t)) in iq.ratios().iter().zip(&single).zip(&truth).enumerate() {
+                // The tones' own non-circularity over 64 samples limits any estimate from one frame's
+                // worth of samples (the single-frame ones here are off by up to 14 %); within 20 %,
+                // the image is still 14 dB weaker after the correction.
+                assert!((w - t).norm() < 0.2 * t.norm(), "frame {index} RX {r}: {w} for {t}");
+                worst = worst.max((w - t).norm() / t.norm());
+                worst_single = worst_single.max((s - t).norm() / t.norm());
+            }
+        }
+        assert!(worst < 1.5 * worst_single, "worst {worst} vs single-frame {worst_single}");
+    }
+
+    #[test]
+    fn a_balanced_receiver_passes_every_frame_uncorrected() {
+        let mut iq = IqCorrector::new(&AdcFrame::new(LAYOUT));
+        for index in 0..3 * PARTS as u64 {
+            let f = frame(200 + index, &balanced());
+            let out = iq.correct(&f, index);
+            assert!(std::ptr::eq(out, &f), "frame {index} was corrected");
+            for w in iq.ratios() {
+                assert!(w.norm() < MIN_IMAGE_RATIO, "frame {index}: |w| = {}", w.norm());
+            }
+        }
+    }
 
     #[test]
     fn quantize_is_round_then_saturate() {

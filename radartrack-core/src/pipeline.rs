@@ -247,7 +247,7 @@ impl Pipeline {
             e.doppler_reason = e.phase_reason;
             return e;
         }
-        let input = self.iq.correct(frame);
+        let input = self.iq.correct(frame, meta.index);
         self.dsp.process(input, &mut self.out);
         self.reflectors.clear();
         let doppler_fit = if !meta.is_complete() {
