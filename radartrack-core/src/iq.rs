@@ -31,7 +31,7 @@ pub const MIN_IMAGE_RATIO: f64 = 0.005;
 /// The imbalance is a property of the receiver's hardware, constant over seconds, so each frame refreshes
 /// the moments of one part only (one loop in [`PARTS`], every slot and RX) and the estimate sums the last
 /// [`PARTS`] frames' parts: as many samples as one whole frame, a [`PARTS`]-th of the arithmetic.
-pub(crate) const PARTS: usize = 8;
+pub(crate) const PARTS: usize = 16;
 
 /// Per-RX image ratios and the corrected frame.
 #[derive(Debug, Clone)]
@@ -291,7 +291,7 @@ mod tests {
         for index in 1..=PARTS as u64 {
             iq.correct(&b, index);
             let now = bits(iq.ratios());
-            // Every part holds loops of this layout (42 loops, 8 parts), so each frame moves the estimate.
+            // Every part holds loops of this layout (42 loops, at most 21 parts), so each frame moves the estimate.
             assert_ne!(now, previous, "frame {index}");
             previous = now;
         }
