@@ -33,6 +33,15 @@ pub const MIN_IMAGE_RATIO: f64 = 0.005;
 /// [`PARTS`] frames' parts: as many samples as one whole frame, a [`PARTS`]-th of the arithmetic.
 pub(crate) const PARTS: usize = 16;
 
+/// Frames with fewer loops than this are estimated whole, every frame (the fixture configurations have
+/// 16 and 20). A reflector's own non-circular term rotates by twice its Doppler phase from loop to loop,
+/// so the consecutive loops of a frame cancel it and one loop per frame from successive frames does not:
+/// measured, `walk` on `xwr_raw_ros_1843_doppler_v0` (20 loops) read `|w|` ≈ 0.018 for 16 frames with one
+/// loop per frame against ≤ 0.009 from whole frames, its corrections put images into a balanced
+/// receiver's frames, and a quarter of its estimates were lost. On frames that short the whole-frame
+/// moments cost little.
+pub(crate) const MIN_PARTED_LOOPS: usize = 2 * PARTS;
+
 /// Per-RX image ratios and the corrected frame.
 #[derive(Debug, Clone)]
 pub(crate) struct IqCorrector {
@@ -67,14 +76,16 @@ impl IqCorrector {
     /// Estimates the imbalance from the moments of the last [`PARTS`] frames, `frame` (number `index` of
     /// its stream) refreshing one part; returns the corrected frame when any RX needs it.
     ///
-    /// The first frame, and a frame whose index does not follow the last one's (a new stream), fill every
-    /// part from its own loops: its estimate is the whole frame's, as if each frame were estimated alone.
+    /// The first frame, a frame whose index does not follow the last one's (a new stream), and every frame
+    /// of fewer than [`MIN_PARTED_LOOPS`] loops fill every part from its own loops: the estimate is then the
+    /// whole frame's, as if each frame were estimated alone.
     pub(crate) fn correct<'a>(&'a mut self, frame: &'a AdcFrame, index: u64) -> &'a AdcFrame {
         let layout = frame.layout();
         if self.corrected.layout() != layout {
             return frame;
         }
-        let restart = self.last_index.is_none_or(|last| index <= last);
+        let restart =
+            layout.loops < MIN_PARTED_LOOPS || self.last_index.is_none_or(|last| index <= last);
         self.last_index = Some(index);
         let rx = layout.rx;
         let samples = layout.samples.max(1);
@@ -299,6 +310,25 @@ mod tests {
         assert_eq!(previous, bits(&single_frame_ratios(&b)));
         iq.correct(&b, PARTS as u64 + 1);
         assert_eq!(bits(iq.ratios()), previous);
+    }
+
+    #[test]
+    fn short_frames_are_estimated_whole_every_frame() {
+        const SHORT: FrameLayout = FrameLayout { loops: 20, ..LAYOUT };
+        const { assert!(SHORT.loops < MIN_PARTED_LOOPS) };
+        let (mu_nu, _) = skewed();
+        let short = |seed: u64| {
+            let mut f = AdcFrame::new(SHORT);
+            let n = f.samples().len();
+            f.samples_mut().copy_from_slice(&frame(seed, &mu_nu).samples()[..n]);
+            f
+        };
+        let mut iq = IqCorrector::new(&AdcFrame::new(SHORT));
+        for index in 0..5 {
+            let f = short(index + 1);
+            iq.correct(&f, index);
+            assert_eq!(bits(iq.ratios()), bits(&single_frame_ratios(&f)), "frame {index}");
+        }
     }
 
     #[test]
