@@ -43,7 +43,8 @@
 //!    rest: a multipath ghost at a wide angle) are left out, so they cannot tilt the start.
 //!
 //! The σ is the modal samples' `1.4826·MAD/√reflectors`, at least the same spread of the per-reflector
-//! speeds of every reflector the heading fit kept (the modal window holds those that agree best), with
+//! speeds of every reflector the heading fit kept, or without a fit of every reflector within ±30 % of
+//! the mode (the modal window holds those that agree best), with
 //! the within-frame model error and the heading's uncertainty (`tan(θ − α)·σ_α` over the samples) in
 //! quadrature; an unrefined speed carries the given heading's σ the same way.
 //!
@@ -733,7 +734,24 @@ impl PhaseEstimator {
                 self.heading_sigma_hint.unwrap_or(0.0),
             );
             let elevation_sigma_mps = self.elevation_sigma_mps(agg.window_mps, agg.speed_mps);
-            speed.sigma_mps = speed.sigma_mps.hypot(heading_sigma_mps).hypot(elevation_sigma_mps);
+            // Nor has a fit picked the static reflectors: every reflector within the refinement's first
+            // window (±30 %) bounds the σ from below by its spread, as the fitted ones do after a fit.
+            let (first, last) = self.refinement_window(&agg);
+            self.fitted.fill(false);
+            for s in &self.samples[first..last] {
+                if let Some(flag) = self.fitted.get_mut(s.reflector_idx) {
+                    *flag = true;
+                }
+            }
+            let between_mps =
+                between_reflectors_sigma_mps(&self.samples, &self.fitted, &mut self.scratch)
+                    .unwrap_or(0.0);
+            speed.sigma_mps = agg
+                .sigma_mps
+                .max(between_mps)
+                .hypot(model_sigma_mps)
+                .hypot(heading_sigma_mps)
+                .hypot(elevation_sigma_mps);
         }
         if !stationary && self.options.refine_heading && self.options.method == PhaseMethod::Slope {
             self.refine_heading(&agg, heading_rad, model_sigma_mps, &mut speed);
@@ -755,10 +773,7 @@ impl PhaseEstimator {
         // speeds by tan(θ − α)·δα, so the modal bin alone would hold only reflectors at similar
         // azimuths, the worst set to fit a heading to; ±30 % covers 15° of heading error at 50° off it
         // and still drops movers and mixed bins far from the mode.
-        let half_width = 0.3 * agg.speed_mps.abs() + self.options.mode_width_abs_mps;
-        let (lo, hi) = (agg.speed_mps - half_width, agg.speed_mps + half_width);
-        let first = self.samples.partition_point(|s| s.speed_mps < lo);
-        let last = self.samples.partition_point(|s| s.speed_mps <= hi);
+        let (first, last) = self.refinement_window(agg);
         let initial = [agg.speed_mps * sh, agg.speed_mps * ch];
         let min_spread = self.options.min_azimuth_spread;
         let window = &self.samples[first..last];
@@ -884,6 +899,15 @@ impl PhaseEstimator {
             heading_refined: true,
             ..*speed
         };
+    }
+
+    /// The samples (sorted by speed) within ±30 % of the modal speed, `first..last`.
+    fn refinement_window(&self, agg: &Aggregate) -> (usize, usize) {
+        let half_width = 0.3 * agg.speed_mps.abs() + self.options.mode_width_abs_mps;
+        let (lo, hi) = (agg.speed_mps - half_width, agg.speed_mps + half_width);
+        let first = self.samples.partition_point(|s| s.speed_mps < lo);
+        let last = self.samples.partition_point(|s| s.speed_mps <= hi);
+        (first, last)
     }
 
     /// The speed's σ from the reflectors' unknown elevations on an array that cannot measure them, m/s:

@@ -475,3 +475,21 @@ fn unknown_elevations_on_an_azimuth_only_array_are_in_the_sigma() {
     let (a, b) = (a.unwrap(), b.unwrap());
     assert!((a.sigma_mps - b.sigma_mps).abs() < 1e-15, "{a:?} vs {b:?}");
 }
+
+/// Without a fitted heading the speed is along the given one, and a heading error spreads the
+/// reflectors' speeds by `tan(θ − α)·δα`; the modal window holds those that happen to agree. With no
+/// σ for the given heading, the spread of every reflector within the window's ±30 % is what the σ has.
+#[test]
+fn an_unrefined_speed_along_a_wrong_heading_has_the_reflectors_spread_in_its_sigma() {
+    let truth_heading = 10f64.to_radians();
+    let mut synth = Synthetic::new(1.2, truth_heading);
+    let (frame, meta) = synth.frame(0);
+    let reflectors = synth.truth_reflectors(0);
+    let options = PhaseOptions { refine_heading: false, ..PhaseOptions::default() };
+    let fixed = PhaseEstimator::with_options(&synth.config, options)
+        .estimate(&frame, &meta, &reflectors, truth_heading + 4f64.to_radians())
+        .unwrap();
+    let error = (fixed.speed_mps - 1.2).abs();
+    assert!(error > 0.003, "the heading error shows: {fixed:?}");
+    assert!(error <= 3.0 * fixed.sigma_mps + 0.001, "{fixed:?}");
+}
