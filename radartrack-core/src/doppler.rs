@@ -493,14 +493,14 @@ impl DopplerEgo {
             .iter()
             .filter(|&&i| points[i].radial_velocity_mps.abs() <= p.max_radial_velocity_mps)
             .count();
-        let chance = if span.is_finite() && span > 0.0 {
+        let beyond_chance = if span.is_finite() && span > 0.0 {
             let pairs = within * within.saturating_sub(1) / 2;
             let draws = pairs.min(16 * self.iterations).max(1);
             2 + chance_inliers(within.saturating_sub(2), 2.0 * p.inlier_threshold_mps / span, draws)
         } else {
             0
         };
-        let needed = needed.max(chance);
+        let needed = needed.max(beyond_chance);
         if best.count < needed {
             return Err(NoEstimate::TooFewInliers { inliers: best.count, needed });
         }
@@ -776,8 +776,8 @@ impl DopplerEgo {
     }
 }
 
-/// The chance that a RANSAC draw's velocity collects points it was not drawn through may have, over all
-/// its draws: below this the set is taken as real.
+/// The probability, over all of a RANSAC's draws, that some draw's velocity collects by chance as many
+/// points it was not drawn through as a set has: below this the set is taken as real.
 const CHANCE_FALSE_ALARM: f64 = 0.01;
 
 /// The fewest points `k` such that `draws` velocity hypotheses, each meeting each of `others` points with

@@ -724,16 +724,15 @@ impl PhaseEstimator {
         if !stationary {
             // Until the refinement below replaces it, the speed is along the given heading, whose error
             // moves each series' speed by tan(θ − α)·δα: the modal samples' share of that is in the σ.
-            let (lo, hi) = agg.window_mps;
-            let first = self.samples.partition_point(|s| s.speed_mps < lo);
-            let last = self.samples.partition_point(|s| s.speed_mps <= hi);
+            let (first, last) = self.samples_within(agg.window_mps);
+            let modal = &self.samples[first..last];
             let heading_sigma_mps = heading::speed_sigma_mps(
-                &self.samples[first..last],
+                modal,
                 heading_rad,
                 agg.speed_mps,
                 self.heading_sigma_hint.unwrap_or(0.0),
             );
-            let elevation_sigma_mps = self.elevation_sigma_mps(agg.window_mps, agg.speed_mps);
+            let elevation_sigma_mps = self.elevation_sigma_mps(modal, agg.speed_mps);
             // Nor has a fit picked the static reflectors: every reflector within the refinement's first
             // window (±30 %) bounds the σ from below by its spread, as the fitted ones do after a fit.
             let (first, last) = self.refinement_window(&agg);
@@ -781,25 +780,20 @@ impl PhaseEstimator {
         // gate and many times the others' spread): one multipath ghost at a wide angle tilts a
         // least-squares heading by degrees, and the gates then keep the wrong reflectors. A scene whose
         // reflectors agree fits what it fitted before.
-        let floor_mps = GATES[1]
-            * self
-                .options
-                .mode_width_abs_mps
-                .max(self.options.mode_width_rel * agg.speed_mps.abs());
+        let floor_mps = GATES[1] * self.gate_width_mps(agg.speed_mps);
+        velocity::reflector_summaries(window, &mut self.summaries, &mut self.scratch);
         let mut excluded = [usize::MAX; 2];
-        for k in 0..excluded.len() {
-            match velocity::outlier_reflector(
-                window,
+        for slot in &mut excluded {
+            let Some(i) = velocity::outlier_reflector(
+                &mut self.summaries,
                 initial,
                 min_spread,
                 floor_mps,
-                &excluded[..k],
-                &mut self.summaries,
                 &mut self.scratch,
-            ) {
-                Some(idx) => excluded[k] = idx,
-                None => break,
-            }
+            ) else {
+                break;
+            };
+            *slot = self.summaries.remove(i).reflector_idx;
         }
         self.inliers.clear();
         self.inliers.extend(window.iter().filter(|s| !excluded.contains(&s.reflector_idx)));
@@ -811,9 +805,7 @@ impl PhaseEstimator {
         // Passes 2 and 3: every series whose range rate the fitted velocity explains, within a gate
         // that narrows from 10 to 3 modal-bin widths.
         for gate in GATES {
-            let norm_v = v[0].hypot(v[1]);
-            let tolerance =
-                gate * self.options.mode_width_abs_mps.max(self.options.mode_width_rel * norm_v);
+            let tolerance = gate * self.gate_width_mps(v[0].hypot(v[1]));
             self.inliers.clear();
             self.inliers.extend(self.samples.iter().filter(|s| {
                 let p = [
@@ -883,7 +875,9 @@ impl PhaseEstimator {
         let between_mps =
             between_reflectors_sigma_mps(&self.samples, &self.fitted, &mut self.scratch)
                 .unwrap_or(0.0);
-        let elevation_sigma_mps = self.elevation_sigma_mps(again.window_mps, again.speed_mps);
+        let (first, last) = self.samples_within(again.window_mps);
+        let elevation_sigma_mps =
+            self.elevation_sigma_mps(&self.samples[first..last], again.speed_mps);
         *speed = PhaseSpeed {
             speed_mps: again.speed_mps,
             sigma_mps: again
@@ -904,10 +898,19 @@ impl PhaseEstimator {
     /// The samples (sorted by speed) within ±30 % of the modal speed, `first..last`.
     fn refinement_window(&self, agg: &Aggregate) -> (usize, usize) {
         let half_width = 0.3 * agg.speed_mps.abs() + self.options.mode_width_abs_mps;
-        let (lo, hi) = (agg.speed_mps - half_width, agg.speed_mps + half_width);
+        self.samples_within((agg.speed_mps - half_width, agg.speed_mps + half_width))
+    }
+
+    /// The samples (sorted by speed) with speeds in `[lo, hi]`, `first..last`.
+    fn samples_within(&self, (lo, hi): (f64, f64)) -> (usize, usize) {
         let first = self.samples.partition_point(|s| s.speed_mps < lo);
         let last = self.samples.partition_point(|s| s.speed_mps <= hi);
         (first, last)
+    }
+
+    /// One modal-bin width at `speed_mps`: the unit of the refinement's residual gates, m/s.
+    fn gate_width_mps(&self, speed_mps: f64) -> f64 {
+        self.options.mode_width_abs_mps.max(self.options.mode_width_rel * speed_mps.abs())
     }
 
     /// The speed's σ from the reflectors' unknown elevations on an array that cannot measure them, m/s:
@@ -915,12 +918,9 @@ impl PhaseEstimator {
     /// `±e_max(r)`, `e_max = min(atan(h/r), 20°)` ([`PhaseOptions::unknown_elevation_height_m`]), every
     /// speed reads low by `1 − cos e`, on average `e_max²/6`; the mean of that over `samples`, times the
     /// speed. The bias is common to the reflectors (all low), so their spread does not show it. 0 when
-    /// the array measures elevation. `samples` are those with speeds within `window` (sorted).
-    fn elevation_sigma_mps(&self, (lo, hi): (f64, f64), speed_mps: f64) -> f64 {
+    /// the array measures elevation.
+    fn elevation_sigma_mps(&self, samples: &[Sample], speed_mps: f64) -> f64 {
         const BEAM_HALF_WIDTH_RAD: f64 = 20.0 * PI / 180.0;
-        let first = self.samples.partition_point(|s| s.speed_mps < lo);
-        let last = self.samples.partition_point(|s| s.speed_mps <= hi);
-        let samples = &self.samples[first..last];
         let h = self.options.unknown_elevation_height_m;
         if !self.elevation_unknown || samples.is_empty() || h.is_nan() || h <= 0.0 {
             return 0.0;

@@ -45,31 +45,17 @@ pub(crate) fn fit_velocity(
     Some(v)
 }
 
-/// The reflector whose range rate breaks the static model, when one does: a multipath ghost's mixed
-/// Doppler seen at a wide angle has the leverage to tilt a least-squares heading by degrees, after
-/// which the residual gates keep the wrong reflectors.
-///
-/// Each reflector (its median range rate over its series) is left out in turn and the others fitted;
-/// the one worst explained by the others is returned when its residual exceeds both `floor_mps` and
-/// [`OUTLIER_SIGMAS`] robust σ (1.4826·median |residual|) of the others about that fit. Reflectors
-/// already in `excluded` are left out of everything. `None` with fewer than five reflectors, or when
-/// every reflector agrees with the rest.
-///
-/// `summaries` is filled with one sample per reflector (its capacity bounds their number); `scratch`
-/// holds at least `samples.len()` values.
-pub(crate) fn outlier_reflector(
+/// One sample per reflector of `samples`, in order of first appearance, its range rate the median of
+/// that reflector's series: what [`outlier_reflector`] tests. `summaries`' capacity bounds their number;
+/// `scratch` holds at least `samples.len()` values.
+pub(crate) fn reflector_summaries(
     samples: &[Sample],
-    initial_mps: [f64; 2],
-    min_spread: f64,
-    floor_mps: f64,
-    excluded: &[usize],
     summaries: &mut Vec<Sample>,
     scratch: &mut [f64],
-) -> Option<usize> {
+) {
     summaries.clear();
     for (k, s) in samples.iter().enumerate() {
         if summaries.len() == summaries.capacity()
-            || excluded.contains(&s.reflector_idx)
             || samples[..k].iter().any(|t| t.reflector_idx == s.reflector_idx)
         {
             continue;
@@ -79,9 +65,28 @@ pub(crate) fn outlier_reflector(
             scratch[m] = t.radial_mps;
             m += 1;
         }
-        let radial_mps = super::series::median(&mut scratch[..m])?;
-        summaries.push(Sample { radial_mps, ..*s });
+        if let Some(radial_mps) = super::series::median(&mut scratch[..m]) {
+            summaries.push(Sample { radial_mps, ..*s });
+        }
     }
+}
+
+/// The position in `summaries` ([`reflector_summaries`]) of the reflector whose range rate breaks the
+/// static model, when one does: a multipath ghost's mixed Doppler seen at a wide angle has the leverage
+/// to tilt a least-squares heading by degrees, after which the residual gates keep the wrong reflectors.
+///
+/// Each reflector is left out in turn and the others fitted; the one worst explained by the others is
+/// returned when its residual exceeds both `floor_mps` and [`OUTLIER_SIGMAS`] robust σ
+/// (1.4826·median |residual|) of the others about that fit. `None` with fewer than five reflectors, or
+/// when every reflector agrees with the rest. `summaries` comes back in its order; `scratch` holds at
+/// least `summaries.len()` values.
+pub(crate) fn outlier_reflector(
+    summaries: &mut Vec<Sample>,
+    initial_mps: [f64; 2],
+    min_spread: f64,
+    floor_mps: f64,
+    scratch: &mut [f64],
+) -> Option<usize> {
     let n = summaries.len();
     if n < 5 {
         return None;
@@ -108,10 +113,10 @@ pub(crate) fn outlier_reflector(
             && own > OUTLIER_SIGMAS * 1.4826 * spread
             && worst.is_none_or(|(w, _)| own > w)
         {
-            worst = Some((own, left_out.reflector_idx));
+            worst = Some((own, i));
         }
     }
-    worst.map(|(_, idx)| idx)
+    worst.map(|(_, i)| i)
 }
 
 /// How many robust σ of the other reflectors' residuals a reflector's own residual must exceed to be
@@ -207,17 +212,16 @@ mod tests {
         assert!(pulled[0].abs() > 0.02, "{pulled:?}");
         let mut summaries = Vec::with_capacity(24);
         let mut scratch = vec![0.0; samples.len()];
-        let found = outlier_reflector(&samples, v, 0.002, 0.015, &[], &mut summaries, &mut scratch);
-        assert_eq!(found, Some(6));
+        reflector_summaries(&samples, &mut summaries, &mut scratch);
+        let found = outlier_reflector(&mut summaries, v, 0.002, 0.015, &mut scratch);
+        assert_eq!(found.map(|i| summaries[i].reflector_idx), Some(6));
         // Without it the rest is not accused again.
-        let again =
-            outlier_reflector(&samples, v, 0.002, 0.015, &[6], &mut summaries, &mut scratch);
+        summaries.remove(found.unwrap());
+        let again = outlier_reflector(&mut summaries, v, 0.002, 0.015, &mut scratch);
         assert_eq!(again, None);
         // A ghost within the floor, and a clean set, accuse nobody.
         let slight = with_ghost(v, ghost, -0.01);
-        assert_eq!(
-            outlier_reflector(&slight, v, 0.002, 0.015, &[], &mut summaries, &mut scratch),
-            None
-        );
+        reflector_summaries(&slight, &mut summaries, &mut scratch);
+        assert_eq!(outlier_reflector(&mut summaries, v, 0.002, 0.015, &mut scratch), None);
     }
 }
