@@ -44,7 +44,8 @@
 //!
 //! The σ is the modal samples' `1.4826·MAD/√reflectors`, at least the same spread of the per-reflector
 //! speeds of every reflector the heading fit kept, or without a fit of every reflector within ±30 % of
-//! the mode (the modal window holds those that agree best), with
+//! the mode (the modal window holds those that agree best), and at least the speed's distance from
+//! those reflectors' median (a mode on a few reflectors that agree with each other but not the rest), with
 //! the within-frame model error and the heading's uncertainty (`tan(θ − α)·σ_α` over the samples) in
 //! quadrature; an unrefined speed carries the given heading's σ the same way.
 //!
@@ -742,9 +743,13 @@ impl PhaseEstimator {
                     *flag = true;
                 }
             }
-            let between_mps =
-                between_reflectors_sigma_mps(&self.samples, &self.fitted, &mut self.scratch)
-                    .unwrap_or(0.0);
+            let between_mps = between_reflectors_sigma_mps(
+                &self.samples,
+                &self.fitted,
+                agg.speed_mps,
+                &mut self.scratch,
+            )
+            .unwrap_or(0.0);
             speed.sigma_mps = agg
                 .sigma_mps
                 .max(between_mps)
@@ -872,9 +877,13 @@ impl PhaseEstimator {
         // The modal window keeps the reflectors that agree best, so its spread says nothing of a
         // reflector set that disagrees (ghosts, bad azimuths): the spread of every fitted reflector's
         // speed bounds the σ from below.
-        let between_mps =
-            between_reflectors_sigma_mps(&self.samples, &self.fitted, &mut self.scratch)
-                .unwrap_or(0.0);
+        let between_mps = between_reflectors_sigma_mps(
+            &self.samples,
+            &self.fitted,
+            again.speed_mps,
+            &mut self.scratch,
+        )
+        .unwrap_or(0.0);
         let (first, last) = self.samples_within(again.window_mps);
         let elevation_sigma_mps =
             self.elevation_sigma_mps(&self.samples[first..last], again.speed_mps);

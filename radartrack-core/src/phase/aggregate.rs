@@ -117,14 +117,18 @@ pub(crate) fn aggregate(
     })
 }
 
-/// `1.4826·MAD/√n` of the `n` reflectors' speeds (each the median of its samples' speeds) among the
-/// reflector indices flagged in `include`: the σ of the frame speed when the reflectors disagree more
-/// than the modal window shows. `None` with fewer than three such reflectors.
+/// The σ of a frame speed `speed_mps` from the `n` reflectors' speeds (each the median of its samples'
+/// speeds) among the reflector indices flagged in `include`: `1.4826·MAD/√n` of them, and at least the
+/// distance of `speed_mps` from their median. The first says how far the reflectors disagree when they
+/// disagree more than the modal window shows; the second catches a mode that sits on a few reflectors
+/// agreeing closely with each other but not with the rest (two of five, 40 mm/s below the other three,
+/// on a short-range 20-loop configuration). `None` with fewer than three such reflectors.
 ///
 /// `scratch` holds at least `samples.len() + include.len()` values.
 pub(crate) fn between_reflectors_sigma_mps(
     samples: &[Sample],
     include: &[bool],
+    speed_mps: f64,
     scratch: &mut [f64],
 ) -> Option<f64> {
     let (values, medians) = scratch.split_at_mut(samples.len());
@@ -148,7 +152,7 @@ pub(crate) fn between_reflectors_sigma_mps(
         *v = (*v - centre).abs();
     }
     let mad = median(&mut medians[..n])?;
-    Some(1.4826 * mad / (n as f64).sqrt())
+    Some((1.4826 * mad / (n as f64).sqrt()).max((speed_mps - centre).abs()))
 }
 
 #[cfg(test)]
@@ -223,7 +227,7 @@ mod tests {
         let mut include = [true; 6];
         include[5] = false;
         let mut scratch = vec![0.0; s.len() + include.len()];
-        let sigma = between_reflectors_sigma_mps(&s, &include, &mut scratch).unwrap();
+        let sigma = between_reflectors_sigma_mps(&s, &include, 0.50, &mut scratch).unwrap();
         let expected = 1.4826 * 0.01 / 5f64.sqrt();
         assert!((sigma - expected).abs() < 1e-6, "{sigma} vs {expected}");
         // The modal window of the same samples holds the reflectors that agree best, and a σ ten
@@ -234,6 +238,33 @@ mod tests {
         assert!(agg.sigma_mps * 10.0 < sigma, "{agg:?}");
         // Fewer than three reflectors give none.
         let two = [true, true, false, false, false, false];
-        assert_eq!(between_reflectors_sigma_mps(&s, &two, &mut scratch), None);
+        assert_eq!(between_reflectors_sigma_mps(&s, &two, 0.50, &mut scratch), None);
+    }
+
+    #[test]
+    fn a_mode_on_a_close_minority_of_reflectors_gets_their_distance_from_the_rest_as_sigma() {
+        // The frame of `walk` on the 20-loop doppler_v0 configuration: two reflectors agree on 0.597,
+        // three read 0.634 … 0.641 (truth 0.639), eight antennas each.
+        let mut values = Vec::new();
+        for (r, v) in [0.5968, 0.5976, 0.6342, 0.6402, 0.6408].iter().enumerate() {
+            values.extend((0..8).map(|a| (v + 1e-4 * (f64::from(a) - 3.5), r)));
+        }
+        let s = samples(&values);
+        let include = [true; 5];
+        let mut scratch = vec![0.0; s.len() + include.len()];
+        let mut all = s.clone();
+        let (mut seen, mut antennas) = ([false; 5], [false; 3]);
+        let agg = aggregate(&mut all, 0.002, 0.01, &mut scratch, &mut seen, &mut antennas).unwrap();
+        assert!((agg.speed_mps - 0.597).abs() < 1e-3, "the mode is the pair's: {agg:?}");
+        // The spread alone (1.4826 × MAD 6.6 mm/s over √5) would say 4.4 mm/s, and the 42 mm/s error of the
+        // mode would be 9σ.
+        let sigma =
+            between_reflectors_sigma_mps(&s, &include, agg.speed_mps, &mut scratch).unwrap();
+        assert!((sigma - (0.6342 - agg.speed_mps)).abs() < 1e-6, "{sigma}");
+        assert!(0.6389 - agg.speed_mps < 3.0 * sigma + 1e-3, "the truth within 3σ: σ {sigma}");
+        // A speed at the reflectors' median keeps the spread's σ.
+        let at_median = between_reflectors_sigma_mps(&s, &include, 0.6342, &mut scratch).unwrap();
+        let spread = 1.4826 * (0.6408 - 0.6342) / 5f64.sqrt();
+        assert!((at_median - spread).abs() < 1e-6, "{at_median} vs {spread}");
     }
 }
