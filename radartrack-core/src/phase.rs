@@ -226,7 +226,9 @@ pub struct PhaseOptions {
     /// The velocity fit needs lines of sight spread in azimuth: the smallest eigenvalue of its normal
     /// matrix over the trace must exceed this. Default 0.002 (`sin²δ` for lines of sight at ±δ: δ ≈ 2.6°).
     pub min_azimuth_spread: f64,
-    /// A fitted heading further than this from the given one is not trusted, rad. Default 15°.
+    /// A fitted heading further than this from the given one is not trusted, rad, unless the given
+    /// one's own σ ([`PhaseEstimator::set_heading_sigma`]) allows it: within three of that σ it is.
+    /// Default 15°.
     pub max_heading_correction_rad: f64,
     /// On an array with no elevation aperture (every virtual antenna at one height: two azimuth TX),
     /// the reflectors' elevations are unknown and taken as 0, and a reflector at elevation `e` reads
@@ -517,8 +519,10 @@ impl PhaseEstimator {
     /// The one-sigma uncertainty of the heading given to the next [`estimate`](Self::estimate), rad
     /// (the Doppler fit's cross-track σ over its speed), for the next estimate only. With it the
     /// heading fitted to the phases ([`PhaseOptions::refine_heading`]) is combined with the given one
-    /// by their variances instead of replacing it, and the speed's σ carries the heading's
-    /// uncertainty (`|speed·mean tan(θ − α)|·σ_α`). Without it the fitted heading is used alone.
+    /// by their variances instead of replacing it, a fit up to three of these σ away is allowed (beyond
+    /// [`PhaseOptions::max_heading_correction_rad`]), and the speed's σ carries the heading's
+    /// uncertainty (`|speed|·((1 − cos σ_α) + |mean tan(θ − α)|·sin σ_α)`). Without it the fitted
+    /// heading is used alone.
     pub fn set_heading_sigma(&mut self, sigma_rad: Option<f64>) {
         self.heading_sigma_hint = sigma_rad.filter(|s| s.is_finite() && *s > 0.0);
     }
@@ -828,7 +832,12 @@ impl PhaseEstimator {
         let along = v[0] * sh + v[1] * ch;
         let correction = (fitted_heading - heading_rad + PI).rem_euclid(2.0 * PI) - PI;
         let correction = if along < 0.0 { (correction.abs() - PI).abs() } else { correction.abs() };
-        if correction > self.options.max_heading_correction_rad {
+        // A given heading that is itself uncertain (the Doppler fit's at a crawl, ±28°) cannot rule
+        // out a fit within three of its σ, as long as the fit points the same way (a fit more than 90°
+        // off is measured against the reversed heading, and is not widened).
+        let widened = if along >= 0.0 { 3.0 * self.heading_sigma_hint.unwrap_or(0.0) } else { 0.0 };
+        let max_correction = self.options.max_heading_correction_rad.max(widened);
+        if correction > max_correction {
             return;
         }
         let refined = if along < 0.0 {

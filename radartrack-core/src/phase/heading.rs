@@ -71,9 +71,14 @@ pub(crate) fn combine(
     }
 }
 
-/// The speed's σ from a heading σ `sigma_rad`: `|speed|·|mean tan(θ − α)|·σ` over the samples'
-/// lines of sight (the per-series speeds move by `tan(θ − α)·δα` each; their median by about the
-/// mean).
+/// The speed's σ from a heading σ `sigma_rad`: `|speed|·((1 − cos σ) + |mean tan(θ − α)|·sin σ)`
+/// over the samples' lines of sight.
+///
+/// A series at azimuth θ read along the heading α while the platform moves along α + δ gives
+/// `cos(θ − α − δ)/cos(θ − α)` of the speed, `cos δ + tan(θ − α)·sin δ`: the first-order part
+/// `tan(θ − α)·δ` vanishes for lines of sight along the heading, the second-order part `1 − cos δ`
+/// does not (12 % at δ = 28°, the Doppler fit's heading σ at 10 mm/s on a 20-loop configuration).
+/// The larger of the errors at δ = ±σ.
 pub(crate) fn speed_sigma_mps(
     samples: &[Sample],
     heading_rad: f64,
@@ -93,7 +98,9 @@ pub(crate) fn speed_sigma_mps(
             sum += across / along;
         }
     }
-    (speed_mps * sum / samples.len() as f64 * sigma_rad).abs()
+    let mean_tan = sum / samples.len() as f64;
+    let sigma = sigma_rad.abs().min(std::f64::consts::FRAC_PI_2);
+    (speed_mps * ((1.0 - sigma.cos()) + mean_tan.abs() * sigma.sin())).abs()
 }
 
 /// `a` wrapped to (−π, π].
@@ -115,6 +122,31 @@ mod tests {
         let (h, _) = combine(0.10, Some(0.03), 0.14, Some(0.003));
         assert!((h - 0.1396).abs() < 1e-3, "{h}");
         assert_eq!(combine(0.1, None, 0.2, Some(0.01)), (0.2, Some(0.01)));
+    }
+
+    #[test]
+    fn a_large_heading_sigma_costs_its_second_order_part_along_the_heading() {
+        let sample = |x: f64, y: f64| Sample {
+            speed_mps: 0.01,
+            reflector_idx: 0,
+            antenna_idx: 0,
+            radial_mps: 0.0,
+            mean_speed_mps: f64::NAN,
+            mean_radial_mps: 0.0,
+            position_m: [x, y, 0.0],
+            time_s: 0.0,
+        };
+        // Lines of sight along the heading (−48°): the first-order term is 0, a reflector read along
+        // a heading 28.5° off still gives cos 28.5° = 0.879 of the speed.
+        let heading = (-48f64).to_radians();
+        let along = [sample(3.0 * heading.sin(), 3.0 * heading.cos())];
+        let sigma = speed_sigma_mps(&along, heading, 0.01, 28.5f64.to_radians());
+        let expected = 0.01 * (1.0 - 28.5f64.to_radians().cos());
+        assert!((sigma - expected).abs() < 1e-9, "{sigma} vs {expected}");
+        // A small σ across the heading keeps the first-order |tan(θ − α)|·σ.
+        let across = [sample(3.0 * (heading + 0.5).sin(), 3.0 * (heading + 0.5).cos())];
+        let small = speed_sigma_mps(&across, heading, 1.0, 1e-3);
+        assert!((small - 0.5f64.tan() * 1e-3).abs() < 1e-6, "{small}");
     }
 
     #[test]

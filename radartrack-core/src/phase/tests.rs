@@ -493,3 +493,24 @@ fn an_unrefined_speed_along_a_wrong_heading_has_the_reflectors_spread_in_its_sig
     assert!(error > 0.003, "the heading error shows: {fixed:?}");
     assert!(error <= 3.0 * fixed.sigma_mps + 0.001, "{fixed:?}");
 }
+
+#[test]
+fn a_fit_far_from_an_uncertain_given_heading_is_taken() {
+    // A crawl: the Doppler fit's heading is −48° with σ 28.5° (its cross-track σ over 10 mm/s);
+    // the phases fit the true 0°. The fixed 15° limit alone would keep the speed along −48°.
+    let mut synth = Synthetic::new(0.01, 0.0);
+    let (frame, meta) = synth.frame(0);
+    let reflectors = synth.truth_reflectors(0);
+    let given = (-48f64).to_radians();
+    let mut estimator = PhaseEstimator::new(&synth.config);
+    estimator.set_heading_sigma(Some(28.5f64.to_radians()));
+    let refined = estimator.estimate(&frame, &meta, &reflectors, given).unwrap();
+    assert!(refined.heading_refined, "{refined:?}");
+    assert!(refined.heading_rad.abs() < 3f64.to_radians(), "{refined:?}");
+    assert!((refined.speed_mps - 0.01).abs() < 2e-4, "{refined:?}");
+    // Without the σ the limit holds: a fit 48° away is not trusted.
+    let mut strict = PhaseEstimator::new(&synth.config);
+    let (frame, meta) = synth.frame(0);
+    let kept = strict.estimate(&frame, &meta, &reflectors, given).unwrap();
+    assert!(!kept.heading_refined, "{kept:?}");
+}
