@@ -896,11 +896,16 @@ impl PhaseEstimator {
         let (first, last) = self.samples_within(again.window_mps);
         let elevation_sigma_mps =
             self.elevation_sigma_mps(&self.samples[first..last], again.speed_mps);
+        // Two reflectors fix a horizontal velocity exactly: nothing in such a fit measures its own
+        // error, so the σ is at least how far it moved the speed from the unrefined one.
+        let unchecked_mps =
+            if reflectors < 3 { (again.speed_mps - speed.speed_mps).abs() } else { 0.0 };
         *speed = PhaseSpeed {
             speed_mps: again.speed_mps,
             sigma_mps: again
                 .sigma_mps
                 .max(between_mps)
+                .max(unchecked_mps)
                 .hypot(model_sigma_mps)
                 .hypot(heading_sigma_mps)
                 .hypot(elevation_sigma_mps),

@@ -514,3 +514,23 @@ fn a_fit_far_from_an_uncertain_given_heading_is_taken() {
     let kept = strict.estimate(&frame, &meta, &reflectors, given).unwrap();
     assert!(!kept.heading_refined, "{kept:?}");
 }
+
+#[test]
+fn a_heading_fit_on_two_reflectors_keeps_its_correction_in_the_sigma() {
+    // Two reflectors fix a horizontal velocity exactly, so the fit's residuals say nothing of its
+    // error: its σ must hold at least how far it moved the speed from the one along the given heading.
+    let truth_heading = 0.0;
+    let mut synth = Synthetic::new(0.8, truth_heading);
+    let (frame, meta) = synth.frame(0);
+    let two = &synth.truth_reflectors(0)[..2];
+    let given = truth_heading + 6f64.to_radians();
+    let refined = PhaseEstimator::new(&synth.config).estimate(&frame, &meta, two, given).unwrap();
+    assert!(refined.heading_refined, "{refined:?}");
+    let options = PhaseOptions { refine_heading: false, ..PhaseOptions::default() };
+    let fixed = PhaseEstimator::with_options(&synth.config, options)
+        .estimate(&frame, &meta, two, given)
+        .unwrap();
+    let moved = (refined.speed_mps - fixed.speed_mps).abs();
+    assert!(moved > 0.002, "the given heading's error shows: {fixed:?} vs {refined:?}");
+    assert!(refined.sigma_mps >= moved * (1.0 - 1e-9), "σ {} < {moved}", refined.sigma_mps);
+}
