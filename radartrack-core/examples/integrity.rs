@@ -1,6 +1,7 @@
 //! The integrity benchmark of issue 13: every named simulated scene (the ideal ones and the impaired
 //! ones) and an empty one (`tests/worlds.rs`), several noise seeds, the whole `Pipeline`, per method:
-//! availability, median / p95 / max speed error, share of estimates within 3σ + 1 mm/s, misleading frames
+//! availability, median / p95 / max speed error, share of estimates within 3σ + 1 mm/s, the worst
+//! (error − 1 mm/s)/σ (0 when every error is below 1 mm/s), misleading frames
 //! (error > 0.05 m/s and > 5σ) and reversed frames (velocity more than 90° from the truth), and the
 //! reasons given for the frames without an estimate.
 //!
@@ -45,6 +46,8 @@ struct Method {
     estimated_in_view: usize,
     errors: Vec<f64>,
     within: usize,
+    /// The largest (error − 1 mm/s)/σ: how far outside its σ the worst estimate was.
+    worst_z: f64,
     misleading: usize,
     reversed: usize,
     reasons: BTreeMap<&'static str, usize>,
@@ -69,6 +72,7 @@ impl Method {
         let err = (speed - truth_speed).abs();
         self.errors.push(err);
         self.within += usize::from(err <= 3.0 * sigma + 0.001);
+        self.worst_z = self.worst_z.max((err - 0.001) / sigma);
         self.misleading += usize::from(err > 0.05 && err > 5.0 * sigma);
         if let Some(v) = velocity
             && truth_speed > 0.05
@@ -96,7 +100,7 @@ impl Method {
         };
         let reasons: Vec<String> = self.reasons.iter().map(|(r, c)| format!("{r} {c}")).collect();
         format!(
-            "{avail} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {}",
+            "{avail} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {}",
             pct(0.5),
             pct(0.95),
             pct(1.0),
@@ -105,6 +109,7 @@ impl Method {
             } else {
                 format!("{:.0} %", 100.0 * self.within as f64 / n as f64)
             },
+            if n == 0 { "–".into() } else { format!("{:.1}", self.worst_z) },
             self.misleading,
             self.reversed,
             reasons.join(", ")
@@ -237,9 +242,9 @@ pub(crate) fn table(names: &[String], frames: u64, seeds: u64, radar: &MakeRadar
     );
     println!();
     println!(
-        "| scene | method | availability | median | p95 | max | within 3σ+1 mm/s | misleading | reversed | reasons (frames without) |"
+        "| scene | method | availability | median | p95 | max | within 3σ+1 mm/s | worst (error − 1 mm/s)/σ | misleading | reversed | reasons (frames without) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let next = std::sync::atomic::AtomicUsize::new(0);
     let mut results: Vec<(usize, (Method, Method, Method))> = std::thread::scope(|s| {
         let work = || {
