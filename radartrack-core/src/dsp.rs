@@ -187,6 +187,10 @@ impl DspParams {
 /// whole cache line (8 × 8 bytes).
 const DOPPLER_BLOCK: usize = 8;
 
+/// The Doppler FFT length of the RadarTrack profile (182 loops padded to 192), for which the Doppler
+/// stage's gather is compiled with the length as a constant.
+const RADARTRACK_DOPPLER_LEN: usize = 192;
+
 const ZERO_BLOCK: [Complex<f32>; DOPPLER_BLOCK] = [Complex::new(0.0, 0.0); DOPPLER_BLOCK];
 
 /// The Doppler FFT length for `loops` loops: the smallest 2^a·3^b ≥ `loops`, a length rustfft runs
@@ -745,6 +749,23 @@ impl Transforms {
         columns: &mut [Complex<f32>],
         profile: &mut [f32; DOPPLER_BLOCK],
     ) {
+        if self.doppler_fft.len() == RADARTRACK_DOPPLER_LEN {
+            self.gather_block_fixed::<PROFILE, RADARTRACK_DOPPLER_LEN>(
+                cube, offset, columns, profile,
+            );
+        } else {
+            self.gather_block_any::<PROFILE>(cube, offset, columns, profile);
+        }
+    }
+
+    /// [`gather_block`](Self::gather_block) for any Doppler FFT length.
+    fn gather_block_any<const PROFILE: bool>(
+        &self,
+        cube: &[Complex<f32>],
+        offset: usize,
+        columns: &mut [Complex<f32>],
+        profile: &mut [f32; DOPPLER_BLOCK],
+    ) {
         let FrameLayout { loops, slots, rx, samples: n } = self.layout;
         let (virt, m) = (slots * rx, self.doppler_fft.len());
         // A whole block: one cache line of the cube per loop. Two loops at a time, so each
@@ -786,6 +807,64 @@ impl Transforms {
             let (l, w) = (loops - 1, window[loops - 1]);
             let x = row(l);
             for (b, column) in columns.chunks_exact_mut(m).enumerate() {
+                let a = x[b];
+                if PROFILE {
+                    acc[b] += a.re * a.re + a.im * a.im;
+                }
+                column[l] = Complex::new(a.re * w, a.im * w);
+            }
+        }
+        *profile = acc;
+    }
+
+    /// [`gather_block`](Self::gather_block) for a Doppler FFT of `M` points (a multiple of 4), the
+    /// same values in the same order. With the length a constant the eight columns lie at fixed
+    /// offsets from one pointer and the loop keeps its pointers in registers (with a run-time length
+    /// it spills the eight column pointers and reloads them on every step, about as many
+    /// instructions as the copy itself); four loops a step, so each column gets two 16-byte stores
+    /// per step and the row and window reads are shared by 32 values.
+    fn gather_block_fixed<const PROFILE: bool, const M: usize>(
+        &self,
+        cube: &[Complex<f32>],
+        offset: usize,
+        columns: &mut [Complex<f32>],
+        profile: &mut [f32; DOPPLER_BLOCK],
+    ) {
+        let FrameLayout { loops, slots, rx, samples: n } = self.layout;
+        let stride = slots * rx * n;
+        let half = M / 2;
+        // Column b's pair p (loops 2p and 2p + 1) at b·M/2 + p.
+        let cols = &mut columns.as_chunks_mut::<2>().0[..DOPPLER_BLOCK * half];
+        let window = &self.doppler_window[..loops];
+        // Every loop's row holds the whole block (the caller's full blocks), so the slices never fail.
+        let mut acc = *profile;
+        let (quads, _) = window.as_chunks::<4>();
+        for (q, w) in quads.iter().enumerate().take(M / 4) {
+            let rows = &cube[offset + 4 * q * stride..][..3 * stride + DOPPLER_BLOCK];
+            let row = |k: usize| -> [Complex<f32>; DOPPLER_BLOCK] {
+                rows[k * stride..][..DOPPLER_BLOCK].as_chunks().0[0]
+            };
+            let (x0, x1, x2, x3) = (row(0), row(1), row(2), row(3));
+            if PROFILE {
+                for (b, acc) in acc.iter_mut().enumerate() {
+                    for x in [x0[b], x1[b], x2[b], x3[b]] {
+                        *acc += x.re * x.re + x.im * x.im;
+                    }
+                }
+            }
+            let y0 = x0.map(|x| Complex::new(x.re * w[0], x.im * w[0]));
+            let y1 = x1.map(|x| Complex::new(x.re * w[1], x.im * w[1]));
+            let y2 = x2.map(|x| Complex::new(x.re * w[2], x.im * w[2]));
+            let y3 = x3.map(|x| Complex::new(x.re * w[3], x.im * w[3]));
+            for b in 0..DOPPLER_BLOCK {
+                cols[b * half + 2 * q] = [y0[b], y1[b]];
+                cols[b * half + 2 * q + 1] = [y2[b], y3[b]];
+            }
+        }
+        for (l, &w) in window.iter().enumerate().skip(4 * quads.len()) {
+            let at = offset + l * stride;
+            let x = &cube[at..at + DOPPLER_BLOCK];
+            for (b, column) in columns.chunks_exact_mut(M).enumerate() {
                 let a = x[b];
                 if PROFILE {
                     acc[b] += a.re * a.re + a.im * a.im;

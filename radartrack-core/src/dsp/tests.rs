@@ -499,6 +499,57 @@ fn skipping_the_range_profile_changes_no_other_bit() {
     }
 }
 
+/// The Doppler gather compiled for the RadarTrack profile's length (192) gives the generic gather's
+/// columns and range-profile sums to the bit, for every block of every antenna of a frame, with and
+/// without the profile, with 182 loops (a multiple of 2, not of 4) and with 181 and 180.
+#[test]
+fn the_fixed_length_gather_is_the_generic_one_to_the_bit() {
+    for loops in [182, 181, 180] {
+        let mut config = RadarConfig::radartrack();
+        config.loops_per_frame = loops;
+        let frame = sim_frame(&config, "crowd", 4);
+        let params = DspParams { threads: 1, ..DspParams::default() };
+        let mut plan = DspPlan::with_params(&config, params).unwrap();
+        let mut out = DspOutput::new(&plan);
+        plan.process(&frame, &mut out);
+        let t = &*plan.transforms;
+        assert_eq!(t.doppler_fft.len(), RADARTRACK_DOPPLER_LEN, "{loops} loops");
+        let FrameLayout { slots, rx, samples: n, .. } = t.layout;
+        let len = DOPPLER_BLOCK * RADARTRACK_DOPPLER_LEN;
+        let mut checked = 0;
+        for offset in (0..slots * rx * n).step_by(DOPPLER_BLOCK) {
+            let (mut fixed, mut any) =
+                (vec![Complex::new(7.0, 7.0); len], vec![Complex::default(); len]);
+            any.copy_from_slice(&fixed);
+            let (mut p_fixed, mut p_any) = ([0.5f32; DOPPLER_BLOCK], [0.5f32; DOPPLER_BLOCK]);
+            t.gather_block_fixed::<true, RADARTRACK_DOPPLER_LEN>(
+                &out.range_cube,
+                offset,
+                &mut fixed,
+                &mut p_fixed,
+            );
+            t.gather_block_any::<true>(&out.range_cube, offset, &mut any, &mut p_any);
+            let bits = |c: &[Complex<f32>]| -> Vec<(u32, u32)> {
+                c.iter().map(|x| (x.re.to_bits(), x.im.to_bits())).collect()
+            };
+            assert!(bits(&fixed) == bits(&any), "{loops} loops, offset {offset}: columns differ");
+            assert!(
+                p_fixed.map(f32::to_bits) == p_any.map(f32::to_bits),
+                "{loops} loops, offset {offset}: profile sums differ"
+            );
+            t.gather_block_fixed::<false, RADARTRACK_DOPPLER_LEN>(
+                &out.range_cube,
+                offset,
+                &mut fixed,
+                &mut p_fixed,
+            );
+            assert!(bits(&fixed) == bits(&any), "{loops} loops, offset {offset}: without profile");
+            checked += 1;
+        }
+        assert_eq!(checked, slots * rx * n / DOPPLER_BLOCK);
+    }
+}
+
 /// A cloned plan starts workers of its own: it gives the one-thread plan's bits while the original
 /// is in use and after the original (and its workers) are dropped.
 #[test]
