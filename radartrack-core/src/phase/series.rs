@@ -1,6 +1,8 @@
 //! Kernels over one (range bin, virtual antenna) series: the complex spectrum at one bin on the
 //! consecutive loops of one TX.
 
+use std::f64::consts::TAU;
+
 use num_complex::Complex;
 
 use super::kinematics::consistent_speed;
@@ -56,29 +58,64 @@ pub(crate) fn unwrap_aided(
 ) {
     let Some(first) = series.first() else { return };
     let pairs = series.len() - 1;
-    // As in [`unwrap`]: every pair's advance first (branch-free, vectorisable), NaN where the library
-    // call is needed, then the wrap around the prediction and the running sum.
-    for (d, pair) in diffs[..pairs].iter_mut().zip(series.windows(2)) {
-        let (a, b) = (widen(pair[0]), widen(pair[1]));
-        let z = b * a.conj();
-        *d = atan2_finite(z.im, z.re);
+    let around = |wrapped: f64| {
+        let mut e = wrapped - advance_rad;
+        e -= TAU * round_half_away(e / TAU);
+        e + advance_rad
+    };
+    // As in [`unwrap`]: every pair's advance first, independent of each other, so the compiler
+    // vectorises the branch-free arctangent and, for a prediction within ±2⁴⁰ rad (where the
+    // float-only rounding is `round_half_away` to the bit), the wrap around the prediction; NaN where
+    // the library call is needed. Then the running sum.
+    let wrapped_here = advance_rad.abs() < MAX_VECTOR_ADVANCE_RAD;
+    let advances = diffs[..pairs].iter_mut().zip(series.windows(2));
+    if wrapped_here {
+        for (d, pair) in advances {
+            let (a, b) = (widen(pair[0]), widen(pair[1]));
+            let z = b * a.conj();
+            let mut e = atan2_finite(z.im, z.re) - advance_rad;
+            e -= TAU * round_half_away_small(e / TAU);
+            *d = e + advance_rad;
+        }
+    } else {
+        for (d, pair) in advances {
+            let (a, b) = (widen(pair[0]), widen(pair[1]));
+            let z = b * a.conj();
+            *d = atan2_finite(z.im, z.re);
+        }
     }
     let mut acc = f64::from(first.im.atan2(first.re));
     phase[0] = acc;
     for (l, (d, pair)) in diffs[..pairs].iter_mut().zip(series.windows(2)).enumerate() {
-        let wrapped = if d.is_nan() {
+        if d.is_nan() {
             let (a, b) = (widen(pair[0]), widen(pair[1]));
             let z = b * a.conj();
-            z.im.atan2(z.re)
-        } else {
-            *d
-        };
-        let mut e = wrapped - advance_rad;
-        e -= std::f64::consts::TAU * round_half_away(e / std::f64::consts::TAU);
-        *d = e + advance_rad;
+            *d = around(z.im.atan2(z.re));
+        } else if !wrapped_here {
+            *d = around(*d);
+        }
         acc += *d;
         phase[l + 1] = acc;
     }
+}
+
+/// The largest prediction (rad per loop) whose wrap [`unwrap_aided`] vectorises: the advance's
+/// turns `(wrapped − prediction)/2π` then stay far below 2⁵¹, where [`round_half_away_small`] is exact.
+const MAX_VECTOR_ADVANCE_RAD: f64 = 1_099_511_627_776.0;
+
+/// [`round_half_away`] for |x| < 2⁵¹ in float arithmetic alone (the x86-64 baseline has no vector
+/// conversion to 64-bit integers, so this one vectorises), to the bit: adding and subtracting
+/// 1.5·2⁵² rounds to the nearest integer with ties to even (a zero result +0, as the conversion's),
+/// which differs from half away from zero only on the ties it took toward zero. NaN stays NaN (where
+/// `round_half_away` gives 0; either way the caller's value is NaN).
+fn round_half_away_small(x: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let r = (x + SHIFT) - SHIFT;
+    // |x − r| ≤ ½, so `≥ ½` is a tie (exactly ½) that went down.
+    let off = x - r;
+    let up = if x > 0.0 && off >= 0.5 { 1.0 } else { 0.0 };
+    let down = if x < 0.0 && off <= -0.5 { 1.0 } else { 0.0 };
+    r + up - down
 }
 
 /// `x.round()` (half away from zero) for |x| < 2⁶³ without the library call the x86-64 baseline
@@ -123,10 +160,14 @@ fn atan2_finite(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ay > ax;
     let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
-    let usable = den != 0.0 && den.is_finite();
-    let t = num / if usable { den } else { 1.0 };
+    // den ≥ num ≥ 0: a zero den gives t = 0/0 = NaN and a NaN one NaN, which the polynomial and the
+    // folds keep; only an infinite den needs the test (one comparison: `is_finite` here costs a
+    // dozen integer instructions per lane on the x86-64 baseline).
+    let usable = den < f64::INFINITY;
+    let t = num / den;
     let t2 = t * t;
-    let mut a = C.iter().rev().fold(0.0, |acc, &c| acc * t2 + c) * t;
+    // (Horner from the last coefficient: `0·t² + c` is `c` for every t that is not NaN.)
+    let mut a = C[..8].iter().rev().fold(C[8], |acc, &c| acc * t2 + c) * t;
     a = if swap { std::f64::consts::FRAC_PI_2 - a } else { a };
     a = if x < 0.0 { std::f64::consts::PI - a } else { a };
     a = if y < 0.0 { -a } else { a };
@@ -331,6 +372,112 @@ mod tests {
             assert_eq!((got + 0.0).to_bits(), (want + 0.0).to_bits(), "{v}: {got} vs {want}");
         }
     }
+    #[test]
+    fn float_only_rounding_is_round_half_away_to_the_bit() {
+        let mut values = vec![0.0, -0.0, 0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.499_999_999_999_999_94];
+        values.extend([-0.499_999_999_999_999_94, -0.7, -0.3, 1e-300, -1e-300, 3.0, -3.0]);
+        values.extend([1_125_899_906_842_623.5, -1_125_899_906_842_623.5, 2.0f64.powi(51) - 1.0]);
+        let mut x = 0.321_f64;
+        for _ in 0..20_000 {
+            x = (x * 7.3 + 0.37).fract() * 2.0 - 1.0;
+            values.push(x * 9.0);
+            values.push(x * 1e12);
+            values.push((x * 4.0).round() / 2.0);
+        }
+        for v in values {
+            let (got, want) = (round_half_away_small(v), round_half_away(v));
+            assert_eq!(got.to_bits(), want.to_bits(), "{v}: {got} vs {want}");
+        }
+        assert!(round_half_away_small(f64::NAN).is_nan());
+    }
+
+    /// The arctangent as it was written before its cheaper finiteness test: the finite-and-nonzero
+    /// test on the denominator, the denominator replaced by 1 otherwise, Horner's scheme from 0.
+    fn atan2_finite_reference(y: f64, x: f64) -> f64 {
+        const C: [f64; 9] = [
+            0.999_999_886_385_474_9,
+            -0.333_325_970_316_239_1,
+            0.199_859_067_513_643_2,
+            -0.141_612_288_246_428_74,
+            0.104_989_441_372_031_95,
+            -0.072_348_525_892_079_66,
+            0.039_781_161_749_813_22,
+            -0.014_401_317_308_555_883,
+            0.002_456_713_894_470_941,
+        ];
+        let (ax, ay) = (x.abs(), y.abs());
+        let swap = ay > ax;
+        let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+        let usable = den != 0.0 && den.is_finite();
+        let t = num / if usable { den } else { 1.0 };
+        let t2 = t * t;
+        let mut a = C.iter().rev().fold(0.0, |acc, &c| acc * t2 + c) * t;
+        a = if swap { FRAC_PI_2 - a } else { a };
+        a = if x < 0.0 { PI - a } else { a };
+        a = if y < 0.0 { -a } else { a };
+        if usable { a } else { f64::NAN }
+    }
+
+    #[test]
+    fn branch_free_atan2_keeps_its_bits_and_its_nan_cases() {
+        let special = [0.0, -0.0, 1.0, -1.0, 1e-310, -1e-310, 3e300, f64::INFINITY];
+        let mut values: Vec<f64> =
+            special.iter().chain(&[f64::NEG_INFINITY, f64::NAN]).copied().collect();
+        let mut x = 0.123_f64;
+        for _ in 0..300 {
+            x = (x * 7.3 + 0.37).fract() * 2.0 - 1.0;
+            values.push(x * 1e4);
+            values.push(x);
+        }
+        for &y in &values {
+            for &x in &values {
+                let (got, want) = (atan2_finite(y, x), atan2_finite_reference(y, x));
+                if want.is_nan() {
+                    assert!(got.is_nan(), "atan2({y}, {x}): {got}, not NaN");
+                } else {
+                    assert_eq!(got.to_bits(), want.to_bits(), "atan2({y}, {x})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn aided_unwrap_is_the_scalar_wrap_to_the_bit() {
+        // The vectorised wrap against the per-pair scalar one (a prediction too large for it), on a
+        // series with zero samples (the library fallback) and advances of every size.
+        let series: Vec<Complex<f32>> = (0..182)
+            .map(|l| {
+                if l % 37 == 5 {
+                    Complex::new(0.0, 0.0)
+                } else {
+                    Complex::from_polar(
+                        2.0 + (l % 7) as f32,
+                        (0.9 * l as f32 * l as f32).sin() * 3.1,
+                    )
+                }
+            })
+            .collect();
+        for advance in [0.0, 0.3, -2.9, 3.2, -7.5, 1e6, 3e12, f64::INFINITY] {
+            let (mut phase, mut diffs) = (vec![0.0; 182], vec![0.0; 181]);
+            unwrap_aided(&series, advance, &mut phase, &mut diffs);
+            // The reference: the pair's arctangent (the library's where it is NaN), wrapped one by one.
+            let mut acc = f64::from(series[0].im.atan2(series[0].re));
+            assert_eq!(phase[0].to_bits(), acc.to_bits());
+            for (l, pair) in series.windows(2).enumerate() {
+                let (a, b) = (widen(pair[0]), widen(pair[1]));
+                let z = b * a.conj();
+                let w = atan2_finite(z.im, z.re);
+                let w = if w.is_nan() { z.im.atan2(z.re) } else { w };
+                let mut e = w - advance;
+                e -= TAU * round_half_away(e / TAU);
+                let d = e + advance;
+                acc += d;
+                assert_eq!(diffs[l].to_bits(), d.to_bits(), "advance {advance}, pair {l}");
+                assert_eq!(phase[l + 1].to_bits(), acc.to_bits(), "advance {advance}, pair {l}");
+            }
+        }
+    }
+
     use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
     use super::*;
