@@ -1052,7 +1052,7 @@ impl PhaseEstimator {
         let antennas = self.layout.slots * self.layout.rx;
         let mut near_limit = 0;
         if self.fit_sums.len() != loops {
-            self.fit_sums = FitSums::for_len(loops);
+            self.fit_sums.reset(loops);
         }
         self.samples.clear();
         for (bin_idx, candidate) in self.candidates.iter().enumerate() {

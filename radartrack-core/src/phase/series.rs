@@ -176,8 +176,9 @@ fn atan2_finite(y: f64, x: f64) -> f64 {
 
 /// The sums of the least-squares fits that depend only on the series length: computed once per length
 /// (every series of a frame has the same), by the same loops in the same order as a fit would, so the
-/// fits give the same bits either way.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// fits give the same bits either way; and the cubic's abscissae `x` and `x·x²` per loop, the same
+/// values the fit would compute (a division per loop otherwise).
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct FitSums {
     n: usize,
     /// `Σ (l − centre)²` of the linear fit.
@@ -186,13 +187,23 @@ pub(crate) struct FitSums {
     s2: f64,
     s4: f64,
     s6: f64,
+    /// `[x, x·x²]` for each loop `l`, `x = (l − c)/c`.
+    cubic_x: Vec<[f64; 2]>,
 }
 
 impl FitSums {
     pub(crate) fn for_len(n: usize) -> Self {
+        let mut sums = Self { n: 0, sxx: 0.0, s2: 0.0, s4: 0.0, s6: 0.0, cubic_x: Vec::new() };
+        sums.reset(n);
+        sums
+    }
+
+    /// The sums for length `n`, in place (no allocation for a length up to the largest one yet).
+    pub(crate) fn reset(&mut self, n: usize) {
         let centre = (n as f64 - 1.0) / 2.0;
         let mut sxx = 0.0;
         let (mut s2, mut s4, mut s6) = (0.0, 0.0, 0.0);
+        self.cubic_x.clear();
         for l in 0..n {
             let x = l as f64 - centre;
             sxx += x * x;
@@ -201,8 +212,9 @@ impl FitSums {
             s2 += x2;
             s4 += x2 * x2;
             s6 += x2 * x2 * x2;
+            self.cubic_x.push([x, x * x2]);
         }
-        Self { n, sxx, s2, s4, s6 }
+        (self.n, self.sxx, self.s2, self.s4, self.s6) = (n, sxx, s2, s4, s6);
     }
 
     pub(crate) fn len(&self) -> usize {
@@ -226,21 +238,23 @@ pub(crate) fn slope_with(phase: &[f64], sums: &FitSums) -> Option<(f64, f64)> {
     }
     let centre = (n as f64 - 1.0) / 2.0;
     let mean = phase.iter().sum::<f64>() / n as f64;
+    // The abscissa `l − centre` by steps of 1 from `−centre`: every value is exact either way (half
+    // integers far below 2⁵²), so these are the bits of `l as f64 − centre`, without a conversion.
     let mut sxy = 0.0;
-    for (l, &p) in phase.iter().enumerate() {
-        let x = l as f64 - centre;
+    let mut x = -centre;
+    for &p in phase {
         sxy += x * (p - mean);
+        x += 1.0;
     }
     let sxx = sums.sxx;
     let b = sxy / sxx;
-    let rss: f64 = phase
-        .iter()
-        .enumerate()
-        .map(|(l, &p)| {
-            let r = p - mean - b * (l as f64 - centre);
-            r * r
-        })
-        .sum();
+    let mut rss = -0.0;
+    let mut x = -centre;
+    for &p in phase {
+        let r = p - mean - b * x;
+        rss += r * r;
+        x += 1.0;
+    }
     Some((b, (rss / (n as f64 - 2.0) / sxx).sqrt()))
 }
 
@@ -255,14 +269,11 @@ pub(crate) fn mean_slope_cubic_with(phase: &[f64], sums: &FitSums) -> Option<f64
     if n < 5 || sums.n != n {
         return None;
     }
-    let c = (n as f64 - 1.0) / 2.0;
     // Normal equations on x ∈ [−1, 1]; odd and even powers decouple (symmetric abscissae).
     let (mut b1, mut b3) = (0.0, 0.0);
-    for (l, &p) in phase.iter().enumerate() {
-        let x = (l as f64 - c) / c;
-        let x2 = x * x;
+    for (&[x, x3], &p) in sums.cubic_x.iter().zip(phase) {
         b1 += x * p;
-        b3 += x * x2 * p;
+        b3 += x3 * p;
     }
     let (s2, s4, s6) = (sums.s2, sums.s4, sums.s6);
     // [s2 s4; s4 s6]·[a1; a3] = [b1; b3].
@@ -527,6 +538,53 @@ mod tests {
         unwrap_aided(&series, 0.0, &mut phase, &mut diffs);
         for (a, b) in phase.iter().zip(&plain_phase) {
             assert!((a - b).abs() < 1e-12);
+        }
+    }
+
+    /// The fits as written with the abscissae computed per loop (before the table and the steps).
+    fn fits_reference(phase: &[f64]) -> (f64, f64, f64) {
+        let n = phase.len();
+        let sums = FitSums::for_len(n);
+        let centre = (n as f64 - 1.0) / 2.0;
+        let mean = phase.iter().sum::<f64>() / n as f64;
+        let mut sxy = 0.0;
+        for (l, &p) in phase.iter().enumerate() {
+            sxy += (l as f64 - centre) * (p - mean);
+        }
+        let b = sxy / sums.sxx;
+        let rss: f64 = phase
+            .iter()
+            .enumerate()
+            .map(|(l, &p)| (p - mean - b * (l as f64 - centre)).powi(2))
+            .sum();
+        let (mut b1, mut b3) = (0.0, 0.0);
+        for (l, &p) in phase.iter().enumerate() {
+            let x = (l as f64 - centre) / centre;
+            let x2 = x * x;
+            b1 += x * p;
+            b3 += x * x2 * p;
+        }
+        let (s2, s4, s6) = (sums.s2, sums.s4, sums.s6);
+        let det = s2 * s6 - s4 * s4;
+        let cubic =
+            2.0 * ((b1 * s6 - b3 * s4) / det + (s2 * b3 - s4 * b1) / det) / (n as f64 - 1.0);
+        (b, (rss / (n as f64 - 2.0) / sums.sxx).sqrt(), cubic)
+    }
+
+    #[test]
+    fn tabled_fits_give_the_per_loop_fits_bits() {
+        let mut sums = FitSums::for_len(182);
+        for n in [182, 181, 97, 5, 182] {
+            sums.reset(n);
+            assert_eq!(sums, FitSums::for_len(n));
+            let phase: Vec<f64> =
+                (0..n).map(|l| 0.37 * l as f64 + (l as f64 * 1.7).sin() * 0.2 - 3.0).collect();
+            let (b, se) = slope_with(&phase, &sums).unwrap();
+            let cubic = mean_slope_cubic_with(&phase, &sums).unwrap();
+            let (rb, rse, rcubic) = fits_reference(&phase);
+            assert_eq!(b.to_bits(), rb.to_bits(), "{n}: slope");
+            assert_eq!(se.to_bits(), rse.to_bits(), "{n}: standard error");
+            assert_eq!(cubic.to_bits(), rcubic.to_bits(), "{n}: cubic");
         }
     }
 
