@@ -112,6 +112,17 @@ pub struct DspParams {
     /// slots cannot tell the folds apart that clearly (one azimuth slot; the RadarTrack profile's
     /// slots a third of a loop apart, where a wrong fold keeps 77 % of the power) are left as they are.
     pub unfold_doppler: bool,
+    /// A second arrival in a detection's range–Doppler cell (TI's multi-object beamforming): the
+    /// strongest other local maximum of the cell's azimuth beam becomes a point of its own when its
+    /// beam power is at least this fraction of the highest's and its SNR passes the CFAR threshold;
+    /// 0 for one point per cell. Two reflectors share a cell whenever they are at one range with
+    /// radial speeds within a Doppler bin: a corridor's or a room's two walls at the same range seen
+    /// from a platform moving along it, and on configurations of few loops (16 or 20: a bin of about
+    /// 0.1 m/s) many static reflectors a few degrees apart. Its radial velocity is refined on the beam
+    /// towards it (the Doppler spectrum of that beam at the cell and its two neighbours), its
+    /// elevation from the elevated and azimuth rows beamed towards it. Default 0.25 (−6 dB): an
+    /// 8-element array's first sidelobe is −13 dB, so a lone reflector never makes a second point.
+    pub second_azimuth_ratio: f64,
 }
 
 /// How many times more beam power a Doppler folded by one span must give than the measured one to be
@@ -126,6 +137,25 @@ const UNFOLD_POWER_RATIO: f32 = 1.4;
 /// loop apart keep 54 % (0.76); slots a third of a loop apart keep 77 % (1.07), below what the ratio
 /// can tell, so those configurations skip the two extra scans per point.
 const UNFOLD_MIN_SEPARATION: f32 = 0.8;
+
+/// The largest share of a cell's element energy that two plane waves may leave unexplained for its
+/// second arrival to be taken ([`DspParams::second_azimuth_ratio`]): noise at the CFAR threshold
+/// (13 dB) leaves about 4 %, the grid's 1° steps a few % more.
+const SECOND_ARRIVAL_MAX_RESIDUAL: f64 = 0.15;
+
+/// The most steps of the climb of the two arrivals' joint angle refinement.
+const SECOND_ARRIVAL_ITERATIONS: usize = 24;
+
+/// The share of the element energy that two plane waves at the beam's two grid peaks may leave
+/// unexplained before the joint refinement is tried at all.
+const SECOND_ARRIVAL_EARLY_RESIDUAL: f64 = 0.5;
+
+/// How far, in grid angles, each round searches around an arrival's angle.
+const SECOND_ARRIVAL_SEARCH: usize = 5;
+
+/// Steering vectors of the two arrivals more collinear than `N² − |ρ|² < this·N²` (`|ρ|/N > 0.89`)
+/// cannot be told apart.
+const SECOND_ARRIVAL_MIN_DET: f64 = 0.2;
 
 /// Folds up and down whose beam powers are within this ratio are the same hypothesis.
 const UNFOLD_TIE_RATIO: f32 = 1.05;
@@ -150,6 +180,7 @@ impl Default for DspParams {
                 .min(Self::DEFAULT_MAX_THREADS),
             range_profile: true,
             unfold_doppler: true,
+            second_azimuth_ratio: 0.25,
         }
     }
 }
@@ -178,6 +209,9 @@ impl DspParams {
         }
         if self.threads == 0 {
             return bad("threads", 0.0, "at least 1");
+        }
+        if !(0.0..=1.0).contains(&self.second_azimuth_ratio) {
+            return bad("second_azimuth_ratio", self.second_azimuth_ratio, "in [0, 1]");
         }
         Ok(())
     }
@@ -284,6 +318,12 @@ pub struct DspPlan {
     antenna_values: Vec<Complex<f32>>,
     /// Windowed DFT kernel at one detection's refined Doppler frequency.
     doppler_twiddles: Vec<Complex<f32>>,
+    /// `e^{−j2πk/M}` for the Doppler FFT's M bins: the kernel of a second arrival's Doppler DFT.
+    doppler_kernel: Vec<Complex<f32>>,
+    /// Per azimuth element, its offset in a loop of the range cube (its antenna's row).
+    element_offsets: Vec<usize>,
+    /// Per azimuth element, that beam's weight with the slot's TDM correction.
+    second_weights: Vec<Complex<f32>>,
     /// Start of each slot after slot 0, in loop periods.
     slot_delay_loops: Vec<f64>,
     /// Per azimuth element, the slot phase of a Doppler one span up and one span down
@@ -406,6 +446,14 @@ impl DspPlan {
             element_values: vec![Complex::default(); elements.len()],
             antenna_values: vec![Complex::default(); layout.slots * layout.rx],
             doppler_twiddles: vec![Complex::default(); layout.loops],
+            doppler_kernel: (0..doppler_bins)
+                .map(|k| Complex::from_polar(1.0, (-TAU * k as f64 / doppler_bins as f64) as f32))
+                .collect(),
+            element_offsets: elements
+                .iter()
+                .map(|e| (e.slot * layout.rx + e.rx_idx) * layout.samples)
+                .collect(),
+            second_weights: Vec::with_capacity(2 * elements.len()),
             beam,
             // Each element's phase centre is half its virtual position (TX + RX).
             azimuth_centre_x_m: 0.5 * elements.iter().map(|e| e.x_m).sum::<f64>()
@@ -521,9 +569,25 @@ impl DspPlan {
         }
         self.detections.sort_unstable_by(strongest_first);
         out.points.clear();
+        let mut seconds = false;
         for i in 0..self.detections.len() {
-            let point = self.point_of(self.detections[i], out);
+            let det = self.detections[i];
+            let (mut point, cycles_per_loop, spans) = self.point_of(det, out);
+            let second = if self.params.second_azimuth_ratio > 0.0 {
+                self.second_point_of(det, &mut point, cycles_per_loop, spans, out)
+            } else {
+                None
+            };
             out.points.push(point);
+            if let Some(second) = second {
+                out.points.push(second);
+                seconds = true;
+            }
+        }
+        if seconds {
+            // Strongest first, as the detections; ties keep the cell's order.
+            out.points.sort_by(|a, b| b.power.total_cmp(&a.power));
+            out.points.truncate(self.params.max_points);
         }
     }
 
@@ -569,8 +633,9 @@ impl DspPlan {
         (spans, self.beam.estimate(&self.element_values))
     }
 
-    /// Refines one detection and estimates its azimuth.
-    fn point_of(&mut self, det: Detection, out: &DspOutput) -> Point {
+    /// Refines one detection and estimates its azimuth: the point, its Doppler frequency (cycles per
+    /// loop, within the span) and the spans it was unfolded by.
+    fn point_of(&mut self, det: Detection, out: &DspOutput) -> (Point, f64, i8) {
         let (n, m) = (self.layout.samples, self.doppler_bins);
         let (r, d) = (det.range_bin, det.doppler_bin);
         let map = |rr: usize, dd: usize| f64::from(out.power_map[rr * m + dd]).sqrt();
@@ -660,7 +725,7 @@ impl DspPlan {
         let (y, z) = (range_m * forward, range_m * up);
         let azimuth_rad = x.atan2(y);
         let elevation_rad = z.atan2(x.hypot(y));
-        Point {
+        let point = Point {
             range_m,
             azimuth_rad,
             elevation_rad,
@@ -670,8 +735,266 @@ impl DspPlan {
             power: f64::from(det.power),
             range_bin: r,
             doppler_bin: d,
-        }
+        };
+        (point, cycles_per_loop, spans)
     }
+
+    /// The sub-bin Doppler offsets of the two arrivals that the element weights `rows` pick out of
+    /// range bin `r` (the least-squares rows, each nulling the cell's other arrival), each slot's TDM
+    /// delay removed at `true_cycles` per loop: each beam's windowed Doppler spectrum at the cell `d`
+    /// and two bins either side, in one pass over the loops, and its offset from `d` (bins) refined
+    /// as the map's around its own peak, which may be this cell or a neighbour; `None` for a beam
+    /// whose peak is further.
+    fn arrival_doppler_offsets(
+        &mut self,
+        rows: [&[Complex<f64>]; 2],
+        true_cycles: f64,
+        r: usize,
+        d: usize,
+        out: &DspOutput,
+    ) -> [Option<f64>; 2] {
+        let (n, m) = (self.layout.samples, self.doppler_bins);
+        let virt = self.layout.slots * self.layout.rx;
+        let elements = self.elements.len();
+        self.second_weights.clear();
+        for row in rows {
+            for (e, w) in self.elements.iter().zip(row) {
+                let phase = -TAU * true_cycles * self.slot_delay_loops[e.slot];
+                self.second_weights.push(
+                    Complex::new(w.re as f32, w.im as f32) * Complex::from_polar(1.0, phase as f32),
+                );
+            }
+        }
+        let (u1, u2) = self.second_weights.split_at(elements);
+        // Both beams loop by loop and their windowed DFTs at the three bins, the kernel read from the
+        // table of the Doppler FFT's twiddles.
+        let cube = &out.range_cube;
+        let bins = [-2isize, -1, 0, 1, 2]
+            .map(|k| (d as isize - (m / 2) as isize + k).rem_euclid(m as isize) as usize);
+        let mut at_bins = [0usize; 5];
+        let mut sums = [[Complex::new(0.0f32, 0.0); 5]; 2];
+        for (l, &window) in self.transforms.doppler_window.iter().enumerate() {
+            let at = l * virt * n + r;
+            let (mut b1, mut b2) = (Complex::new(0.0f32, 0.0), Complex::new(0.0f32, 0.0));
+            for ((&offset, &w1), &w2) in self.element_offsets.iter().zip(u1).zip(u2) {
+                let x = cube[at + offset];
+                b1 += w1 * x;
+                b2 += w2 * x;
+            }
+            let (b1, b2) = (b1 * window, b2 * window);
+            for (k, (at_bin, &bin)) in at_bins.iter_mut().zip(&bins).enumerate() {
+                let t = self.doppler_kernel[*at_bin];
+                sums[0][k] += b1 * t;
+                sums[1][k] += b2 * t;
+                *at_bin += bin;
+                if *at_bin >= m {
+                    *at_bin -= m;
+                }
+            }
+        }
+        // Each beam's own peak may be this cell or a neighbour (the map's peak is the two arrivals'
+        // sum): its offset from this cell, refined around that peak.
+        sums.map(|beam| {
+            let mags = beam.map(|z| f64::from(z.norm()));
+            let (k, _) = mags[1..4]
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(i, v)| (i + 1, *v))?;
+            (mags[k] >= mags[k - 1] && mags[k] >= mags[k + 1]).then(|| {
+                k as f64 - 2.0
+                    + self.doppler_interpolator.peak_offset(mags[k - 1], mags[k], mags[k + 1])
+            })
+        })
+    }
+
+    /// A point's azimuth and elevation from the radar origin, rad, from its range, the scan's angle
+    /// seen from the azimuth array's phase centre and its elevation direction cosine `up`.
+    fn direction(&self, range_m: f64, azimuth_from_array_rad: f64, up: f64) -> (f64, f64) {
+        let along_x = azimuth_from_array_rad.sin();
+        let forward = (1.0 - along_x * along_x - up * up).max(0.0).sqrt();
+        let x = self.azimuth_centre_x_m + range_m * along_x;
+        let (y, z) = (range_m * forward, range_m * up);
+        (x.atan2(y), z.atan2(x.hypot(y)))
+    }
+
+    /// The Gram terms of the steering vectors at grid angles `i` and `j`: `ρ = s_iᴴs_j` and
+    /// `det = N² − |ρ|²`.
+    fn pair_gram(&self, i: usize, j: usize) -> (Complex<f64>, f64) {
+        let rho: Complex<f64> = (0..self.elements.len())
+            .map(|e| widen(self.beam.weight(e, i)) * widen(self.beam.weight(e, j)).conj())
+            .sum();
+        let n = self.elements.len() as f64;
+        (rho, n * n - rho.norm_sqr())
+    }
+
+    /// The element energy two plane waves at grid angles `i` and `j` explain (the last scan's beam
+    /// outputs `b` projected: `bᴴ(GᴴG)⁻¹b`); `None` off the grid or for (nearly) collinear steering.
+    fn pair_energy(&self, i: usize, j: usize) -> Option<f64> {
+        let len = self.beam.grid_len();
+        if i >= len || j >= len || i == j {
+            return None;
+        }
+        let (rho, det) = self.pair_gram(i, j);
+        let n = self.elements.len() as f64;
+        if det < SECOND_ARRIVAL_MIN_DET * n * n {
+            return None;
+        }
+        let (bi, bj) = (widen(self.beam.beam_sum(i)), widen(self.beam.beam_sum(j)));
+        Some((n * (bi.norm_sqr() + bj.norm_sqr()) - 2.0 * (rho * bi.conj() * bj).re) / det)
+    }
+
+    /// The grid angle within [`SECOND_ARRIVAL_SEARCH`] of `around` that, with an arrival at `other`,
+    /// explains the most energy.
+    fn best_partner(&self, other: usize, around: usize) -> Option<usize> {
+        let lo = around.saturating_sub(SECOND_ARRIVAL_SEARCH);
+        let hi = (around + SECOND_ARRIVAL_SEARCH).min(self.beam.grid_len() - 1);
+        (lo..=hi)
+            .filter_map(|k| self.pair_energy(k, other).map(|e| (k, e)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(k, _)| k)
+    }
+
+    /// The second arrival in the cell of `det_cell`, whose first point is `first` (Doppler
+    /// `cycles_per_loop`, unfolded by `spans`): see [`DspParams::second_azimuth_ratio`]. Reads the
+    /// beam the first point's scan left and the element and elevation values at the first's Doppler;
+    /// when it finds one, `first` gets its angle and Doppler from the pair's fit.
+    fn second_point_of(
+        &mut self,
+        det_cell: Detection,
+        first: &mut Point,
+        cycles_per_loop: f64,
+        spans: i8,
+        out: &DspOutput,
+    ) -> Option<Point> {
+        let (angle_idx, _, power, first_idx, top) =
+            self.beam.second_peak(self.params.second_azimuth_ratio as f32)?;
+        let share = f64::from(power) / f64::from(top);
+        let snr_db = first.snr_db + 10.0 * share.log10();
+        if snr_db < self.params.cfar.threshold_db {
+            return None;
+        }
+        let (i1, i2) = self.joint_angles(first_idx, angle_idx)?;
+        let (first_from_array_rad, second_from_array_rad) =
+            (self.refined_angle_rad(i1, i2), self.refined_angle_rad(i2, i1));
+        // Each arrival's amplitude loop by loop is the fit's row that nulls the other, on each
+        // loop's elements: `c₁ = (N·b₁ − ρ·b₂)/det`, `c₂ = (N·b₂ − ρ*·b₁)/det` with `b = Gᴴv`.
+        let (rho, det) = self.pair_gram(i1, i2);
+        let n_elements = self.elements.len() as f64;
+        let w = |e: usize, a: usize| widen(self.beam.weight(e, a));
+        let row1: Vec<Complex<f64>> = (0..self.elements.len())
+            .map(|e| (w(e, i1) * n_elements - rho * w(e, i2)) / det)
+            .collect();
+        let row2: Vec<Complex<f64>> = (0..self.elements.len())
+            .map(|e| (w(e, i2) * n_elements - rho.conj() * w(e, i1)) / det)
+            .collect();
+        let (r, d) = (det_cell.range_bin, det_cell.doppler_bin);
+        let true_cycles = cycles_per_loop + f64::from(spans);
+        let [first_dd, second_dd] =
+            self.arrival_doppler_offsets([&row1, &row2], true_cycles, r, d, out);
+        let second_dd = second_dd?;
+        let m = self.doppler_bins;
+        let radial_mps = |dd: f64| {
+            ((d as f64 - (m / 2) as f64) + dd + f64::from(spans) * m as f64) * self.velocity_bin_mps
+        };
+        // The second's elevation: the elevated and the azimuth elements at the same x, each row
+        // beamed towards it.
+        let up = if self.elevation_pairs.is_empty() {
+            0.0
+        } else {
+            let (mut above, mut below) = (Complex::new(0.0f32, 0.0), Complex::new(0.0f32, 0.0));
+            for (e, pair) in self.elevation_values.iter().zip(&self.elevation_pairs) {
+                let w = self.beam.weight(pair.azimuth_idx, i2);
+                above += w * e;
+                below += w * self.element_values[pair.azimuth_idx];
+            }
+            (-(widen(above) * widen(below).conj()).arg() * self.elevation_scale).clamp(-1.0, 1.0)
+        };
+        let (azimuth_rad, elevation_rad) = self.direction(first.range_m, second_from_array_rad, up);
+        let second = Point {
+            range_m: first.range_m,
+            azimuth_rad,
+            elevation_rad,
+            radial_velocity_mps: radial_mps(second_dd),
+            snr_db,
+            power: first.power * share,
+            range_bin: r,
+            doppler_bin: d,
+        };
+        // The first arrival's angle from the joint fit, free of the second's pull, and its Doppler
+        // from the beam that nulls the second where its own peak is near.
+        (first.azimuth_rad, first.elevation_rad) =
+            self.direction(first.range_m, first_from_array_rad, first.elevation_rad.sin());
+        if let Some(first_dd) = first_dd {
+            first.radial_velocity_mps = radial_mps(first_dd);
+        }
+        Some(second)
+    }
+
+    /// The grid angles of two plane waves that best explain the element values of the last scan,
+    /// starting from its two peaks, when they explain it to [`SECOND_ARRIVAL_MAX_RESIDUAL`].
+    ///
+    /// Least squares (`G = [s₁ s₂]`, `c = (GᴴG)⁻¹Gᴴv`; the weights are the conjugate steering
+    /// vectors), the two angles refined together: each arrival's lobe pulls the other's peak, the more
+    /// the nearer they are, also through the beam's period (+60° and −60° are 0.27 apart in sine
+    /// through the wrap of half-wavelength rows). Each angle in turn over a few degrees, then a climb
+    /// over the eight neighbouring pairs: the two move along a narrow diagonal ridge (both outward or
+    /// both inward), where moving one alone lowers the fit. A cell the pair does not explain (noise,
+    /// clutter, a beam split by a wrong TDM fold that the unfolding did not catch) has no second
+    /// arrival.
+    fn joint_angles(&self, first_idx: usize, second_idx: usize) -> Option<(usize, usize)> {
+        let energy: f64 = self.element_values.iter().map(|v| widen(*v).norm_sqr()).sum();
+        if energy <= 0.0 {
+            return None;
+        }
+        let (mut i1, mut i2) = (first_idx, second_idx);
+        // Far from two plane waves at the grid's peaks, a few degrees will not get there.
+        if energy - self.pair_energy(i1, i2)? > SECOND_ARRIVAL_EARLY_RESIDUAL * energy {
+            return None;
+        }
+        i1 = self.best_partner(i2, i1)?;
+        i2 = self.best_partner(i1, i2)?;
+        let mut best = self.pair_energy(i1, i2)?;
+        for _ in 0..SECOND_ARRIVAL_ITERATIONS {
+            let mut step = None;
+            for (d1, d2) in [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)] {
+                let (Some(a), Some(b)) = (i1.checked_add_signed(d1), i2.checked_add_signed(d2))
+                else {
+                    continue;
+                };
+                if let Some(e) = self.pair_energy(a, b).filter(|&e| e > best) {
+                    best = e;
+                    step = Some((a, b));
+                }
+            }
+            let Some((a, b)) = step else { break };
+            (i1, i2) = (a, b);
+        }
+        (energy - best <= SECOND_ARRIVAL_MAX_RESIDUAL * energy).then_some((i1, i2))
+    }
+
+    /// The angle at grid index `k` refined by a parabola through the pair fit's energies at `k` and
+    /// its neighbours, the other arrival at `other`; rad, from the azimuth array's phase centre.
+    fn refined_angle_rad(&self, k: usize, other: usize) -> f64 {
+        let step = self.beam.angle_rad(1) - self.beam.angle_rad(0);
+        let offset = match (
+            k.checked_sub(1).and_then(|l| self.pair_energy(l, other)),
+            self.pair_energy(k, other),
+            self.pair_energy(k + 1, other),
+        ) {
+            (Some(left), Some(centre), Some(right)) => {
+                window::parabolic_peak_offset(left, centre, right)
+            }
+            _ => 0.0,
+        };
+        (self.beam.angle_rad(k) + offset * step)
+            .clamp(-std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2)
+    }
+}
+
+/// `z` in double precision.
+fn widen(z: Complex<f32>) -> Complex<f64> {
+    Complex::new(f64::from(z.re), f64::from(z.im))
 }
 
 impl Transforms {

@@ -185,6 +185,53 @@ impl BeamScan {
             .fold(0.0, f32::max)
     }
 
+    /// The last scan's beam output `Σ w·v` at grid angle `angle_idx`.
+    pub(super) fn beam_sum(&self, angle_idx: usize) -> Complex<f32> {
+        Complex::new(self.sum_re[angle_idx], self.sum_im[angle_idx])
+    }
+
+    /// The number of grid angles.
+    pub(super) fn grid_len(&self) -> usize {
+        self.power.len()
+    }
+
+    /// The grid angle `angle_idx`, rad.
+    pub(super) fn angle_rad(&self, angle_idx: usize) -> f64 {
+        self.angles_rad[angle_idx]
+    }
+
+    /// The conjugate steering weight of `element` at grid angle `angle_idx`.
+    pub(super) fn weight(&self, element: usize, angle_idx: usize) -> Complex<f32> {
+        let i = element * self.power.len() + angle_idx;
+        Complex::new(self.weights_re[i], self.weights_im[i])
+    }
+
+    /// The second arrival of the last scan ([`estimate_with_power`](Self::estimate_with_power)): its
+    /// strongest interior local maximum other than the highest, when its power is at least
+    /// `min_ratio` of the highest's. Returns the grid index, the parabola-refined angle (rad), its
+    /// power, the highest's grid index and its power.
+    pub(super) fn second_peak(&self, min_ratio: f32) -> Option<(usize, f64, f32, usize, f32)> {
+        let p = &self.power;
+        let (best, top) =
+            p.iter().copied().enumerate().max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))?;
+        let mut second: Option<(usize, f32)> = None;
+        for i in 1..p.len() - 1 {
+            let local = p[i] > p[i - 1] && p[i] >= p[i + 1];
+            if i != best && local && second.is_none_or(|(_, s)| p[i] > s) {
+                second = Some((i, p[i]));
+            }
+        }
+        let (i, power) = second.filter(|&(_, s)| s >= min_ratio * top && top > 0.0)?;
+        let offset = super::window::parabolic_peak_offset(
+            f64::from(p[i - 1]),
+            f64::from(power),
+            f64::from(p[i + 1]),
+        );
+        let step = self.angles_rad[1] - self.angles_rad[0];
+        let angle = (self.angles_rad[i] + offset * step).clamp(-PI / 2.0, PI / 2.0);
+        Some((i, angle, power, best, top))
+    }
+
     /// As [`estimate`](Self::estimate), with the beam power at the best grid angle.
     pub(super) fn estimate_with_power(&mut self, values: &[Complex<f32>]) -> (f64, f32) {
         assert_eq!(values.len(), self.elements, "one value per azimuth element");

@@ -734,3 +734,98 @@ fn reflectors_within_the_span_are_not_unfolded_by_noise() {
         out.points()
     );
 }
+
+/// The points within a range bin of `range_m`, by plan `plan`.
+fn points_near(plan: &DspPlan, out: &DspOutput, range_m: f64) -> Vec<Point> {
+    out.points()
+        .iter()
+        .filter(|p| (p.range_m - range_m).abs() < plan.range_bin_m())
+        .copied()
+        .collect()
+}
+
+#[test]
+fn two_reflectors_in_one_cell_give_two_points_each_at_its_own_angle_and_speed() {
+    // A corridor's two walls at one range, seen from a platform moving along it: ±60° (0.27 apart in
+    // sine through the wrap of the half-wavelength rows, inside each other's main lobe), radial
+    // speeds a third of a bin apart, 3.5 dB apart in power.
+    let config = RadarConfig::radartrack();
+    let bin = DspPlan::new(&config).unwrap().velocity_bin_mps();
+    let walls =
+        [(-60.0, -0.30, 300.0), (60.0, -0.30 + bin / 3.0, 200.0)].map(|(deg, v, a)| Reflector {
+            range_m: 4.0,
+            azimuth_rad: f64::to_radians(deg),
+            radial_velocity_mps: v,
+            amplitude: a,
+        });
+    let frame = synth_frame(&config, &walls, 10.0, SEED);
+    let (plan, out) = run(&config, &frame);
+    let points = points_near(&plan, &out, 4.0);
+    assert_eq!(points.len(), 2, "{points:?}");
+    for wall in &walls {
+        let p = points
+            .iter()
+            .min_by(|a, b| {
+                (a.azimuth_rad - wall.azimuth_rad)
+                    .abs()
+                    .total_cmp(&(b.azimuth_rad - wall.azimuth_rad).abs())
+            })
+            .unwrap();
+        assert!((p.azimuth_rad - wall.azimuth_rad).abs() < 0.5f64.to_radians(), "{wall:?}: {p:?}");
+        assert!(
+            (p.radial_velocity_mps - wall.radial_velocity_mps).abs() < 0.05 * bin,
+            "{wall:?}: {p:?}"
+        );
+    }
+    // One point per cell: the stronger wall alone, its angle and speed pulled by the other's.
+    let params = DspParams { second_azimuth_ratio: 0.0, ..DspParams::default() };
+    let mut single = DspPlan::with_params(&config, params).unwrap();
+    let mut lone = DspOutput::new(&single);
+    single.process(&frame, &mut lone);
+    let lone = points_near(&single, &lone, 4.0);
+    assert_eq!(lone.len(), 1, "{lone:?}");
+    let joint = points.iter().find(|p| p.azimuth_rad < 0.0).unwrap();
+    let pulled = |p: &Point| (p.azimuth_rad - walls[0].azimuth_rad).abs();
+    assert!(pulled(&lone[0]) > 2.0 * pulled(joint), "{:?} vs {joint:?}", lone[0]);
+}
+
+#[test]
+fn a_lone_reflector_gives_one_point_at_any_angle() {
+    let config = RadarConfig::radartrack();
+    for deg in [-72.0, -60.0, -45.0, -10.0, 0.0, 30.0, 55.0, 70.0] {
+        let refl = Reflector {
+            range_m: 3.0,
+            azimuth_rad: f64::to_radians(deg),
+            radial_velocity_mps: 0.4,
+            amplitude: 400.0,
+        };
+        let frame = synth_frame(&config, &[refl], 10.0, SEED);
+        let (plan, out) = run(&config, &frame);
+        assert_eq!(points_near(&plan, &out, 3.0).len(), 1, "{deg}°: {:?}", out.points());
+    }
+}
+
+#[test]
+fn a_doppler_folded_beyond_the_span_gives_one_point_per_cell() {
+    // Two azimuth TX half a loop apart and a Doppler folded by one span: with the second slot's TDM
+    // correction off by π the beam splits into two lobes of equal power, which two plane waves also
+    // explain; the unfolding makes the beam whole first, so the cell keeps one point.
+    let config = radar_hal::sim::still_capture_config();
+    let mut plan = DspPlan::new(&config).unwrap();
+    assert!(plan.unfolds_doppler());
+    let v_max = config.max_radial_velocity_mps();
+    for deg in [0.0, 20.0, -35.0] {
+        let refl = Reflector {
+            range_m: 3.0,
+            azimuth_rad: f64::to_radians(deg),
+            radial_velocity_mps: -1.4 * v_max,
+            amplitude: 400.0,
+        };
+        let frame = synth_frame(&config, &[refl], 10.0, SEED);
+        let mut out = DspOutput::new(&plan);
+        plan.process(&frame, &mut out);
+        let points = points_near(&plan, &out, 3.0);
+        assert_eq!(points.len(), 1, "{deg}°: {points:?}");
+        assert!((points[0].azimuth_rad.to_degrees() - deg).abs() < 1.0, "{deg}°: {points:?}");
+    }
+}
