@@ -143,20 +143,23 @@ pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     if a.is_nan() { y.atan2(x) } else { a }
 }
 
+/// The arctangent's odd polynomial on [0, 1]: the coefficients of t, t³, t⁵, … t¹⁷.
+const ATAN_COEFFICIENTS: [f64; 9] = [
+    0.999_999_886_385_474_9,
+    -0.333_325_970_316_239_1,
+    0.199_859_067_513_643_2,
+    -0.141_612_288_246_428_74,
+    0.104_989_441_372_031_95,
+    -0.072_348_525_892_079_66,
+    0.039_781_161_749_813_22,
+    -0.014_401_317_308_555_883,
+    0.002_456_713_894_470_941,
+];
+
 /// `atan2` (test-only) without its library fallback and without branches: NaN where the fallback is needed
 /// (both arguments zero, an infinite or a NaN one), else the same bits as `atan2`.
 fn atan2_finite(y: f64, x: f64) -> f64 {
-    const C: [f64; 9] = [
-        0.999_999_886_385_474_9,
-        -0.333_325_970_316_239_1,
-        0.199_859_067_513_643_2,
-        -0.141_612_288_246_428_74,
-        0.104_989_441_372_031_95,
-        -0.072_348_525_892_079_66,
-        0.039_781_161_749_813_22,
-        -0.014_401_317_308_555_883,
-        0.002_456_713_894_470_941,
-    ];
+    const C: [f64; 9] = ATAN_COEFFICIENTS;
     let (ax, ay) = (x.abs(), y.abs());
     let swap = ay > ax;
     let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
@@ -405,17 +408,7 @@ mod tests {
     /// The arctangent as it was written before its cheaper finiteness test: the finite-and-nonzero
     /// test on the denominator, the denominator replaced by 1 otherwise, Horner's scheme from 0.
     fn atan2_finite_reference(y: f64, x: f64) -> f64 {
-        const C: [f64; 9] = [
-            0.999_999_886_385_474_9,
-            -0.333_325_970_316_239_1,
-            0.199_859_067_513_643_2,
-            -0.141_612_288_246_428_74,
-            0.104_989_441_372_031_95,
-            -0.072_348_525_892_079_66,
-            0.039_781_161_749_813_22,
-            -0.014_401_317_308_555_883,
-            0.002_456_713_894_470_941,
-        ];
+        const C: [f64; 9] = super::ATAN_COEFFICIENTS;
         let (ax, ay) = (x.abs(), y.abs());
         let swap = ay > ax;
         let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
