@@ -303,6 +303,9 @@ impl Scratch {
 /// - **Elevation**: the phase between the elevated TX's elements and the azimuth elements at the same x
 ///   (TDM-compensated alike); 0 when the configuration has no elevated TX. The azimuth is the x direction
 ///   cosine over `cos φ`.
+/// - **A second arrival** per cell ([`DspParams::second_azimuth_ratio`]): two plane waves fitted to the
+///   elements together when the beam has a second peak that they explain; each of the cell's two points
+///   then has the pair's angle and its own Doppler, from the beam that nulls the other.
 #[derive(Clone)]
 pub struct DspPlan {
     layout: FrameLayout,
