@@ -62,23 +62,23 @@ pub(super) fn range_rate_mismatch_mps(
         k as f64 + hann_peak_offset(mag(k - 1), mag(k), mag(k + 1))
     };
     let dt_s = (loops - window) as f64 * loop_period_s;
-    // The strongest measurable inliers, without allocating: indices into `points`, strongest first.
+    // The strongest measurable inliers in distinct range bins, without allocating: indices into
+    // `points`, strongest first. Two arrivals of one cell share its range peak, one measurement: a
+    // median over duplicates counts one peak twice.
     let mut strongest = [usize::MAX; REFLECTORS];
-    for &i in inliers {
-        let p = &points[i];
-        if p.range_bin < 2 || p.range_bin + 2 >= n {
-            continue;
-        }
-        let mut at = i;
-        for slot in &mut strongest {
-            if *slot == usize::MAX {
-                *slot = at;
-                break;
-            }
-            if points[at].power > points[*slot].power {
-                std::mem::swap(slot, &mut at);
-            }
-        }
+    for k in 0..REFLECTORS {
+        let taken = &strongest[..k];
+        let next = inliers
+            .iter()
+            .copied()
+            .filter(|&i| {
+                let bin = points[i].range_bin;
+                (2..n.saturating_sub(2)).contains(&bin)
+                    && !taken.iter().any(|&j| points[j].range_bin == bin)
+            })
+            .max_by(|&a, &b| points[a].power.total_cmp(&points[b].power).then(b.cmp(&a)));
+        let Some(next) = next else { break };
+        strongest[k] = next;
     }
     let mut mismatch = [0f64; REFLECTORS];
     let mut count = 0;
@@ -181,5 +181,31 @@ mod tests {
             range_rate_mismatch_mps(&cube, layout, LOOP_S, BIN_M, &points, &inliers[..2], v)
                 .is_none()
         );
+    }
+
+    #[test]
+    fn points_sharing_a_range_bin_are_one_measurement() {
+        // Five static reflectors seen from (0, 2.4) m/s, and four stronger points in the first one's
+        // range bin at 80° (the DSP's second arrivals of one cell, or clutter there): they share that
+        // bin's one range peak, whose rate (−1.84 m/s) is not the −0.42 m/s their azimuth predicts.
+        let layout = FrameLayout { loops: 24, slots: 2, rx: 2, samples: N };
+        let v = [0.0, 2.4];
+        let reflectors: Vec<(f64, f64, f64)> = [-40.0f64, -20.0, 0.0, 15.0, 35.0]
+            .iter()
+            .enumerate()
+            .map(|(i, deg)| {
+                let az = deg.to_radians();
+                (0.8 + 0.45 * i as f64, -(v[0] * az.sin() + v[1] * az.cos()), az)
+            })
+            .collect();
+        let (cube, mut points) = cube(layout, &reflectors);
+        let shared = Point { azimuth_rad: 80f64.to_radians(), power: 2.0, ..points[0] };
+        points.extend([shared; 4]);
+        let inliers: Vec<usize> = (0..points.len()).collect();
+        let mismatch =
+            range_rate_mismatch_mps(&cube, layout, LOOP_S, BIN_M, &points, &inliers, v).unwrap();
+        // Counted four times, the shared bin would be the median (−1.4 m/s, a fold by the
+        // unambiguous speed of many configurations).
+        assert!(mismatch.abs() < 0.1, "{mismatch}");
     }
 }
