@@ -118,10 +118,12 @@ pub struct DspParams {
     /// 0 for one point per cell. Two reflectors share a cell whenever they are at one range with
     /// radial speeds within a Doppler bin: a corridor's or a room's two walls at the same range seen
     /// from a platform moving along it, and on configurations of few loops (16 or 20: a bin of about
-    /// 0.1 m/s) many static reflectors a few degrees apart. Its radial velocity is refined on the beam
-    /// towards it (the Doppler spectrum of that beam at the cell and its two neighbours), its
-    /// elevation from the elevated and azimuth rows beamed towards it. Default 0.25 (−6 dB): an
-    /// 8-element array's first sidelobe is −13 dB, so a lone reflector never makes a second point.
+    /// 0.1 m/s) many static reflectors a few degrees apart. The two arrivals' angles are fitted
+    /// together (two plane waves, least squares), the cell keeps the second only when the pair
+    /// explains it, and each of its two points gets the pair's angle and the Doppler of the beam that
+    /// nulls the other; the second's elevation comes from the elevated and azimuth rows beamed
+    /// towards it. Default 0.25 (−6 dB): an 8-element array's first sidelobe is −13 dB, so a lone
+    /// reflector never makes a second point.
     pub second_azimuth_ratio: f64,
 }
 
@@ -722,12 +724,7 @@ impl DspPlan {
         let range_m = (r as f64 + dr) * self.range_bin_m;
         // The scan measures the direction cosine along x (sin θ·cos φ) as seen from the azimuth array's
         // phase centre; the point's angles are from the radar origin.
-        let along_x = azimuth_from_array_rad.sin();
-        let forward = (1.0 - along_x * along_x - up * up).max(0.0).sqrt();
-        let x = self.azimuth_centre_x_m + range_m * along_x;
-        let (y, z) = (range_m * forward, range_m * up);
-        let azimuth_rad = x.atan2(y);
-        let elevation_rad = z.atan2(x.hypot(y));
+        let (azimuth_rad, elevation_rad) = self.direction(range_m, azimuth_from_array_rad, up);
         let point = Point {
             range_m,
             azimuth_rad,
@@ -742,15 +739,16 @@ impl DspPlan {
         (point, cycles_per_loop, spans)
     }
 
-    /// The sub-bin Doppler offsets of the two arrivals that the element weights `rows` pick out of
-    /// range bin `r` (the least-squares rows, each nulling the cell's other arrival), each slot's TDM
-    /// delay removed at `true_cycles` per loop: each beam's windowed Doppler spectrum at the cell `d`
-    /// and two bins either side, in one pass over the loops, and its offset from `d` (bins) refined
-    /// as the map's around its own peak, which may be this cell or a neighbour; `None` for a beam
-    /// whose peak is further.
+    /// The sub-bin Doppler offsets of the two arrivals at grid angles `i1` and `i2` in range bin `r`,
+    /// each picked out by the least-squares row that nulls the other (`c₁ = (N·b₁ − ρ·b₂)/det`,
+    /// `c₂ = (N·b₂ − ρ*·b₁)/det` with `b = Gᴴv`, from [`pair_gram`](Self::pair_gram)), each slot's
+    /// TDM delay removed at `true_cycles` per loop: each beam's windowed Doppler spectrum at the cell
+    /// `d` and two bins either side, in one pass over the loops, and its offset from `d` (bins)
+    /// refined as the map's around its own peak, which may be this cell or a neighbour; `None` for a
+    /// beam whose peak is further.
     fn arrival_doppler_offsets(
         &mut self,
-        rows: [&[Complex<f64>]; 2],
+        (i1, i2): (usize, usize),
         true_cycles: f64,
         r: usize,
         d: usize,
@@ -759,17 +757,22 @@ impl DspPlan {
         let (n, m) = (self.layout.samples, self.doppler_bins);
         let virt = self.layout.slots * self.layout.rx;
         let elements = self.elements.len();
+        let (rho, det) = self.pair_gram(i1, i2);
+        let n_elements = elements as f64;
         self.second_weights.clear();
-        for row in rows {
-            for (e, w) in self.elements.iter().zip(row) {
+        for (this, other, rho) in [(i1, i2, rho), (i2, i1, rho.conj())] {
+            for (idx, e) in self.elements.iter().enumerate() {
+                let w = |a: usize| widen(self.beam.weight(idx, a));
+                let row = (w(this) * n_elements - rho * w(other)) / det;
                 let phase = -TAU * true_cycles * self.slot_delay_loops[e.slot];
                 self.second_weights.push(
-                    Complex::new(w.re as f32, w.im as f32) * Complex::from_polar(1.0, phase as f32),
+                    Complex::new(row.re as f32, row.im as f32)
+                        * Complex::from_polar(1.0, phase as f32),
                 );
             }
         }
         let (u1, u2) = self.second_weights.split_at(elements);
-        // Both beams loop by loop and their windowed DFTs at the three bins, the kernel read from the
+        // Both beams loop by loop and their windowed DFTs at the five bins, the kernel read from the
         // table of the Doppler FFT's twiddles.
         let cube = &out.range_cube;
         let bins = [-2isize, -1, 0, 1, 2]
@@ -870,7 +873,7 @@ impl DspPlan {
         spans: i8,
         out: &DspOutput,
     ) -> Option<Point> {
-        let (angle_idx, _, power, first_idx, top) =
+        let (angle_idx, power, first_idx, top) =
             self.beam.second_peak(self.params.second_azimuth_ratio as f32)?;
         let share = f64::from(power) / f64::from(top);
         let snr_db = first.snr_db + 10.0 * share.log10();
@@ -880,21 +883,9 @@ impl DspPlan {
         let (i1, i2) = self.joint_angles(first_idx, angle_idx)?;
         let (first_from_array_rad, second_from_array_rad) =
             (self.refined_angle_rad(i1, i2), self.refined_angle_rad(i2, i1));
-        // Each arrival's amplitude loop by loop is the fit's row that nulls the other, on each
-        // loop's elements: `c₁ = (N·b₁ − ρ·b₂)/det`, `c₂ = (N·b₂ − ρ*·b₁)/det` with `b = Gᴴv`.
-        let (rho, det) = self.pair_gram(i1, i2);
-        let n_elements = self.elements.len() as f64;
-        let w = |e: usize, a: usize| widen(self.beam.weight(e, a));
-        let row1: Vec<Complex<f64>> = (0..self.elements.len())
-            .map(|e| (w(e, i1) * n_elements - rho * w(e, i2)) / det)
-            .collect();
-        let row2: Vec<Complex<f64>> = (0..self.elements.len())
-            .map(|e| (w(e, i2) * n_elements - rho.conj() * w(e, i1)) / det)
-            .collect();
         let (r, d) = (det_cell.range_bin, det_cell.doppler_bin);
         let true_cycles = cycles_per_loop + f64::from(spans);
-        let [first_dd, second_dd] =
-            self.arrival_doppler_offsets([&row1, &row2], true_cycles, r, d, out);
+        let [first_dd, second_dd] = self.arrival_doppler_offsets((i1, i2), true_cycles, r, d, out);
         let second_dd = second_dd?;
         let m = self.doppler_bins;
         let radial_mps = |dd: f64| {

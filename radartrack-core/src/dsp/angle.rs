@@ -208,9 +208,9 @@ impl BeamScan {
 
     /// The second arrival of the last scan ([`estimate_with_power`](Self::estimate_with_power)): its
     /// strongest interior local maximum other than the highest, when its power is at least
-    /// `min_ratio` of the highest's. Returns the grid index, the parabola-refined angle (rad), its
-    /// power, the highest's grid index and its power.
-    pub(super) fn second_peak(&self, min_ratio: f32) -> Option<(usize, f64, f32, usize, f32)> {
+    /// `min_ratio` of the highest's. Returns its grid index and power, the highest's grid index and
+    /// power.
+    pub(super) fn second_peak(&self, min_ratio: f32) -> Option<(usize, f32, usize, f32)> {
         let p = &self.power;
         let (best, top) =
             p.iter().copied().enumerate().max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))?;
@@ -222,14 +222,7 @@ impl BeamScan {
             }
         }
         let (i, power) = second.filter(|&(_, s)| s >= min_ratio * top && top > 0.0)?;
-        let offset = super::window::parabolic_peak_offset(
-            f64::from(p[i - 1]),
-            f64::from(power),
-            f64::from(p[i + 1]),
-        );
-        let step = self.angles_rad[1] - self.angles_rad[0];
-        let angle = (self.angles_rad[i] + offset * step).clamp(-PI / 2.0, PI / 2.0);
-        Some((i, angle, power, best, top))
+        Some((i, power, best, top))
     }
 
     /// As [`estimate`](Self::estimate), with the beam power at the best grid angle.

@@ -154,12 +154,12 @@ mod tests {
         (cube, points)
     }
 
-    #[test]
-    fn range_rates_agree_with_the_true_velocity_and_show_a_fold() {
+    /// Five static reflectors (range, range rate, azimuth) seen from (0, 2.4) m/s: range rate
+    /// −2.4·cos θ; the layout and the velocity.
+    fn five_static_reflectors() -> (FrameLayout, [f64; 2], Vec<(f64, f64, f64)>) {
         let layout = FrameLayout { loops: 24, slots: 2, rx: 2, samples: N };
-        // Static reflectors seen from (0, 2.4) m/s: range rate −2.4·cos θ.
         let v = [0.0, 2.4];
-        let reflectors: Vec<(f64, f64, f64)> = [-40.0f64, -20.0, 0.0, 15.0, 35.0]
+        let reflectors = [-40.0f64, -20.0, 0.0, 15.0, 35.0]
             .iter()
             .enumerate()
             .map(|(i, deg)| {
@@ -167,6 +167,12 @@ mod tests {
                 (0.8 + 0.45 * i as f64, -(v[0] * az.sin() + v[1] * az.cos()), az)
             })
             .collect();
+        (layout, v, reflectors)
+    }
+
+    #[test]
+    fn range_rates_agree_with_the_true_velocity_and_show_a_fold() {
+        let (layout, v, reflectors) = five_static_reflectors();
         let (cube, points) = cube(layout, &reflectors);
         let inliers: Vec<usize> = (0..points.len()).collect();
         let mismatch = |fit: [f64; 2]| {
@@ -185,19 +191,10 @@ mod tests {
 
     #[test]
     fn points_sharing_a_range_bin_are_one_measurement() {
-        // Five static reflectors seen from (0, 2.4) m/s, and four stronger points in the first one's
+        // Five static reflectors, and four stronger points in the first one's
         // range bin at 80° (the DSP's second arrivals of one cell, or clutter there): they share that
         // bin's one range peak, whose rate (−1.84 m/s) is not the −0.42 m/s their azimuth predicts.
-        let layout = FrameLayout { loops: 24, slots: 2, rx: 2, samples: N };
-        let v = [0.0, 2.4];
-        let reflectors: Vec<(f64, f64, f64)> = [-40.0f64, -20.0, 0.0, 15.0, 35.0]
-            .iter()
-            .enumerate()
-            .map(|(i, deg)| {
-                let az = deg.to_radians();
-                (0.8 + 0.45 * i as f64, -(v[0] * az.sin() + v[1] * az.cos()), az)
-            })
-            .collect();
+        let (layout, v, reflectors) = five_static_reflectors();
         let (cube, mut points) = cube(layout, &reflectors);
         let shared = Point { azimuth_rad: 80f64.to_radians(), power: 2.0, ..points[0] };
         points.extend([shared; 4]);
