@@ -493,17 +493,41 @@ impl DopplerEgo {
             .iter()
             .filter(|&&i| points[i].radial_velocity_mps.abs() <= p.max_radial_velocity_mps)
             .count();
-        let beyond_chance = if span.is_finite() && span > 0.0 {
+        // A set tighter than the gate is judged at its own tightness too: at τ/2, τ/4 and τ/8 a chance
+        // set is rarer still, and each of those three gates is a test of its own (the draws counted
+        // three times over, so the four tests together stay below 2 %).
+        let (beyond_chance, tight) = if span.is_finite() && span > 0.0 {
             let pairs = within * within.saturating_sub(1) / 2;
             let draws = pairs.min(16 * self.iterations).max(1);
-            2 + chance_inliers(within.saturating_sub(2), 2.0 * p.inlier_threshold_mps / span, draws)
+            let others = within.saturating_sub(2);
+            let chance =
+                |gate: f64, draws: usize| 2 + chance_inliers(others, 2.0 * gate / span, draws);
+            let beyond_chance = chance(p.inlier_threshold_mps, draws);
+            let tight = best.count >= beyond_chance
+                || (1..=TIGHT_GATES).any(|halvings| {
+                    let gate = p.inlier_threshold_mps / f64::from(1_u32 << halvings);
+                    let count = self
+                        .gated
+                        .iter()
+                        .filter(|&&i| {
+                            points[i].radial_velocity_mps.abs() <= p.max_radial_velocity_mps
+                                && fit::residual(&points[i], best.v).abs() < gate
+                        })
+                        .count();
+                    count >= needed && count >= chance(gate, TIGHT_GATES as usize * draws)
+                });
+            (beyond_chance, tight)
         } else {
-            0
+            (0, true)
         };
-        let needed = needed.max(beyond_chance);
-        if best.count < needed {
-            return Err(NoEstimate::TooFewInliers { inliers: best.count, needed });
+        if best.count < needed || !tight {
+            return Err(NoEstimate::TooFewInliers {
+                inliers: best.count,
+                needed: needed.max(beyond_chance),
+            });
         }
+        // A rival must beat chance at the full gate: a tight set is taken, not a loose one made a rival.
+        let needed = needed.max(beyond_chance);
         // The points the best set leaves out, and the best rigid set among them.
         let mut pool = std::mem::take(&mut self.pool);
         pool.clear();
@@ -779,6 +803,9 @@ impl DopplerEgo {
 /// The probability, over all of a RANSAC's draws, that some draw's velocity collects by chance as many
 /// points it was not drawn through as a set has: below this the set is taken as real.
 const CHANCE_FALSE_ALARM: f64 = 0.01;
+
+/// The narrower gates (τ/2, τ/4, … τ/2^this) at which a static set is also tested against chance.
+const TIGHT_GATES: u32 = 3;
 
 /// The fewest points `k` such that `draws` velocity hypotheses, each meeting each of `others` points with
 /// probability `p`, have together less than [`CHANCE_FALSE_ALARM`] of collecting `k` or more of them

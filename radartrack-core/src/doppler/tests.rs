@@ -360,7 +360,58 @@ fn six_static_points_on_a_narrow_doppler_span_are_a_fit_not_chance() {
         "{ego:?}"
     );
     assert_eq!(ego.inliers.len(), 6);
-    // Five of them are not enough.
+    // Five of them are not enough when they are no tighter than the gate (residuals spread over
+    // ±0.08 m/s): a chance velocity meets each point within the gate with probability 0.2/2.36.
     pts.remove(0);
+    for (k, p) in pts.iter_mut().take(5).enumerate() {
+        p.radial_velocity_mps += -0.08 + 0.04 * k as f64;
+    }
     assert!(DopplerEgo::new(params).estimate(&pts).is_err());
+}
+
+/// The cloud of `group-hall` on a 2-TX visualizer configuration (±0.973 m/s): ten static points
+/// whose residuals are a few mm/s, among eight others spread over the span. At the full gate the
+/// chance rule asks for 11 of 18 (a chance velocity meets each point with probability 0.2/1.95), so the
+/// ten were "too few static"; at τ/8 a chance set of ten is far rarer, and the set is taken.
+#[test]
+fn a_set_tight_within_the_gate_beats_chance_at_its_own_tightness() {
+    let v = [0.0, 0.5];
+    let params = DopplerParams { max_radial_velocity_mps: 0.973, ..DopplerParams::default() };
+    let mut g = Gen(SEED);
+    let mut pts: Vec<Point> = (0..10)
+        .map(|_| {
+            let az = (g.uniform() - 0.5) * 110f64.to_radians();
+            point(2.0 + 4.0 * g.uniform(), az, -(v[1] * az.cos()) + 0.003 * g.normal())
+        })
+        .collect();
+    let others: Vec<Point> = (0..8)
+        .map(|_| {
+            let az = (g.uniform() - 0.5) * 110f64.to_radians();
+            point(2.0 + 4.0 * g.uniform(), az, (g.uniform() - 0.5) * 1.9)
+        })
+        .collect();
+    pts.extend(others.iter().copied());
+    let ego = DopplerEgo::new(params).estimate(&pts).unwrap();
+    let err = (ego.velocity_mps[0] - v[0]).hypot(ego.velocity_mps[1] - v[1]);
+    assert!(err < 3.0 * ego.sigma_mps() + 0.001, "{:?} σ {}", ego.velocity_mps, ego.sigma_mps());
+    assert_eq!(ego.inliers.iter().filter(|&&i| i < 10).count(), 10, "{:?}", ego.inliers);
+
+    // The same ten points spread over the whole gate (residuals up to ±0.09 m/s) are no tighter than
+    // chance would make them, and stay too few.
+    let mut loose: Vec<Point> = (0..10)
+        .map(|k| {
+            let az = (g.uniform() - 0.5) * 110f64.to_radians();
+            let residual = -0.09 + 0.18 * k as f64 / 9.0;
+            point(2.0 + 4.0 * g.uniform(), az, -(v[1] * az.cos()) + residual)
+        })
+        .collect();
+    loose.extend(others);
+    assert!(
+        matches!(
+            DopplerEgo::new(params).estimate(&loose),
+            Err(NoEstimate::TooFewInliers { needed: 11, .. })
+        ),
+        "{:?}",
+        DopplerEgo::new(params).estimate(&loose)
+    );
 }
