@@ -222,8 +222,14 @@ pub struct EgoVelocity {
     pub speed_mps: f64,
     /// Heading α = atan2(v_x, v_y) from the boresight, positive to the right, rad (0 at standstill).
     pub heading_rad: f64,
-    /// Covariance of `velocity_mps`, row-major 2 × 2, (m/s)².
+    /// Covariance of `velocity_mps`, row-major 2 × 2, (m/s)²: the residuals' covariance widened for
+    /// the fit's few degrees of freedom (so that 3σ covers as it would with a known noise; five points
+    /// are widened 3.07 times in σ, twenty 1.14 times).
     pub covariance: [f64; 4],
+    /// The same from the residuals alone, not widened: the pipeline's heading window for the phase
+    /// and its test of the two methods against each other use it (widened, a 3σ window on five points
+    /// lets nearly any heading through).
+    pub fit_covariance: [f64; 4],
     /// RMS radial-velocity residual of the inliers, m/s.
     pub residual_rms_mps: f64,
     /// Whether the standstill test fired (velocity zero, fixed covariance).
@@ -250,6 +256,7 @@ impl EgoVelocity {
         self.speed_mps = 0.0;
         self.heading_rad = 0.0;
         self.covariance = [0.0; 4];
+        self.fit_covariance = [0.0; 4];
         self.residual_rms_mps = 0.0;
         self.zero_velocity = false;
         self.inliers.clear();
@@ -460,6 +467,7 @@ impl DopplerEgo {
         }
         let var = p.zero_velocity_sigma_mps.powi(2);
         out.covariance = [var, 0.0, 0.0, var];
+        out.fit_covariance = out.covariance;
         out.zero_velocity = true;
         for &i in &self.gated {
             if points[i].radial_velocity_mps.abs() < p.zero_velocity_threshold_mps {
@@ -778,10 +786,14 @@ impl DopplerEgo {
             }
         }
         let n = fit.core;
-        let var = fit.sse / (n - 2).max(1) as f64;
+        let dof = (n - 2).max(1);
+        let var = fit.sse / dof as f64;
         let inv = fit.inv;
         let offset = p.sigma_offset_mps.powi(2);
-        out.covariance = [var * inv[0] + offset, var * inv[1], var * inv[2], var * inv[3] + offset];
+        let covariance =
+            |var: f64| [var * inv[0] + offset, var * inv[1], var * inv[2], var * inv[3] + offset];
+        out.fit_covariance = covariance(var);
+        out.covariance = covariance(var * small_sample_variance_factor(dof));
         out.velocity_mps = v;
         out.speed_mps = v[0].hypot(v[1]);
         out.heading_rad = v[0].atan2(v[1]);
@@ -798,6 +810,30 @@ impl DopplerEgo {
         }
         Ok(())
     }
+}
+
+/// How much wider a variance estimated from `dof` residual degrees of freedom must be for its 3σ to
+/// cover as often as a known variance's: (t / 3)², t the Student quantile at the normal's 3σ level
+/// (one-sided 0.99865). A fit of five points (3 degrees of freedom) has t = 9.22, so its residual σ is
+/// widened 3.07 times; twenty points, 1.14 times. Exact to four digits (tabled to 20 degrees of freedom,
+/// then the Cornish–Fisher series to ν⁻³).
+fn small_sample_variance_factor(dof: usize) -> f64 {
+    const T: [f64; 20] = [
+        235.8015, 19.2067, 9.2189, 6.6202, 5.5071, 4.9041, 4.5300, 4.2766, 4.0943, 3.9569, 3.8499,
+        3.7643, 3.6942, 3.6358, 3.5864, 3.5441, 3.5075, 3.4755, 3.4472, 3.4222,
+    ];
+    let t = match dof {
+        0 => f64::INFINITY,
+        1..=20 => T[dof - 1],
+        _ => {
+            let (z, nu) = (3.0_f64, dof as f64);
+            let z2 = z * z;
+            z + z * (z2 + 1.0) / (4.0 * nu)
+                + z * ((5.0 * z2 + 16.0) * z2 + 3.0) / (96.0 * nu * nu)
+                + z * (((3.0 * z2 + 19.0) * z2 + 17.0) * z2 - 15.0) / (384.0 * nu * nu * nu)
+        }
+    };
+    (t / 3.0).powi(2)
 }
 
 /// The probability, over all of a RANSAC's draws, that some draw's velocity collects by chance as many

@@ -287,7 +287,8 @@ impl Pipeline {
         let hint =
             (e.velocity_mps.is_some() && !self.ego.zero_velocity).then_some(self.ego.velocity_mps);
         self.phase.set_velocity_hint(hint);
-        self.phase.set_heading_sigma(hint.and_then(|v| heading_sigma_rad(v, &self.ego.covariance)));
+        self.phase
+            .set_heading_sigma(hint.and_then(|v| heading_sigma_rad(v, &self.ego.fit_covariance)));
         let cube = self.out.range_cube();
         match self.phase.estimate_range_fft(
             cube.as_slice(),
@@ -392,8 +393,10 @@ impl Pipeline {
             // phases saw is its model error (1.5 times it: the Hann weights are narrower than the
             // linear slope's).
             let extra = (1.5 * p.within_frame_mps).powi(2);
-            self.ego.covariance[0] += extra;
-            self.ego.covariance[3] += extra;
+            for c in [&mut self.ego.covariance, &mut self.ego.fit_covariance] {
+                c[0] += extra;
+                c[3] += extra;
+            }
             e.velocity_covariance = Some(self.ego.covariance);
             if e.doppler_sigma_mps.is_some() {
                 e.doppler_sigma_mps = Some(self.ego.sigma_mps());
@@ -401,7 +404,8 @@ impl Pipeline {
         }
         if let (Some(v), true) = (e.velocity_mps, meta.is_complete()) {
             let doppler_speed = v[0].hypot(v[1]);
-            let doppler_sigma = self.ego.sigma_mps();
+            let c = &self.ego.fit_covariance;
+            let doppler_sigma = c[0].max(c[3]).max(0.0).sqrt();
             let allowed = self.options.max_disagreement_sigmas * doppler_sigma.hypot(sigma) + 0.002;
             if (speed - doppler_speed).abs() > allowed {
                 e.phase_reason = Some(Reason::MethodsDisagree);

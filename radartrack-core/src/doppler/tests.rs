@@ -415,3 +415,60 @@ fn a_set_tight_within_the_gate_beats_chance_at_its_own_tightness() {
         DopplerEgo::new(params).estimate(&loose)
     );
 }
+
+/// Five static points with Gaussian radial noise: the fit's error against its reported σ is Student's
+/// t with 3 degrees of freedom, which leaves 3σ in 5.8 % of frames when σ is the residuals' alone. The
+/// widened σ covers as a known σ would (0.27 % outside).
+#[test]
+fn a_fit_on_five_points_covers_its_error_at_three_sigma() {
+    let v = [0.1, 0.6];
+    let noise = 0.01;
+    let mut g = Gen(SEED);
+    let (mut outside, mut outside_unwidened, mut fits) = (0, 0, 0);
+    let mut ego = DopplerEgo::new(DopplerParams::default());
+    let mut out = EgoVelocity::default();
+    for _ in 0..3000 {
+        let pts: Vec<Point> = (0..5)
+            .map(|_| {
+                let az = (g.uniform() - 0.5) * 100f64.to_radians();
+                let vr = -(v[0] * az.sin() + v[1] * az.cos()) + noise * g.normal();
+                point(1.0 + 6.0 * g.uniform(), az, vr)
+            })
+            .collect();
+        if ego.estimate_into(&pts, &mut out).is_err() || out.inliers.len() != 5 {
+            continue;
+        }
+        fits += 1;
+        let err = out.velocity_mps[1] - v[1];
+        outside += usize::from(err.abs() > 3.0 * out.covariance[3].sqrt());
+        outside_unwidened += usize::from(err.abs() > 3.0 * out.fit_covariance[3].sqrt());
+    }
+    assert!(fits > 2500, "{fits} fits of five points");
+    let share = |n: usize| n as f64 / fits as f64;
+    assert!(share(outside) < 0.01, "{:.2} % outside the widened 3σ", 100.0 * share(outside));
+    assert!(
+        share(outside_unwidened) > 0.03,
+        "{:.2} % outside the residuals' 3σ",
+        100.0 * share(outside_unwidened)
+    );
+}
+
+/// The widening against Student's t quantiles at the 3σ level, computed independently (a Simpson
+/// integral of the t density, bisected), on both sides of the table's end.
+#[test]
+fn the_small_sample_widening_is_students_t_over_the_normal() {
+    for (dof, t) in
+        [(1, 235.8015), (3, 9.2189), (12, 3.7643), (20, 3.4222), (21, 3.3997), (30, 3.2703)]
+    {
+        let factor = small_sample_variance_factor(dof);
+        assert!(
+            ((factor.sqrt() * 3.0) / t - 1.0).abs() < 2e-4,
+            "{dof}: {} vs {t}",
+            factor.sqrt() * 3.0
+        );
+    }
+    assert!((small_sample_variance_factor(100_000) - 1.0).abs() < 1e-4);
+    assert!(
+        (1..200).all(|d| small_sample_variance_factor(d + 1) < small_sample_variance_factor(d))
+    );
+}
