@@ -428,6 +428,9 @@ pub struct PhaseEstimator {
     velocity_hint: Option<[f64; 3]>,
     /// σ of the heading given to the next estimate, rad ([`PhaseEstimator::set_heading_sigma`]).
     heading_sigma_hint: Option<f64>,
+    /// The σ of that heading which the speed's σ carries, when larger
+    /// ([`PhaseEstimator::set_heading_cost_sigma`]).
+    heading_cost_sigma: Option<f64>,
     migration: Vec<(f64, f64)>,
     /// The fits' sums for the current series length.
     fit_sums: FitSums,
@@ -488,6 +491,7 @@ impl PhaseEstimator {
             last_frame: None,
             velocity_hint: None,
             heading_sigma_hint: None,
+            heading_cost_sigma: None,
             migration: Vec::with_capacity(max_bins),
             fit_sums: FitSums::for_len(loops),
             options,
@@ -505,6 +509,7 @@ impl PhaseEstimator {
         self.last_frame = None;
         self.velocity_hint = None;
         self.heading_sigma_hint = None;
+        self.heading_cost_sigma = None;
     }
 
     /// The platform's velocity in this frame as another stage measured it (x right, y forward, m/s:
@@ -525,6 +530,44 @@ impl PhaseEstimator {
     /// heading is used alone.
     pub fn set_heading_sigma(&mut self, sigma_rad: Option<f64>) {
         self.heading_sigma_hint = sigma_rad.filter(|s| s.is_finite() && *s > 0.0);
+        self.heading_cost_sigma = None;
+    }
+
+    /// A larger σ of the given heading for the speed's σ alone, rad, for the next estimate only (call it
+    /// after [`set_heading_sigma`](Self::set_heading_sigma)): the given heading's real uncertainty when
+    /// the σ that windows and weighs the fitted heading is narrower. The pipeline gives the Doppler fit's
+    /// σ widened for its few degrees of freedom here, and the residuals' own to
+    /// [`set_heading_sigma`](Self::set_heading_sigma): widened, a three-σ window on five points lets
+    /// nearly any fitted heading through.
+    pub fn set_heading_cost_sigma(&mut self, sigma_rad: Option<f64>) {
+        self.heading_cost_sigma = sigma_rad.filter(|s| s.is_finite() && *s > 0.0);
+    }
+
+    /// The given and the fitted heading combined by the window's σ ([`heading::combine`]), and the
+    /// combination's σ with the given heading's real one.
+    fn combine_with_given(
+        &self,
+        given_rad: f64,
+        fitted_rad: f64,
+        fitted_sigma: Option<f64>,
+    ) -> (f64, Option<f64>) {
+        let (heading, sigma) =
+            heading::combine(given_rad, self.heading_sigma_hint, fitted_rad, fitted_sigma);
+        let real = heading::combined_sigma_rad(
+            self.heading_sigma_hint,
+            self.given_heading_cost_sigma(),
+            fitted_sigma,
+        );
+        (heading, real.or(sigma))
+    }
+
+    /// The given heading's σ that the speed's σ carries: the larger of the two given.
+    fn given_heading_cost_sigma(&self) -> Option<f64> {
+        match (self.heading_sigma_hint, self.heading_cost_sigma) {
+            (Some(h), Some(c)) => Some(h.max(c)),
+            (h, None) => h,
+            (None, c) => c,
+        }
     }
 
     /// The phase speed of one frame.
@@ -614,6 +657,7 @@ impl PhaseEstimator {
         }
         let result = self.measure(source, heading_rad);
         self.heading_sigma_hint = None;
+        self.heading_cost_sigma = None;
         let (sh, ch) = heading_rad.sin_cos();
         let velocity = match &result {
             Ok(speed) => [speed.speed_mps * sh, speed.speed_mps * ch, 0.0],
@@ -735,7 +779,7 @@ impl PhaseEstimator {
                 modal,
                 heading_rad,
                 agg.speed_mps,
-                self.heading_sigma_hint.unwrap_or(0.0),
+                self.given_heading_cost_sigma().unwrap_or(0.0),
             );
             let elevation_sigma_mps = self.elevation_sigma_mps(modal, agg.speed_mps);
             // Nor has a fit picked the static reflectors: every reflector within the refinement's first
@@ -854,8 +898,7 @@ impl PhaseEstimator {
         let reflectors = self.seen.iter().filter(|&&b| b).count();
         self.fitted.copy_from_slice(&self.seen);
         let fitted_sigma = heading::fitted_heading_sigma_rad(&self.inliers, v, reflectors);
-        let (refined, heading_sigma) =
-            heading::combine(heading_rad, self.heading_sigma_hint, refined, fitted_sigma);
+        let (refined, heading_sigma) = self.combine_with_given(heading_rad, refined, fitted_sigma);
         // The fit fixes the heading; the speed along it comes from the same robust per-series route as
         // before (mode, then median), which shrugs off a few reflectors with bad azimuths where a least
         // squares fit would average them in.

@@ -289,6 +289,8 @@ impl Pipeline {
         self.phase.set_velocity_hint(hint);
         self.phase
             .set_heading_sigma(hint.and_then(|v| heading_sigma_rad(v, &self.ego.fit_covariance)));
+        self.phase
+            .set_heading_cost_sigma(hint.and_then(|v| heading_sigma_rad(v, &self.ego.covariance)));
         let cube = self.out.range_cube();
         match self.phase.estimate_range_fft(
             cube.as_slice(),

@@ -71,6 +71,20 @@ pub(crate) fn combine(
     }
 }
 
+/// The σ of [`combine`]'s heading when the given heading's real σ is `given_true_rad`, larger than the
+/// `given_weight_rad` it was weighed by: `√(w_g²·σ_true² + w_f²·σ_f²)/(w_g + w_f)`. `None` when there
+/// is nothing to combine (then [`combine`]'s own σ stands).
+pub(crate) fn combined_sigma_rad(
+    given_weight_rad: Option<f64>,
+    given_true_rad: Option<f64>,
+    fitted_sigma_rad: Option<f64>,
+) -> Option<f64> {
+    let usable = |s: Option<f64>| s.filter(|s| s.is_finite() && *s > 0.0);
+    let (g, t, f) = (usable(given_weight_rad)?, usable(given_true_rad)?, usable(fitted_sigma_rad)?);
+    let (wg, wf) = (1.0 / (g * g), 1.0 / (f * f));
+    Some(((wg * t).powi(2) + (wf * f).powi(2)).sqrt() / (wg + wf))
+}
+
 /// The speed's σ from a heading σ `sigma_rad`: `|speed|·((1 − cos σ) + |mean tan(θ − α)|·sin σ)`
 /// over the samples' lines of sight.
 ///
@@ -112,6 +126,21 @@ fn wrap(a: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn a_combined_heading_weighed_by_a_narrower_sigma_has_its_real_sigma() {
+        let (g, f) = (0.01, 0.02);
+        // Weighed by the true σ, the combination's own σ.
+        let own = super::combine(0.0, Some(g), 0.1, Some(f)).1.unwrap();
+        let same = super::combined_sigma_rad(Some(g), Some(g), Some(f)).unwrap();
+        assert!((same - own).abs() < 1e-15, "{same} vs {own}");
+        // The given heading's real σ is five times its weight's: w_g = 4 w_f, so the mean's σ is
+        // √((4·0.05)² + 0.02²)/5.
+        let real = super::combined_sigma_rad(Some(g), Some(5.0 * g), Some(f)).unwrap();
+        assert!((real - (0.2f64.powi(2) + 0.02f64.powi(2)).sqrt() / 5.0).abs() < 1e-15, "{real}");
+        assert_eq!(super::combined_sigma_rad(None, Some(g), Some(f)), None);
+    }
+
     use super::*;
 
     #[test]

@@ -534,3 +534,28 @@ fn a_heading_fit_on_two_reflectors_keeps_its_correction_in_the_sigma() {
     assert!(moved > 0.002, "the given heading's error shows: {fixed:?} vs {refined:?}");
     assert!(refined.sigma_mps >= moved * (1.0 - 1e-9), "σ {} < {moved}", refined.sigma_mps);
 }
+
+/// The pipeline's two heading σs: the Doppler fit's own windows and weighs the heading, the one widened
+/// for the fit's few degrees of freedom is what the speed's σ carries. The speed stays the same; its σ
+/// grows with the cost σ alone and then covers the given heading's 4° error.
+#[test]
+fn the_given_headings_cost_sigma_widens_the_speed_sigma_and_nothing_else() {
+    let truth_heading = 10f64.to_radians();
+    let mut synth = Synthetic::new(1.2, truth_heading);
+    let (frame, meta) = synth.frame(0);
+    let reflectors = synth.truth_reflectors(0);
+    let options = PhaseOptions { refine_heading: false, ..PhaseOptions::default() };
+    let given = truth_heading + 4f64.to_radians();
+    let run = |cost: Option<f64>| {
+        let mut estimator = PhaseEstimator::with_options(&synth.config, options.clone());
+        estimator.set_heading_sigma(Some(0.2f64.to_radians()));
+        estimator.set_heading_cost_sigma(cost);
+        estimator.estimate(&frame, &meta, &reflectors, given).unwrap()
+    };
+    let narrow = run(None);
+    let widened = run(Some(4f64.to_radians()));
+    assert_eq!(narrow.speed_mps.to_bits(), widened.speed_mps.to_bits());
+    assert_eq!(narrow.heading_rad.to_bits(), widened.heading_rad.to_bits());
+    assert!(widened.sigma_mps > 1.5 * narrow.sigma_mps, "{narrow:?} vs {widened:?}");
+    assert!((widened.speed_mps - 1.2).abs() <= 3.0 * widened.sigma_mps, "{widened:?}");
+}
