@@ -554,16 +554,25 @@ fn receive(
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
     let (out, signal, noise) = (&mut out[..len], &signal[..len], &noise[..len]);
     if ideal {
-        // Two samples at a time, as four lanes.
-        let (out_pairs, out_rest) = out.as_chunks_mut::<2>();
-        let (signal_pairs, signal_rest) = signal.as_chunks::<2>();
-        let (noise_pairs, noise_rest) = noise.as_chunks::<2>();
-        let dc4 = [dc[0], dc[1], dc[0], dc[1]];
-        for ((dst, s), n) in out_pairs.iter_mut().zip(signal_pairs).zip(noise_pairs) {
-            let y = [s[0].re, s[0].im, s[1].re, s[1].im].map(f64::from);
-            let n = [n[0][0], n[0][1], n[1][0], n[1][1]];
-            let q: [i16; 4] = std::array::from_fn(|k| quantize(y[k] + dc4[k] + n[k]));
-            *dst = [Complex::new(q[0], q[1]), Complex::new(q[2], q[3])];
+        // Four samples at a time, as eight lanes: each block's loads are contiguous, so the compiler
+        // adds, clamps and rounds them in vector registers and packs them in one store. The block index
+        // goes through `black_box` so that the loop vectoriser leaves the loop alone: it would otherwise
+        // run successive blocks in the lanes, each lane gathering one float at a time (measured: a
+        // quarter more instructions).
+        let (out_quads, out_rest) = out.as_chunks_mut::<4>();
+        let (signal_quads, signal_rest) = signal.as_chunks::<4>();
+        let (noise_quads, noise_rest) = noise.as_chunks::<4>();
+        let mut i = 0;
+        while let (Some(dst), Some(s), Some(n)) =
+            (out_quads.get_mut(i), signal_quads.get(i), noise_quads.get(i))
+        {
+            let y: [f64; 8] = std::array::from_fn(|k| {
+                let s = &s[k / 2];
+                f64::from(if k % 2 == 0 { s.re } else { s.im })
+            });
+            let q: [i16; 8] = std::array::from_fn(|k| quantize(y[k] + dc[k % 2] + n[k / 2][k % 2]));
+            *dst = std::array::from_fn(|j| Complex::new(q[2 * j], q[2 * j + 1]));
+            i = std::hint::black_box(i + 1);
         }
         for ((dst, s), n) in out_rest.iter_mut().zip(signal_rest).zip(noise_rest) {
             let (yr, yi) = (f64::from(s.re), f64::from(s.im));
