@@ -20,6 +20,8 @@ use rustfft::{Fft, FftPlanner};
 const SPREAD: usize = 7;
 /// Oversampling of the grid.
 const OVERSAMPLING: usize = 2;
+/// Tones whose preparation is interleaved (each step done for all of them before the next).
+const LANES: usize = 4;
 /// 1.5·2⁵²: adding and subtracting it rounds a double of magnitude below 2⁵² to an integer (ties to
 /// even, the FPU's default mode).
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
@@ -193,45 +195,66 @@ impl GridPlan {
         let (e1, e2) = (&mut batch.e1[..n], &mut batch.e2[..n]);
         // Short loops, each of one dependency chain per tone (the polynomials, the series), so that
         // the processor overlaps the chains of successive tones. First the phase at the window's
-        // centre, reduced to [−π, π] (in `e1` for now), and the grid position.
+        // centre, reduced to [−π, π] (in `e1` for now), and the grid position. The two reductions
+        // need only the nearest integer of a quotient by 2π, found from a product with 1/2π where
+        // that is sure to round the same (every tone but those within a relative 2⁻⁵⁰ of a tie,
+        // about one in 10¹⁰ here; otherwise the whole batch is done again with the divisions):
+        // two divisions fewer per tone, the same bits.
+        let inv_tau = 1.0 / tau;
+        let mut unsure = false;
         for i in 0..n {
-            // The frequency in [−π, π] (the same tone at integer n), and the phase at the window's
-            // centre.
-            let x = step_rad[i] - tau * round_half_even(step_rad[i] / tau);
+            let (turns, sure_step) = round_quotient(step_rad[i], inv_tau);
+            let x = step_rad[i] - tau * turns;
             let phase = phase_rad[i] + x * half;
-            e1[i] = phase - tau * round_half_even(phase / tau);
-            let mut g = x * grid / tau;
-            if g < 0.0 {
-                g += grid;
+            let (turns, sure_phase) = round_quotient(phase, inv_tau);
+            e1[i] = phase - tau * turns;
+            unsure |= !(sure_step & sure_phase);
+            (e2[i], first[i]) = grid_point(x, grid);
+        }
+        if unsure {
+            for i in 0..n {
+                // The frequency in [−π, π] (the same tone at integer n), and the phase at the
+                // window's centre.
+                let x = step_rad[i] - tau * round_half_even(step_rad[i] / tau);
+                let phase = phase_rad[i] + x * half;
+                e1[i] = phase - tau * round_half_even(phase / tau);
+                (e2[i], first[i]) = grid_point(x, grid);
             }
-            if !(g >= 0.0 && g < grid) {
-                // −x below half an ulp of the grid's length: the tone is at zero frequency; and a
-                // NaN tone, which makes the whole sum NaN wherever it lands, kept inside the grid.
-                g = 0.0;
-            }
-            // 0 ≤ g < M: the floor, from the nearest integer r = round(g) (whose bits are those of
-            // g + 1.5·2⁵² less those of 1.5·2⁵²) less one where r > g: no conversion instruction.
-            let shifted = g + ROUNDER;
-            let r = shifted - ROUNDER;
-            let above = r > g;
-            // The fraction, in `e2` for now.
-            e2[i] = g - if above { r - 1.0 } else { r };
-            let floor =
-                shifted.to_bits().wrapping_sub(ROUNDER.to_bits()).cast_signed() - i64::from(above);
-            // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD
-            // margin.
-            first[i] = floor.cast_unsigned() as usize + 1;
         }
         // The tone's coefficient at the window's centre.
-        for i in 0..n {
-            let (sin, cos) = sin_cos_pi(e1[i]);
-            cr[i] = (amplitude[i] * cos) as f32;
-            ci[i] = (amplitude[i] * sin) as f32;
+        let (e1_quads, e1_rest) = e1.as_chunks::<LANES>();
+        let (amplitude_quads, amplitude_rest) = amplitude.as_chunks::<LANES>();
+        let (cr_quads, cr_rest) = cr.as_chunks_mut::<LANES>();
+        let (ci_quads, ci_rest) = ci.as_chunks_mut::<LANES>();
+        for (((e1, amplitude), cr), ci) in
+            e1_quads.iter().zip(amplitude_quads).zip(cr_quads.iter_mut()).zip(ci_quads.iter_mut())
+        {
+            let (sin, cos) = sin_cos_pi_lanes(*e1);
+            *cr = std::array::from_fn(|l| (amplitude[l] * cos[l]) as f32);
+            *ci = std::array::from_fn(|l| (amplitude[l] * sin[l]) as f32);
+        }
+        for (((&e1, &amplitude), cr), ci) in
+            e1_rest.iter().zip(amplitude_rest).zip(cr_rest.iter_mut()).zip(ci_rest.iter_mut())
+        {
+            let (sin, cos) = sin_cos_pi(e1);
+            *cr = (amplitude * cos) as f32;
+            *ci = (amplitude * sin) as f32;
         }
         // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
         // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
         // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.
-        for (e1, e2) in e1.iter_mut().zip(e2.iter_mut()) {
+        // Four tones at a time, their eight series advanced together, so that the processor always
+        // has independent work (one tone's series is a chain of 14 dependent multiply-adds).
+        let (e1_quads, e1_rest) = e1.as_chunks_mut::<LANES>();
+        let (e2_quads, e2_rest) = e2.as_chunks_mut::<LANES>();
+        for (e1, e2) in e1_quads.iter_mut().zip(e2_quads.iter_mut()) {
+            let frac = *e2;
+            let big_e = exp_taylor_lanes(frac.map(|f| f / (2.0 * self.t)));
+            let small = exp_taylor_lanes(frac.map(|f| -f * f / (4.0 * self.t)));
+            *e1 = std::array::from_fn(|l| self.k1 * small[l] / powi_spread(big_e[l]));
+            *e2 = big_e.map(|e| self.k2 * e);
+        }
+        for (e1, e2) in e1_rest.iter_mut().zip(e2_rest.iter_mut()) {
             let frac = *e2;
             let big_e = exp_taylor(frac / (2.0 * self.t));
             *e1 = self.k1 * exp_taylor(-frac * frac / (4.0 * self.t)) / powi_spread(big_e);
@@ -323,6 +346,46 @@ fn round_half_even(x: f64) -> f64 {
     if x.abs() < LIMIT { (x + ROUNDER) - ROUNDER } else { x }
 }
 
+/// The fraction and the stored index of the first grid point of a tone of frequency `x` ∈ [−π, π]
+/// on a grid of `grid` points.
+#[inline(always)]
+fn grid_point(x: f64, grid: f64) -> (f64, usize) {
+    let tau = 2.0 * PI;
+    let mut g = x * grid / tau;
+    if g < 0.0 {
+        g += grid;
+    }
+    if !(g >= 0.0 && g < grid) {
+        // −x below half an ulp of the grid's length: the tone is at zero frequency; and a NaN tone,
+        // which makes the whole sum NaN wherever it lands, kept inside the grid.
+        g = 0.0;
+    }
+    // 0 ≤ g < M: the floor, from the nearest integer r = round(g) (whose bits are those of
+    // g + 1.5·2⁵² less those of 1.5·2⁵²) less one where r > g: no conversion instruction.
+    let shifted = g + ROUNDER;
+    let r = shifted - ROUNDER;
+    let above = r > g;
+    let frac = g - if above { r - 1.0 } else { r };
+    let floor = shifted.to_bits().wrapping_sub(ROUNDER.to_bits()).cast_signed() - i64::from(above);
+    // Stored index of the first point: true index floor − (SPREAD − 1), plus the SPREAD margin.
+    (frac, floor.cast_unsigned() as usize + 1)
+}
+
+/// `round_half_even(v / d)` from `q = v · inv_d` (`inv_d` the double nearest 1/d), and whether it is
+/// sure to be the same. The two quotients are each within three rounding errors of v/d, so they
+/// differ by less than 2⁻⁵¹·|q|; where the nearest half-integer is farther than twice that from q,
+/// neither quotient is a tie and both lie between the same two half-integers, so they round alike.
+/// Not sure for NaN, ±∞ and |q| ≥ 2⁴⁹.
+#[inline(always)]
+fn round_quotient(v: f64, inv_d: f64) -> (f64, bool) {
+    /// 2⁻⁵⁰.
+    const SLACK: f64 = 1.0 / 1_125_899_906_842_624.0;
+    let q = v * inv_d;
+    // `round_half_even` without its guard for |q| ≥ 2⁵², where this is not sure anyway.
+    let r = (q + ROUNDER) - ROUNDER;
+    (r, (q - r).abs() < 0.5 - q.abs() * SLACK)
+}
+
 /// `(sin x, cos x)` for |x| ≤ π (a few ulps beyond is fine): the quadrant by `round_half_even(2x/π)`,
 /// the remainder within ±π/4 by a two-part π/2, and the minimax polynomials of fdlibm's
 /// `__kernel_sin` and `__kernel_cos` (the Rust `libm` crate carries the same coefficients), each
@@ -332,6 +395,14 @@ fn round_half_even(x: f64) -> f64 {
 /// software is freely granted, provided that this notice is preserved."
 #[inline(always)]
 fn sin_cos_pi(x: f64) -> (f64, f64) {
+    let ([sin], [cos]) = sin_cos_pi_lanes([x]);
+    (sin, cos)
+}
+
+/// [`sin_cos_pi`] of each lane, each step done for every lane before the next (the same operations
+/// per lane, so the same bits), so that the processor overlaps the lanes' polynomials.
+#[inline(always)]
+fn sin_cos_pi_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     // π/2 in two parts: the first has 33 significant bits, so q·PIO2_HI is exact for |q| ≤ 2.
     const PIO2_HI: f64 = 1.570_796_326_734_125_6;
     const PIO2_LO: f64 = 6.077_100_506_506_192e-11;
@@ -352,25 +423,33 @@ fn sin_cos_pi(x: f64) -> (f64, f64) {
         -1.135_964_755_778_819_5e-11,
     ];
     // q = round(2x/π) (|q| ≤ 2), and its last two bits from those of 2x/π + 1.5·2⁵².
-    let shifted = x * std::f64::consts::FRAC_2_PI + ROUNDER;
-    let q = shifted - ROUNDER;
-    let r = (x - q * PIO2_HI) - q * PIO2_LO;
-    let z = r * r;
-    let sin = {
-        let p = S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5])));
-        r + r * z * (S[0] + z * p)
+    let shifted = x.map(|x| x * std::f64::consts::FRAC_2_PI + ROUNDER);
+    let q = shifted.map(|s| s - ROUNDER);
+    let r: [f64; L] = std::array::from_fn(|l| (x[l] - q[l] * PIO2_HI) - q[l] * PIO2_LO);
+    let z = r.map(|r| r * r);
+    let sin: [f64; L] = {
+        let p = z.map(|z| S[1] + z * (S[2] + z * (S[3] + z * (S[4] + z * S[5]))));
+        std::array::from_fn(|l| r[l] + r[l] * z[l] * (S[0] + z[l] * p[l]))
     };
-    let cos = {
-        let p = z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5])))));
-        let hz = 0.5 * z;
-        let w = 1.0 - hz;
-        w + (((1.0 - w) - hz) + z * p)
+    let cos: [f64; L] = {
+        let p =
+            z.map(|z| z * (C[0] + z * (C[1] + z * (C[2] + z * (C[3] + z * (C[4] + z * C[5]))))));
+        std::array::from_fn(|l| {
+            let hz = 0.5 * z[l];
+            let w = 1.0 - hz;
+            w + (((1.0 - w) - hz) + z[l] * p[l])
+        })
     };
     // The quadrant k = q mod 4: (sin, cos), (cos, −sin), (−sin, −cos), (−cos, sin), as selections
     // and sign changes (no branch, so a loop of it runs in vector lanes).
-    let k = shifted.to_bits() & 3;
-    let (a, b) = if k & 1 == 0 { (sin, cos) } else { (cos, sin) };
-    (if k & 2 == 0 { a } else { -a }, if (k ^ (k >> 1)) & 1 == 0 { b } else { -b })
+    let mut out = ([0.0; L], [0.0; L]);
+    for l in 0..L {
+        let k = shifted[l].to_bits() & 3;
+        let (a, b) = if k & 1 == 0 { (sin[l], cos[l]) } else { (cos[l], sin[l]) };
+        out.0[l] = if k & 2 == 0 { a } else { -a };
+        out.1[l] = if (k ^ (k >> 1)) & 1 == 0 { b } else { -b };
+    }
+    out
 }
 
 /// `x^(SPREAD − 1)`.
@@ -385,6 +464,14 @@ fn powi_spread(x: f64) -> f64 {
 /// (the next term is 4e-15 of the result): 14 multiply-adds, no library call.
 #[inline(always)]
 fn exp_taylor(x: f64) -> f64 {
+    exp_taylor_lanes([x])[0]
+}
+
+/// [`exp_taylor`] of each lane, each Horner step done for every lane before the next (the same
+/// operations per lane, so the same bits), so that the processor overlaps the lanes' chains of 14
+/// dependent multiply-adds.
+#[inline(always)]
+fn exp_taylor_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
     const INV_FACTORIAL: [f64; 15] = {
         let mut inv = [1.0; 15];
         let mut k = 1;
@@ -394,9 +481,9 @@ fn exp_taylor(x: f64) -> f64 {
         }
         inv
     };
-    let mut e = INV_FACTORIAL[14];
+    let mut e = [INV_FACTORIAL[14]; L];
     for &c in INV_FACTORIAL[..14].iter().rev() {
-        e = c + x * e;
+        e = std::array::from_fn(|l| c + x[l] * e[l]);
     }
     e
 }
@@ -462,6 +549,84 @@ mod tests {
         assert_eq!(round_half_even(2.5).to_bits(), 2f64.to_bits());
         assert_eq!(round_half_even(-3.5).to_bits(), (-4f64).to_bits());
         assert_eq!(round_half_even(1e300).to_bits(), 1e300f64.to_bits());
+    }
+
+    #[test]
+    fn round_quotient_rounds_like_the_division_wherever_it_is_sure() {
+        let tau = 2.0 * PI;
+        let inv_tau = 1.0 / tau;
+        let mut g = Rng::new(13);
+        let mut values: Vec<f64> = (0..200_000)
+            .map(|i| match i % 4 {
+                0 => g.range(-20.0, 20.0),
+                1 => g.range(-1e5, 1e5),
+                2 => g.range(-1e12, 1e12),
+                _ => (g.range(-1e4, 1e4)).round() * tau + tau / 2.0,
+            })
+            .collect();
+        // Ties and their neighbours, 0, tiny, huge and non-finite values.
+        for k in [-3.0, -1.0, 0.0, 1.0, 2.0, 1e6] {
+            let tie: f64 = (k + 0.5) * tau;
+            values.extend([tie, tie.next_up(), tie.next_down(), k * tau]);
+        }
+        values.extend([0.0, -0.0, 1e-310, -1e-300, 1e17, -1e300, f64::INFINITY, f64::NAN]);
+        for &v in &values {
+            let (r, sure) = round_quotient(v, inv_tau);
+            if sure {
+                assert_eq!(r.to_bits(), round_half_even(v / tau).to_bits(), "{v}");
+            }
+        }
+        // Sure for all but a few draws away from the ties (every fourth draw above is next to one).
+        let off_ties = values.iter().enumerate().filter(|(i, _)| i % 4 != 3 && *i < 200_000);
+        let sure = off_ties.filter(|&(_, &v)| round_quotient(v, inv_tau).1).count();
+        assert!(sure >= 149_900, "{sure} of 150,000");
+        for v in [1e17, f64::INFINITY, f64::NAN] {
+            assert!(!round_quotient(v, inv_tau).1, "{v}");
+        }
+    }
+
+    #[test]
+    fn a_batch_done_again_with_the_divisions_sums_its_tones_alike() {
+        // A tone whose phase is not sure (|phase/2π| ≥ 2⁴⁹) makes the batch take the exact path; the
+        // other tones' sums must not change.
+        let plan = GridPlan::new(64);
+        let mut g = Rng::new(17);
+        let tones: Vec<(f64, f64, f64)> = (0..23)
+            .map(|_| (g.range(1.0, 500.0), g.range(-1e4, 1e4), g.range(-7.0, 7.0)))
+            .collect();
+        let odd = (100.0, 4e16, 0.7);
+        let mut together = plan.gridder();
+        let mut batch = ToneBatch::default();
+        for &(a, p, s) in tones.iter().chain([&odd]) {
+            batch.push(a, p, s);
+        }
+        together.add_batch(&mut batch);
+        let mut apart = plan.gridder();
+        let mut batch = ToneBatch::default();
+        for &(a, p, s) in &tones {
+            batch.push(a, p, s);
+        }
+        apart.add_batch(&mut batch);
+        apart.add_tone(odd.0, odd.1, odd.2);
+        let bits = |s: &[Complex<f32>]| {
+            s.iter().map(|c| (c.re.to_bits(), c.im.to_bits())).collect::<Vec<_>>()
+        };
+        assert_eq!(bits(together.finish()), bits(apart.finish()));
+    }
+
+    #[test]
+    fn lanes_give_each_lane_the_single_value_bits() {
+        let mut g = Rng::new(19);
+        for _ in 0..10_000 {
+            let x: [f64; LANES] = std::array::from_fn(|_| g.range(-PI, PI));
+            let (sin, cos) = sin_cos_pi_lanes(x);
+            let e = exp_taylor_lanes(x.map(|x| x / 5.0));
+            for l in 0..LANES {
+                let (s, c) = sin_cos_pi(x[l]);
+                assert_eq!((sin[l].to_bits(), cos[l].to_bits()), (s.to_bits(), c.to_bits()));
+                assert_eq!(e[l].to_bits(), exp_taylor(x[l] / 5.0).to_bits());
+            }
+        }
     }
 
     #[test]
