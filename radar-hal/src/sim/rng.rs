@@ -31,6 +31,57 @@ pub(crate) struct Ziggurat {
     /// The same test as one unsigned comparison: `|s| < k` ⇔ `(s + k − 1) as u32 < 2k − 1`
     /// (for k ≥ 1; (0, 0), which accepts nothing, for k = 0).
     accept_window: [(i32, u32); ZIG_LAYERS],
+    /// Lines `c₀ + c₁·|x|` below and above the density on each layer's wedge (see [`Squeeze`]).
+    squeeze: [Squeeze; ZIG_LAYERS],
+}
+
+/// Two lines that bound the density `e^{−x²/2}` on a layer's wedge, `x[i + 1] ≤ |x| ≤ x[i]`, with a
+/// margin far above their rounding and the library `exp`'s error: the density is convex beyond 1
+/// and concave below, so there the chord and the tangent at the wedge's middle are on either side of
+/// it. A draw below the lower line is accepted and one above the upper rejected without the `exp`,
+/// so every decision is the one the `exp` would make. Layers 0 (the base) and the one about
+/// |x| = 1 have lines that decide nothing.
+#[derive(Debug, Clone, Copy)]
+struct Squeeze {
+    below: (f64, f64),
+    above: (f64, f64),
+}
+
+impl Squeeze {
+    /// Absolute margin on the density (at most 1): the lines and the library `exp` are each within
+    /// a few 1e-16 of the density.
+    const MARGIN: f64 = 1e-12;
+    const UNDECIDED: Self = Self { below: (-1.0, 0.0), above: (2.0, 0.0) };
+
+    fn of_layer(x: &[f64; ZIG_LAYERS + 1], f: &[f64; ZIG_LAYERS + 1], i: usize) -> Self {
+        let (lo, hi) = (x[i + 1], x[i]);
+        if i == 0 || (lo < 1.0 && hi > 1.0) {
+            return Self::UNDECIDED;
+        }
+        // The chord through (x[i + 1], f[i + 1]) and (x[i], f[i]).
+        let slope = (f[i] - f[i + 1]) / (hi - lo);
+        let chord = (f[i + 1] - slope * lo, slope);
+        // The tangent at the middle m: e^{−m²/2}·(1 − m·(|x| − m)).
+        let m = 0.5 * (lo + hi);
+        let fm = (-0.5 * m * m).exp();
+        let tangent = (fm * (1.0 + m * m), -fm * m);
+        let (below, above) = if lo >= 1.0 { (tangent, chord) } else { (chord, tangent) };
+        Self { below: (below.0 - Self::MARGIN, below.1), above: (above.0 + Self::MARGIN, above.1) }
+    }
+
+    /// Whether `y < e^{−x²/2}` as the library `exp` decides it, with `exp` called only where the
+    /// lines do not decide.
+    #[inline(always)]
+    fn below_density(&self, x: f64, y: f64) -> bool {
+        let a = x.abs();
+        if y < self.below.0 + self.below.1 * a {
+            true
+        } else if y > self.above.0 + self.above.1 * a {
+            false
+        } else {
+            y < (-0.5 * x * x).exp()
+        }
+    }
 }
 
 fn ziggurat() -> &'static Ziggurat {
@@ -71,10 +122,12 @@ fn ziggurat() -> &'static Ziggurat {
             Some(k1) => (k1.cast_signed(), 2 * k - 1),
             None => (0, 0),
         });
+        let squeeze = std::array::from_fn(|i| Squeeze::of_layer(&x, &f, i));
         Ziggurat {
             x,
             f,
             x_24,
+            squeeze,
             #[cfg(test)]
             accept_24,
             accept_window,
@@ -191,7 +244,7 @@ impl Rng {
                 return self.tail(u.signum());
             }
             let y = z.f[layer] + self.uniform() * (z.f[layer + 1] - z.f[layer]);
-            if y < (-0.5 * x * x).exp() {
+            if z.squeeze[layer].below_density(x, y) {
                 return x;
             }
             let bits = self.next_u64();
@@ -266,6 +319,43 @@ mod tests {
             assert!((area - ZIG_V).abs() < 1e-9, "layer {i}: {area}");
         }
         assert!(z.x[ZIG_LAYERS - 1] > 0.0 && z.x[ZIG_LAYERS - 1] < 0.3);
+    }
+
+    #[test]
+    fn squeeze_decides_as_the_exp_does_and_spares_most_of_them() {
+        let z = ziggurat();
+        let mut g = Rng::new(23);
+        let (mut tests, mut decided) = (0, 0);
+        for layer in 1..ZIG_LAYERS {
+            let q = &z.squeeze[layer];
+            for k in 0..4000 {
+                // A wedge point, as the slow path sees it, and a height in the layer; every tenth
+                // height right at the density or one ulp either side.
+                let x = g.range(z.x[layer + 1], z.x[layer]) * if k % 2 == 0 { 1.0 } else { -1.0 };
+                let density = (-0.5 * x * x).exp();
+                let y = match k % 30 {
+                    0 => density,
+                    10 => density.next_up(),
+                    20 => density.next_down(),
+                    _ => z.f[layer] + g.uniform() * (z.f[layer + 1] - z.f[layer]),
+                };
+                assert_eq!(q.below_density(x, y), y < density, "layer {layer}, x {x}, y {y}");
+                let a = x.abs();
+                tests += 1;
+                if y < q.below.0 + q.below.1 * a || y > q.above.0 + q.above.1 * a {
+                    decided += 1;
+                }
+            }
+            // Both lines on their side of the density over the whole wedge, ends included.
+            for a in [z.x[layer + 1], z.x[layer], 0.5 * (z.x[layer] + z.x[layer + 1])] {
+                let density = (-0.5 * a * a).exp();
+                assert!(q.below.0 + q.below.1 * a < density, "layer {layer} at {a}");
+                assert!(q.above.0 + q.above.1 * a > density, "layer {layer} at {a}");
+            }
+        }
+        // The lines decide most draws without the `exp` (not the tenth at the density, nor the
+        // layer about 1).
+        assert!(decided * 10 > tests * 8, "{decided} of {tests}");
     }
 
     #[test]
