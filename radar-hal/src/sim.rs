@@ -579,12 +579,37 @@ fn receive(
             *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
         }
     } else {
-        for ((dst, s), n) in out.iter_mut().zip(signal).zip(noise) {
+        // μ·s + ν·conj(s): re = μr·sr − μi·si + νr·sr + νi·si, im = μr·si + μi·sr + νi·sr − νr·si,
+        // written for both parts as a·p + b·q + c·r + d·t with the signs in the coefficients
+        // (x − y·z is x + (−y)·z to the bit), so that the eight lanes of a block of four samples do
+        // the same operations; blocks as in the ideal case.
+        let a = [mu.re, mu.re];
+        let b = [-mu.im, mu.im];
+        let c = [nu.re, nu.im];
+        let d = [nu.im, -nu.re];
+        let (out_quads, out_rest) = out.as_chunks_mut::<4>();
+        let (signal_quads, signal_rest) = signal.as_chunks::<4>();
+        let (noise_quads, noise_rest) = noise.as_chunks::<4>();
+        let mut i = 0;
+        while let (Some(dst), Some(s), Some(n)) =
+            (out_quads.get_mut(i), signal_quads.get(i), noise_quads.get(i))
+        {
+            let (sr, si): ([f64; 4], [f64; 4]) =
+                (s.map(|s| f64::from(s.re)), s.map(|s| f64::from(s.im)));
+            let q: [i16; 8] = std::array::from_fn(|k| {
+                let (j, part) = (k / 2, k % 2);
+                let (p, q) = if part == 0 { (sr[j], si[j]) } else { (si[j], sr[j]) };
+                let y = a[part] * p + b[part] * q + c[part] * sr[j] + d[part] * si[j];
+                quantize(y + dc[part] + n[j][part])
+            });
+            *dst = std::array::from_fn(|j| Complex::new(q[2 * j], q[2 * j + 1]));
+            i = std::hint::black_box(i + 1);
+        }
+        for ((dst, s), n) in out_rest.iter_mut().zip(signal_rest).zip(noise_rest) {
             let (sr, si) = (f64::from(s.re), f64::from(s.im));
-            // μ·s + ν·conj(s).
             let (yr, yi) = (
-                mu.re * sr - mu.im * si + nu.re * sr + nu.im * si,
-                mu.re * si + mu.im * sr + nu.im * sr - nu.re * si,
+                a[0] * sr + b[0] * si + c[0] * sr + d[0] * si,
+                a[1] * si + b[1] * sr + c[1] * sr + d[1] * si,
             );
             *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
         }
