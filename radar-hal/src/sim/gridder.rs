@@ -440,14 +440,17 @@ fn sin_cos_pi_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
             w + (((1.0 - w) - hz) + z[l] * p[l])
         })
     };
-    // The quadrant k = q mod 4: (sin, cos), (cos, −sin), (−sin, −cos), (−cos, sin), as selections
-    // and sign changes (no branch, so a loop of it runs in vector lanes).
+    // The quadrant k = q mod 4: (sin, cos), (cos, −sin), (−sin, −cos), (−cos, sin), as a swap and
+    // sign changes done on the bits by masks (a negation is the sign bit flipped), since baseline
+    // x86-64 has no 64-bit lane comparison to select with.
     let mut out = ([0.0; L], [0.0; L]);
     for l in 0..L {
-        let k = shifted[l].to_bits() & 3;
-        let (a, b) = if k & 1 == 0 { (sin[l], cos[l]) } else { (cos[l], sin[l]) };
-        out.0[l] = if k & 2 == 0 { a } else { -a };
-        out.1[l] = if (k ^ (k >> 1)) & 1 == 0 { b } else { -b };
+        let k = shifted[l].to_bits();
+        let swap = (k & 1).wrapping_neg();
+        let (s, c) = (sin[l].to_bits(), cos[l].to_bits());
+        let (a, b) = ((s & !swap) | (c & swap), (c & !swap) | (s & swap));
+        out.0[l] = f64::from_bits(a ^ ((k & 2) << 62));
+        out.1[l] = f64::from_bits(b ^ (((k ^ (k >> 1)) & 1) << 63));
     }
     out
 }
