@@ -259,7 +259,10 @@ impl Pipeline {
         } else {
             self.fit_doppler(meta, &mut e).err()
         };
-        if doppler_fit.is_none() && !self.ego.zero_velocity && self.range_rates_contradict() {
+        // Only a fit of this frame has inliers among this frame's points (an incomplete frame beyond
+        // repair keeps the last frame's fit, whose indices may be past this frame's points).
+        let fitted = doppler_fit.is_none() && meta.is_complete();
+        if fitted && !self.ego.zero_velocity && self.range_rates_contradict() {
             // The fit's radial velocities are whole spans off the static reflectors' range rates: the
             // Doppler folded (by two spans or more, which two TDM slots cannot reveal).
             self.withdraw_doppler(&mut e);

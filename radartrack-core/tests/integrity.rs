@@ -337,3 +337,29 @@ fn sub_doppler_creep_among_extended_impaired_objects_keeps_the_phase_advantage()
     assert!(phase * 10.0 <= peak_bin, "phase {phase:.5} m/s vs peak bin {peak_bin:.5}");
     assert!(doppler <= peak_bin, "Doppler {doppler:.5} m/s vs peak bin {peak_bin:.5}");
 }
+
+/// A frame that lost too much to be repaired, after frames that were estimated: its DSP finds fewer
+/// points than the last fit had inliers, and the pipeline neither panics (the last fit's indices are
+/// not this frame's) nor estimates it. Seen live under load, where the demo's card dropped packets.
+#[test]
+fn a_frame_lost_beyond_repair_after_an_estimate_gives_no_estimate_and_no_panic() {
+    let mut sim = worlds::radar("corridor", 3, 3);
+    let config = sim.config().clone();
+    let mut pipeline = Pipeline::new(&config).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    let meta = sim.read_frame(&mut frame).unwrap();
+    let first = pipeline.process(&frame, &meta);
+    assert!(first.doppler_speed_mps.is_some(), "{first:?}");
+    assert!(pipeline.points().len() > 10);
+    let mut meta = sim.read_frame(&mut frame).unwrap();
+    // All but the first tenth of the frame lost: zeros, as the capture engine fills them.
+    let bytes = config.layout().frame_bytes();
+    let kept = frame.samples().len() / 10;
+    frame.samples_mut()[kept..].fill(num_complex::Complex::new(0, 0));
+    meta.zero_filled = vec![bytes / 10..bytes];
+    let lost = pipeline.process(&frame, &meta);
+    assert!(!lost.complete);
+    assert_eq!(lost.doppler_speed_mps, None, "{lost:?}");
+    assert_eq!(lost.doppler_reason, Some(Reason::FrameIncomplete), "{lost:?}");
+    assert!(pipeline.points().len() < 10, "{} points", pipeline.points().len());
+}

@@ -72,9 +72,10 @@ pub(super) fn range_rate_mismatch_mps(
             .iter()
             .copied()
             .filter(|&i| {
-                let bin = points[i].range_bin;
-                (2..n.saturating_sub(2)).contains(&bin)
-                    && !taken.iter().any(|&j| points[j].range_bin == bin)
+                points.get(i).is_some_and(|p| {
+                    (2..n.saturating_sub(2)).contains(&p.range_bin)
+                        && !taken.iter().any(|&j| points[j].range_bin == p.range_bin)
+                })
             })
             .max_by(|&a, &b| points[a].power.total_cmp(&points[b].power).then(b.cmp(&a)));
         let Some(next) = next else { break };
