@@ -356,7 +356,7 @@ fn a_frame_lost_beyond_repair_after_an_estimate_gives_no_estimate_and_no_panic()
     let bytes = config.layout().frame_bytes();
     let kept = frame.samples().len() / 10;
     frame.samples_mut()[kept..].fill(num_complex::Complex::new(0, 0));
-    meta.zero_filled = vec![bytes / 10..bytes];
+    meta.zero_filled = std::iter::once(bytes / 10..bytes).collect();
     let lost = pipeline.process(&frame, &meta);
     assert!(!lost.complete);
     assert_eq!(lost.doppler_speed_mps, None, "{lost:?}");
