@@ -5,7 +5,7 @@ use std::time::Instant;
 use anyhow::Context as _;
 use dca1000::DcaCapture;
 use radar_hal::{AdcFrame, ErrorKind, RadarConfig};
-use radartrack_core::{Pipeline, PointClass, SpeedEstimate};
+use radartrack_core::Pipeline;
 
 use crate::commands::StopFlag;
 
@@ -13,8 +13,12 @@ use crate::{
     dashboard::Dashboard,
     output::{Plan, Sink},
     readout::Readout,
-    sink::json_record,
 };
+
+mod feed;
+
+use self::feed::DashboardFeed;
+pub(crate) use self::feed::DashboardFrame;
 
 /// The `q` quantile of ascending `sorted` values (the nearest rank), 0 for none.
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -90,6 +94,7 @@ pub(crate) fn run(
     let mut timeouts = 0u32;
     let mut first_timestamp_s: Option<f64> = None;
     let mut pace = crate::commands::capture::FramePace::new(config.frame_period_s);
+    let feed = out.dashboard.take().map(DashboardFeed::start).transpose()?;
     while !stop.is_set() && out.frame_limit.is_none_or(|n| stats.frames < n) {
         let read = capture.read_raw_frame_at(&mut bytes).map_err(radar_hal::Error::from).and_then(
             |(meta, at)| {
@@ -115,9 +120,6 @@ pub(crate) fn run(
         };
         pace.frame(meta.index, meta.timestamp_s);
         let estimate = pipeline.process(&frame, &meta);
-        if let Some(truth) = &out.truth {
-            truth.observe(meta.index);
-        }
         stats.frames += 1;
         stats.incomplete_frames += u64::from(!estimate.complete);
         stats.phase_estimates += u64::from(estimate.phase_speed_mps.is_some());
@@ -126,34 +128,36 @@ pub(crate) fn run(
         if let Some(w) = out.writer.as_mut() {
             w.write(&estimate)?;
         }
+        // The estimate is out (file or standard output): what follows is for people and other programs.
+        let latency_ms = arrived.elapsed().as_secs_f64() * 1e3;
+        if let Some(truth) = &out.truth {
+            truth.observe(meta.index);
+        }
         if let Some(r) = out.readout.as_mut() {
             r.update(&estimate);
         }
-        let latency_ms = arrived.elapsed().as_secs_f64() * 1e3;
         if let Some(ros2) = out.ros2.as_mut() {
             stats.max_latency_ms = stats.max_latency_ms.max(latency_ms);
             ros2.frame(&estimate, &pipeline, &ros2_health(&stats, &capture.stats(), latency_ms));
         }
-        if let Some(dashboard) = &out.dashboard {
-            let capture_stats = Some(capture.stats());
+        if let Some(feed) = &feed {
+            let capture_stats = capture.stats();
             let t0 = *first_timestamp_s.get_or_insert(meta.timestamp_s);
             let truth = out.truth.as_ref();
-            let mut event = dashboard_event(
-                &estimate,
-                &pipeline,
-                truth.map(|t| t.speed_mps(meta.index)),
-                &stats,
-                latency_ms,
-                capture_stats,
-            );
+            let mut f = feed.frame();
+            f.estimate.clone_from(&estimate);
+            f.copy_pipeline(&pipeline);
+            f.truth_speed_mps = truth.map(|t| t.speed_mps(meta.index));
+            f.latency_ms = Some(latency_ms);
+            f.frames = stats.frames;
+            f.incomplete_frames = stats.incomplete_frames;
+            f.packets_lost = capture_stats.assembler.gaps;
+            f.frames_dropped = capture_stats.frames_dropped_overflow;
             // The page plots against time since the run started; files keep the source's clock.
-            event["timestamp_s"] = (meta.timestamp_s - t0).into();
-            event["doppler_bin_mps"] = config.velocity_resolution_mps().into();
-            if let Some((name, note)) = truth.and_then(|t| t.scene(meta.index)) {
-                event["scene"] = name.into();
-                event["scene_note"] = note.into();
-            }
-            dashboard.publish(&event.to_string());
+            f.timestamp_s = Some(meta.timestamp_s - t0);
+            f.doppler_bin_mps = Some(config.velocity_resolution_mps());
+            f.set_scene(truth.and_then(|t| t.scene(meta.index)));
+            feed.offer(f);
         }
         if stats.frames == 1 {
             stats.first_estimate_s = started.elapsed().as_secs_f64();
@@ -165,6 +169,17 @@ pub(crate) fn run(
     }
     if let Some(r) = out.readout.take() {
         r.finish();
+    }
+    if let Some(feed) = feed {
+        let (dashboard, feed_stats) = feed.finish();
+        out.dashboard = dashboard;
+        if feed_stats.replaced > 0 {
+            tracing::info!(
+                replaced = feed_stats.replaced,
+                published = feed_stats.published,
+                "dashboard updates skipped while the machine was busy (the page got the newer ones)"
+            );
+        }
     }
     let capture_stats = capture.stats();
     stats.frames_dropped = capture_stats.frames_dropped_overflow;
@@ -195,50 +210,6 @@ fn ros2_health(
         max_latency_ms: stats.max_latency_ms,
         messages_dropped: 0,
     }
-}
-
-/// One dashboard event: the JSON-lines fields plus what the page draws.
-pub(crate) fn dashboard_event(
-    e: &SpeedEstimate,
-    pipeline: &Pipeline,
-    truth_speed_mps: Option<f64>,
-    stats: &LiveStats,
-    latency_ms: f64,
-    capture: Option<dca1000::CaptureStats>,
-) -> serde_json::Value {
-    let mut v = json_record(e);
-    let profile_db: Vec<f64> = pipeline
-        .range_profile()
-        .iter()
-        .map(|&p| (10.0 * f64::from(p.max(1e-12)).log10() * 10.0).round() / 10.0)
-        .collect();
-    let points: Vec<serde_json::Value> = pipeline
-        .points()
-        .iter()
-        .zip(pipeline.labels().iter().chain(std::iter::repeat(&PointClass::Gated)))
-        .map(|(p, class)| {
-            serde_json::json!({
-                "x_m": p.x_m(),
-                "y_m": p.y_m(),
-                "v_mps": p.radial_velocity_mps,
-                "static": *class == PointClass::Static,
-            })
-        })
-        .collect();
-    let (packets_lost, frames_dropped) =
-        capture.map_or((0, 0), |c| (c.assembler.gaps, c.frames_dropped_overflow));
-    v["truth_speed_mps"] = truth_speed_mps.map_or(serde_json::Value::Null, Into::into);
-    v["latency_ms"] = latency_ms.into();
-    v["range_profile_db"] = profile_db.into();
-    v["range_bin_m"] = pipeline.range_bin_m().into();
-    v["points"] = points.into();
-    v["stats"] = serde_json::json!({
-        "frames": stats.frames,
-        "incomplete_frames": stats.incomplete_frames,
-        "packets_lost": packets_lost,
-        "frames_dropped": frames_dropped,
-    });
-    v
 }
 
 /// Serves the dashboard unless `--no-dashboard`, and tells the person at the terminal where.

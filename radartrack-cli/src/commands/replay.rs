@@ -98,18 +98,17 @@ impl Replay {
         self.stats.frames += 1;
         self.stats.incomplete_frames += u64::from(!estimate.complete);
         let t0 = *self.first_timestamp_s.get_or_insert(meta.timestamp_s);
-        let mut event = crate::live::dashboard_event(
-            estimate,
-            pipeline,
-            self.truth.get(&meta.index).copied(),
-            &self.stats,
-            0.0,
-            None,
-        );
-        event["timestamp_s"] = (meta.timestamp_s - t0).into();
-        event["latency_ms"] = serde_json::Value::Null;
-        event["doppler_bin_mps"] = self.doppler_bin_mps.into();
-        self.dashboard.publish(&event.to_string());
+        let mut f = crate::live::DashboardFrame {
+            estimate: estimate.clone(),
+            truth_speed_mps: self.truth.get(&meta.index).copied(),
+            frames: self.stats.frames,
+            incomplete_frames: self.stats.incomplete_frames,
+            timestamp_s: Some(meta.timestamp_s - t0),
+            doppler_bin_mps: Some(self.doppler_bin_mps),
+            ..crate::live::DashboardFrame::default()
+        };
+        f.copy_pipeline(pipeline);
+        self.dashboard.publish(&f.event().to_string());
     }
 
     /// After the last frame: keeps the page up until Ctrl-C (or SIGTERM), so it can still be looked at.
