@@ -212,13 +212,22 @@
 
   /* ---- rendering ---- */
 
+  /* An event is drawn at once, and then at most every RENDER_INTERVAL_MS. An event leaves the
+   * program just after its frame's estimate, when the host has the most time before the next frame;
+   * waiting the interval before drawing would draw just as the next frame is being estimated, which
+   * on the radar's own machine delayed that estimate (issue 15). Events that come faster (the
+   * backlog at connection) are drawn together. */
   let renderTimer = null;
+  let lastRenderAt = -Infinity;
   function scheduleRender() {
-    if (renderTimer === null) renderTimer = setTimeout(render, RENDER_INTERVAL_MS);
+    if (renderTimer !== null) return;
+    const waitMs = Math.max(0, lastRenderAt + RENDER_INTERVAL_MS - performance.now());
+    renderTimer = setTimeout(render, waitMs);
   }
 
   function render() {
     renderTimer = null;
+    lastRenderAt = performance.now();
     speedPlot.setData([state.time, state.phase, state.doppler, state.truth]);
     rangePlot.setData(state.range);
     cloudPlot.setData(state.cloud);
