@@ -57,16 +57,46 @@ pub(crate) const STORY: &[(&str, &str)] = &[
 
 /// A simulated radar that plays its scenes one after the other, `period` frames each, round and
 /// round, with ever-increasing frame indices.
+///
+/// It stands in for a radar that costs the host nothing, so it yields the CPU to everything else: the
+/// thread that reads its first frame (the DCA1000 emulator's data thread, which also paces the
+/// packets) drops to [`SIMULATED_HARDWARE_NICE`], and the threads that synthesise each frame, started
+/// from it, inherit that. Otherwise the next frame's synthesis (12–16 ms of CPU on two threads) and the
+/// emulator's packet pacing compete with the capture engine and the pipeline whenever a busy machine
+/// has delayed an estimate (issue 15). `run` on hardware has no such threads.
 pub(crate) struct LoopingSim {
     sims: Vec<SimRadar>,
     period: u64,
     next: u64,
+    /// The thread whose priority was lowered last (a new recording reads on a new thread).
+    lowered: Option<std::thread::ThreadId>,
 }
+
+/// The nice value of the demo's simulated hardware (0 is normal, 19 the lowest priority).
+pub(crate) const SIMULATED_HARDWARE_NICE: i32 = 10;
 
 impl LoopingSim {
     pub(crate) fn new(sims: Vec<SimRadar>, period: u64) -> Self {
-        Self { sims, period: period.max(1), next: 0 }
+        Self { sims, period: period.max(1), next: 0, lowered: None }
     }
+}
+
+/// Lowers the calling thread's priority to `nice` unless it is that low already (threads it starts
+/// afterwards inherit it); a no-op where that is not supported.
+fn lower_this_threads_priority(nice: i32) {
+    // On Linux each thread has its own nice value, and `setpriority(PRIO_PROCESS, 0, …)` reads and
+    // sets the calling thread's only (setpriority(2), "BUGS"). Raising one's nice needs no privilege.
+    #[cfg(target_os = "linux")]
+    {
+        use rustix::process::{getpriority_process, setpriority_process};
+        let lowered = getpriority_process(None)
+            .and_then(|now| if now < nice { setpriority_process(None, nice) } else { Ok(()) });
+        if let Err(error) = lowered {
+            tracing::debug!(%error, "cannot lower the simulated radar's priority");
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = nice;
 }
 
 /// Which of `n` scenes, and which frame of it, global frame `frame` is.
@@ -82,6 +112,11 @@ impl FrameSource for LoopingSim {
     }
 
     fn read_frame(&mut self, frame: &mut AdcFrame) -> Result<FrameMeta, Error> {
+        let thread = std::thread::current().id();
+        if self.lowered != Some(thread) {
+            self.lowered = Some(thread);
+            lower_this_threads_priority(SIMULATED_HARDWARE_NICE);
+        }
         let (scene, local) = slot(self.next, self.period, self.sims.len());
         let Some(sim) = self.sims.get_mut(scene) else { return Err(Error::end_of_stream()) };
         if frame.layout() != sim.layout() {
@@ -255,4 +290,29 @@ fn report(stats: &live::LiveStats) {
         stats.max_latency_ms,
         stats.max_latency_after_1s_ms
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn issue_15_the_simulated_radar_runs_below_normal_priority_on_the_thread_that_reads_it() {
+        use rustix::process::getpriority_process;
+        let config = RadarConfig::radartrack();
+        let sim = SimRadar::new(config.clone(), scene_by_name("corridor").unwrap(), 1).unwrap();
+        let (before, after) = std::thread::spawn(move || {
+            let before = getpriority_process(None).unwrap();
+            let mut looping = LoopingSim::new(vec![sim], SCENE_LOOP_FRAMES);
+            let mut frame = AdcFrame::new(config.layout());
+            looping.read_frame(&mut frame).unwrap();
+            (before, getpriority_process(None).unwrap())
+        })
+        .join()
+        .unwrap();
+        assert_eq!(after, before.max(SIMULATED_HARDWARE_NICE));
+        // Only that thread: this one keeps its priority.
+        assert_eq!(getpriority_process(None).unwrap(), before);
+    }
 }
