@@ -177,7 +177,7 @@ pub(crate) fn run(
             tracing::info!(
                 replaced = feed_stats.replaced,
                 published = feed_stats.published,
-                "dashboard updates skipped while the machine was busy (the page got the newer ones)"
+                "dashboard updates dropped while the page fell more than 32 frames behind (it got the newer ones)"
             );
         }
     }

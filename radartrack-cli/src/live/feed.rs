@@ -11,11 +11,13 @@
 //! the dashboard's locks are on the pipeline thread between a frame and the next one's estimate
 //! (issue 15).
 //!
-//! Only the newest frame waits: when the feed's thread has not taken the previous one yet (the
-//! machine is busy), that frame is replaced, counted, and never published. A page wants the newest
-//! frame, and it tells a frame it never received from a lost one already; a queue would only make
-//! every later frame late as well.
+//! At most [`MAX_PENDING`] frames wait (3.2 s at 10 frames/s): a busy machine that holds the feed's
+//! thread back for a frame or two (seen under a full test run) delays the page, not the estimate, and
+//! the page still gets every frame, which it plots and records. Beyond that the oldest waiting frame
+//! is dropped, counted, and never published: the queue is bounded, and a page that cannot keep up
+//! gets the newest frames rather than ever later ones.
 
+use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, PoisonError};
 use std::thread::JoinHandle;
 
@@ -137,21 +139,24 @@ fn copy_into<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
     dst.extend_from_slice(src);
 }
 
+/// The most frames that wait for the feed's thread; see the [module docs](self).
+pub(crate) const MAX_PENDING: usize = 32;
+
 /// What the feed did, for the closing log.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) struct FeedStats {
     /// Frames published.
     pub(crate) published: u64,
-    /// Frames replaced by a newer one before the feed's thread took them.
+    /// Frames dropped unpublished, the oldest waiting when [`MAX_PENDING`] were.
     pub(crate) replaced: u64,
 }
 
 #[derive(Default)]
 struct Slot {
-    /// The newest frame, not yet taken by the feed's thread.
-    pending: Option<DashboardFrame>,
-    /// A published or replaced frame whose buffers the loop fills next.
-    spare: Option<DashboardFrame>,
+    /// Frames not yet taken by the feed's thread, oldest first, at most [`MAX_PENDING`].
+    pending: VecDeque<DashboardFrame>,
+    /// Published or dropped frames whose buffers the loop fills next.
+    spare: Vec<DashboardFrame>,
     closed: bool,
     stats: FeedStats,
 }
@@ -195,22 +200,25 @@ impl<P: Publish> DashboardFeed<P> {
 
     /// A frame to fill: the buffers of an earlier one when there is one.
     pub(crate) fn frame(&self) -> DashboardFrame {
-        self.shared.lock().spare.take().unwrap_or_default()
+        self.shared.lock().spare.pop().unwrap_or_default()
     }
 
-    /// Hands `frame` to the feed's thread and returns at once. A frame still waiting from before
-    /// is replaced (and counted).
+    /// Hands `frame` to the feed's thread and returns at once. With [`MAX_PENDING`] frames waiting
+    /// already, the oldest is dropped (and counted).
     pub(crate) fn offer(&self, frame: DashboardFrame) {
         let mut slot = self.shared.lock();
-        if let Some(old) = slot.pending.replace(frame) {
+        slot.pending.push_back(frame);
+        if slot.pending.len() > MAX_PENDING
+            && let Some(old) = slot.pending.pop_front()
+        {
             slot.stats.replaced += 1;
-            slot.spare = Some(old);
+            slot.spare.push(old);
         }
         drop(slot);
         self.shared.ready.notify_one();
     }
 
-    /// Publishes the frame still waiting, stops the thread and gives the publisher back.
+    /// Publishes the frames still waiting, stops the thread and gives the publisher back.
     pub(crate) fn finish(mut self) -> (Option<P>, FeedStats) {
         let publisher = self.stop();
         (publisher, self.shared.lock().stats)
@@ -230,13 +238,13 @@ impl<P: Publish> Drop for DashboardFeed<P> {
     }
 }
 
-/// The feed's thread: takes the newest frame, publishes it, until closed with nothing waiting.
+/// The feed's thread: takes the oldest waiting frame, publishes it, until closed with nothing waiting.
 fn feed<P: Publish>(shared: &Shared, mut publisher: P) -> P {
     loop {
         let frame = {
             let mut slot = shared.lock();
             loop {
-                if let Some(frame) = slot.pending.take() {
+                if let Some(frame) = slot.pending.pop_front() {
                     break Some(frame);
                 }
                 if slot.closed {
@@ -249,7 +257,9 @@ fn feed<P: Publish>(shared: &Shared, mut publisher: P) -> P {
         publisher.publish(&frame.event().to_string());
         let mut slot = shared.lock();
         slot.stats.published += 1;
-        slot.spare.get_or_insert(frame);
+        if slot.spare.len() <= MAX_PENDING {
+            slot.spare.push(frame);
+        }
     }
 }
 
@@ -293,7 +303,7 @@ mod tests {
     }
 
     #[test]
-    fn issue_15_a_stalled_publisher_never_holds_up_offer_and_only_the_newest_frame_waits() {
+    fn issue_15_a_stalled_publisher_never_holds_up_offer_and_at_most_max_pending_frames_wait() {
         let (entered_tx, entered) = mpsc::channel();
         let (go, gate) = mpsc::channel();
         let recorder = Recorder { entered: Some(entered_tx), gate: Some(gate), ..Recorder::new() };
@@ -305,14 +315,18 @@ mod tests {
         for n in 1..=100 {
             feed.offer(frame_no(&feed, n));
         }
-        // Let every publish through; closing publishes the frame still waiting.
+        // Let every publish through; closing publishes the frames still waiting.
         drop(entered);
-        for _ in 0..2 {
+        for _ in 0..=MAX_PENDING {
             go.send(()).unwrap();
         }
         let (recorder, stats) = feed.finish();
-        assert_eq!(recorder.unwrap().published, vec![0, 100], "the stale frames 1–99 are dropped");
-        assert_eq!(stats, FeedStats { published: 2, replaced: 99 });
+        let newest = (101 - MAX_PENDING as u64..=100).collect::<Vec<_>>();
+        let published = recorder.unwrap().published;
+        assert_eq!(published[0], 0);
+        assert_eq!(published[1..], newest[..], "the oldest waiting frames are dropped");
+        let dropped = 100 - MAX_PENDING as u64;
+        assert_eq!(stats, FeedStats { published: 1 + MAX_PENDING as u64, replaced: dropped });
     }
 
     #[test]
