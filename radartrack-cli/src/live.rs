@@ -173,11 +173,13 @@ pub(crate) fn run(
     if let Some(feed) = feed {
         let (dashboard, feed_stats) = feed.finish();
         out.dashboard = dashboard;
-        if feed_stats.replaced > 0 {
+        if feed_stats.dropped > 0 {
             tracing::info!(
-                replaced = feed_stats.replaced,
+                dropped = feed_stats.dropped,
                 published = feed_stats.published,
-                "dashboard updates dropped while the page fell more than 32 frames behind (it got the newer ones)"
+                "dashboard updates dropped while the page fell more than {} frames behind (it got the \
+                 newer ones)",
+                feed::MAX_PENDING
             );
         }
     }

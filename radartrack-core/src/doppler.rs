@@ -243,7 +243,12 @@ pub struct EgoVelocity {
 impl EgoVelocity {
     /// The larger per-axis standard deviation, m/s.
     pub fn sigma_mps(&self) -> f64 {
-        self.covariance[0].max(self.covariance[3]).max(0.0).sqrt()
+        larger_axis_sigma(&self.covariance)
+    }
+
+    /// The same of [`fit_covariance`](Self::fit_covariance), m/s.
+    pub fn fit_sigma_mps(&self) -> f64 {
+        larger_axis_sigma(&self.fit_covariance)
     }
 
     /// Velocity and covariance in REP-103 axes (x forward, y left); see [`rep103_from_radar`].
@@ -810,6 +815,11 @@ impl DopplerEgo {
         }
         Ok(())
     }
+}
+
+/// The larger per-axis standard deviation of a row-major 2 × 2 covariance.
+fn larger_axis_sigma(c: &[f64; 4]) -> f64 {
+    c[0].max(c[3]).max(0.0).sqrt()
 }
 
 /// How much wider a variance estimated from `dof` residual degrees of freedom must be for its 3σ to

@@ -409,8 +409,7 @@ impl Pipeline {
         }
         if let (Some(v), true) = (e.velocity_mps, meta.is_complete()) {
             let doppler_speed = v[0].hypot(v[1]);
-            let c = &self.ego.fit_covariance;
-            let doppler_sigma = c[0].max(c[3]).max(0.0).sqrt();
+            let doppler_sigma = self.ego.fit_sigma_mps();
             let allowed = self.options.max_disagreement_sigmas * doppler_sigma.hypot(sigma) + 0.002;
             if (speed - doppler_speed).abs() > allowed {
                 e.phase_reason = Some(Reason::MethodsDisagree);

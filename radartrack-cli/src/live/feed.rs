@@ -148,7 +148,7 @@ pub(crate) struct FeedStats {
     /// Frames published.
     pub(crate) published: u64,
     /// Frames dropped unpublished, the oldest waiting when [`MAX_PENDING`] were.
-    pub(crate) replaced: u64,
+    pub(crate) dropped: u64,
 }
 
 #[derive(Default)]
@@ -211,7 +211,7 @@ impl<P: Publish> DashboardFeed<P> {
         if slot.pending.len() > MAX_PENDING
             && let Some(old) = slot.pending.pop_front()
         {
-            slot.stats.replaced += 1;
+            slot.stats.dropped += 1;
             slot.spare.push(old);
         }
         drop(slot);
@@ -326,7 +326,7 @@ mod tests {
         assert_eq!(published[0], 0);
         assert_eq!(published[1..], newest[..], "the oldest waiting frames are dropped");
         let dropped = 100 - MAX_PENDING as u64;
-        assert_eq!(stats, FeedStats { published: 1 + MAX_PENDING as u64, replaced: dropped });
+        assert_eq!(stats, FeedStats { published: 1 + MAX_PENDING as u64, dropped });
     }
 
     #[test]
@@ -341,7 +341,7 @@ mod tests {
         }
         let (recorder, stats) = feed.finish();
         assert_eq!(recorder.unwrap().published, (0..20).collect::<Vec<_>>());
-        assert_eq!(stats.replaced, 0);
+        assert_eq!(stats.dropped, 0);
     }
 
     #[test]

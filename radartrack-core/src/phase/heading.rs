@@ -127,20 +127,6 @@ fn wrap(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
 
-    #[test]
-    fn a_combined_heading_weighed_by_a_narrower_sigma_has_its_real_sigma() {
-        let (g, f) = (0.01, 0.02);
-        // Weighed by the true σ, the combination's own σ.
-        let own = super::combine(0.0, Some(g), 0.1, Some(f)).1.unwrap();
-        let same = super::combined_sigma_rad(Some(g), Some(g), Some(f)).unwrap();
-        assert!((same - own).abs() < 1e-15, "{same} vs {own}");
-        // The given heading's real σ is five times its weight's: w_g = 4 w_f, so the mean's σ is
-        // √((4·0.05)² + 0.02²)/5.
-        let real = super::combined_sigma_rad(Some(g), Some(5.0 * g), Some(f)).unwrap();
-        assert!((real - (0.2f64.powi(2) + 0.02f64.powi(2)).sqrt() / 5.0).abs() < 1e-15, "{real}");
-        assert_eq!(super::combined_sigma_rad(None, Some(g), Some(f)), None);
-    }
-
     use super::*;
 
     #[test]
@@ -182,5 +168,19 @@ mod tests {
     fn combination_wraps_across_pi() {
         let (h, _) = combine(3.1, Some(0.01), -3.1, Some(0.01));
         assert!((h.abs() - std::f64::consts::PI).abs() < 1e-9, "{h}");
+    }
+
+    #[test]
+    fn a_combined_heading_weighed_by_a_narrower_sigma_has_its_real_sigma() {
+        let (g, f) = (0.01, 0.02);
+        // Weighed by the true σ, the combination's own σ.
+        let own = combine(0.0, Some(g), 0.1, Some(f)).1.unwrap();
+        let same = combined_sigma_rad(Some(g), Some(g), Some(f)).unwrap();
+        assert!((same - own).abs() < 1e-15, "{same} vs {own}");
+        // The given heading's real σ is five times its weight's: w_g = 4 w_f, so the mean's σ is
+        // √((4·0.05)² + 0.02²)/5.
+        let real = combined_sigma_rad(Some(g), Some(5.0 * g), Some(f)).unwrap();
+        assert!((real - (0.2f64.powi(2) + 0.02f64.powi(2)).sqrt() / 5.0).abs() < 1e-15, "{real}");
+        assert_eq!(combined_sigma_rad(None, Some(g), Some(f)), None);
     }
 }
