@@ -125,6 +125,22 @@ pub struct DspParams {
     /// towards it. Default 0.25 (−6 dB): an 8-element array's first sidelobe is −13 dB, so a lone
     /// reflector never makes a second point.
     pub second_azimuth_ratio: f64,
+    /// Configurations of at most this many loops per frame also search the cells beside a stronger
+    /// one along range (local maxima along Doppler that pass the CFAR but not the 3 × 3 peak test):
+    /// such a cell is a point of its own when one plane wave explains it, its direction is a beam
+    /// width (0.25 in `sin θ`) from every point within two range bins and one Doppler bin, and its
+    /// Doppler moves a reflector less than half a range bin over the chirp train (else it is a moving
+    /// reflector's range smear); its range is the bin's centre. With few loops a Doppler bin is wide
+    /// (0.22 m/s on 20 loops of the fixtures' 3-TX configuration) and the static reflectors of a wall
+    /// seen at a slant, a few centimetres apart in range and 5–10° apart in angle, fall into one or two
+    /// cells: the 3 × 3 peak search then gives one point for five reflectors and too few for a fit.
+    /// Measured on the fixture table (`fixture_integrity`, BENCHMARKS.md): turn-lever on that
+    /// configuration gets a Doppler estimate in 92 % rather than 50 % of the frames with 8 static
+    /// reflectors in view, for 27–34 % more instructions per frame on the fixture configurations
+    /// (2.9–6.5 M). With many loops (the RadarTrack profile's 182) such reflectors separate in Doppler:
+    /// there the search would cost 29 % more (25.9 → 33.6 M per frame) and change only the multipath
+    /// scene's figures. Default 64; 0 turns it off.
+    pub range_neighbour_max_loops: usize,
 }
 
 /// How many times more beam power a Doppler folded by one span must give than the measured one to be
@@ -159,6 +175,21 @@ const SECOND_ARRIVAL_SEARCH: usize = 5;
 /// cannot be told apart.
 const SECOND_ARRIVAL_MIN_DET: f64 = 0.2;
 
+/// A detection beside a stronger cell along range ([`DspParams::range_neighbour_max_loops`]) whose
+/// radial velocity moves it more than this many range bins over the chirp train is taken for the
+/// range smear of a moving reflector: its range cells share the reflector, not another one.
+const NEIGHBOUR_MAX_MIGRATION_BINS: f64 = 0.5;
+
+/// The largest share of its element energy one plane wave may leave unexplained in a detection beside
+/// a stronger cell for it to be a reflector of its own: a cell shared with the stronger neighbour's
+/// range mainlobe at another angle is a mixture of two.
+const NEIGHBOUR_MAX_RESIDUAL: f64 = 0.1;
+
+/// How far apart in direction cosine (`sin θ`) a detection beside a stronger cell must be from every
+/// point found within two range bins and one Doppler bin: the 8-element azimuth beam's half-power
+/// width is about 0.22, so nearer it is most likely the same reflector's range mainlobe.
+const NEIGHBOUR_MIN_SEPARATION: f64 = 0.25;
+
 /// Folds up and down whose beam powers are within this ratio are the same hypothesis.
 const UNFOLD_TIE_RATIO: f32 = 1.05;
 
@@ -183,6 +214,7 @@ impl Default for DspParams {
             range_profile: true,
             unfold_doppler: true,
             second_azimuth_ratio: 0.25,
+            range_neighbour_max_loops: 64,
         }
     }
 }
@@ -311,6 +343,11 @@ impl Scratch {
 #[derive(Clone)]
 pub struct DspPlan {
     layout: FrameLayout,
+    /// Duration of the frame's chirp train (all its loops), s.
+    chirp_train_s: f64,
+    /// Whether detections beside a stronger cell along range are searched
+    /// ([`DspParams::range_neighbour_max_loops`]).
+    range_neighbours: bool,
     doppler_bins: usize,
     transforms: Arc<Transforms>,
     /// The calling thread's scratch.
@@ -480,6 +517,8 @@ impl DspPlan {
             // ⌈N/2⌉·⌈M/2⌉ of them: the detection list never grows past this.
             detections: Vec::with_capacity(layout.samples.div_ceil(2) * doppler_bins.div_ceil(2)),
             range_bin_m: config.range_resolution_m(),
+            chirp_train_s: layout.loops as f64 * loop_period_s,
+            range_neighbours: layout.loops <= params.range_neighbour_max_loops,
             velocity_bin_mps: wavelength_m / (2.0 * doppler_bins as f64 * loop_period_s),
             params,
         })
@@ -559,12 +598,13 @@ impl DspPlan {
         }
         let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
         out.range_profile.iter_mut().for_each(|p| *p /= chirps);
-        cfar::detect(
+        cfar::detect_with(
             &out.power_map,
             self.layout.samples,
             self.doppler_bins,
             self.params.first_range_bin,
             &self.params.cfar,
+            self.range_neighbours,
             &mut self.detections,
         );
         let strongest_first = |a: &Detection, b: &Detection| b.power.total_cmp(&a.power);
@@ -577,7 +617,13 @@ impl DspPlan {
         let mut seconds = false;
         for i in 0..self.detections.len() {
             let det = self.detections[i];
-            let (mut point, cycles_per_loop, spans) = self.point_of(det, out);
+            if det.beside_stronger {
+                if let Some(point) = self.neighbour_point_of(det, out) {
+                    out.points.push(point);
+                }
+                continue;
+            }
+            let (mut point, cycles_per_loop, spans, _) = self.point_of(det, out);
             let second = if self.params.second_azimuth_ratio > 0.0 {
                 self.second_point_of(det, &mut point, cycles_per_loop, spans, out)
             } else {
@@ -594,6 +640,35 @@ impl DspPlan {
             out.points.sort_by(|a, b| b.power.total_cmp(&a.power));
             out.points.truncate(self.params.max_points);
         }
+    }
+
+    /// The point of a detection beside a stronger cell along range
+    /// ([`DspParams::range_neighbour_max_loops`]), when it is a reflector of its own: its radial
+    /// velocity moves it less than [`NEIGHBOUR_MAX_MIGRATION_BINS`] over the chirp train (else the
+    /// cell is the range smear of a moving reflector's own peak), one plane wave explains its element
+    /// values to [`NEIGHBOUR_MAX_RESIDUAL`], and no point already found within two range bins and one
+    /// Doppler bin lies within [`NEIGHBOUR_MIN_SEPARATION`] of its direction (else it is that point's
+    /// range mainlobe).
+    fn neighbour_point_of(&mut self, det: Detection, out: &DspOutput) -> Option<Point> {
+        let m = self.doppler_bins;
+        let coarse_mps = (det.doppler_bin as f64 - (m / 2) as f64) * self.velocity_bin_mps;
+        if coarse_mps.abs() * self.chirp_train_s > NEIGHBOUR_MAX_MIGRATION_BINS * self.range_bin_m {
+            return None;
+        }
+        let (point, _, _, power) = self.point_of(det, out);
+        let energy: f64 = self.element_values.iter().map(|v| widen(*v).norm_sqr()).sum();
+        let explained = f64::from(power) / (self.element_values.len() as f64 * energy);
+        // (A zero-energy cell gives NaN, which is not explained either.)
+        if explained.is_nan() || explained < 1.0 - NEIGHBOUR_MAX_RESIDUAL {
+            return None;
+        }
+        let along_x = point.azimuth_rad.sin();
+        let near = |p: &&Point| {
+            p.range_bin.abs_diff(det.range_bin) <= 2
+                && p.doppler_bin.abs_diff(det.doppler_bin) <= 1
+                && (p.azimuth_rad.sin() - along_x).abs() < NEIGHBOUR_MIN_SEPARATION
+        };
+        out.points.iter().find(near).is_none().then_some(point)
     }
 
     /// [`DspParams::unfold_doppler`] for one detection whose element values (slot phases corrected at
@@ -639,15 +714,20 @@ impl DspPlan {
     }
 
     /// Refines one detection and estimates its azimuth: the point, its Doppler frequency (cycles per
-    /// loop, within the span) and the spans it was unfolded by.
-    fn point_of(&mut self, det: Detection, out: &DspOutput) -> (Point, f64, i8) {
+    /// loop, within the span), the spans it was unfolded by and the beam power at the scan's best
+    /// angle (before any unfolding). A detection beside a stronger one along range
+    /// is not unfolded: a folded Doppler splits its beam, which then fails the one-wave test of
+    /// [`neighbour_point_of`](Self::neighbour_point_of).
+    fn point_of(&mut self, det: Detection, out: &DspOutput) -> (Point, f64, i8, f32) {
         let (n, m) = (self.layout.samples, self.doppler_bins);
         let (r, d) = (det.range_bin, det.doppler_bin);
         let map = |rr: usize, dd: usize| f64::from(out.power_map[rr * m + dd]).sqrt();
         let peak = map(r, d);
         let left_r = if r > 0 { map(r - 1, d) } else { 0.0 };
         let right_r = if r + 1 < n { map(r + 1, d) } else { 0.0 };
-        let dr = window::hann_peak_offset(left_r, peak, right_r);
+        // (A cell beside a stronger one along range is not a peak there: its bin's centre.)
+        let dr =
+            if det.beside_stronger { 0.0 } else { window::hann_peak_offset(left_r, peak, right_r) };
         let dd = self.doppler_interpolator.peak_offset(
             map(r, (d + m - 1) % m),
             peak,
@@ -703,8 +783,11 @@ impl DspPlan {
             *value = element_value(pair.slot, pair.rx_idx);
         }
         let (azimuth_from_array_rad, power) = self.beam.estimate_with_power(&self.element_values);
-        let (spans, azimuth_from_array_rad) =
-            self.unfold(signed_bin, power, azimuth_from_array_rad);
+        let (spans, azimuth_from_array_rad) = if det.beside_stronger {
+            (0, azimuth_from_array_rad)
+        } else {
+            self.unfold(signed_bin, power, azimuth_from_array_rad)
+        };
         // An element at height z sees the phase −2π·z·sin φ/λ relative to the one below it.
         let across: Complex<f64> = self
             .elevation_values
@@ -736,7 +819,7 @@ impl DspPlan {
             range_bin: r,
             doppler_bin: d,
         };
-        (point, cycles_per_loop, spans)
+        (point, cycles_per_loop, spans, power)
     }
 
     /// The sub-bin Doppler offsets of the two arrivals at grid angles `i1` and `i2` in range bin `r`,

@@ -70,6 +70,10 @@ pub(super) struct Detection {
     /// The noise estimate the detection is measured against (linear): the larger of the two when
     /// both tests must pass, else the smaller.
     pub(super) noise: f32,
+    /// Whether a cell of the range rows before or after beats it (a local maximum along Doppler
+    /// only, found when `detect` is asked for them): another reflector may share a stronger
+    /// neighbour's cell mainlobe, or it is that neighbour's own range mainlobe.
+    pub(super) beside_stronger: bool,
 }
 
 /// Detects the cells of `map` (`range_bins × doppler_bins`, row-major by range) that pass the CFAR,
@@ -78,6 +82,7 @@ pub(super) struct Detection {
 /// # Panics
 ///
 /// If `map.len() != range_bins * doppler_bins`.
+#[cfg(test)]
 pub(super) fn detect(
     map: &[f32],
     range_bins: usize,
@@ -86,11 +91,30 @@ pub(super) fn detect(
     params: &CfarParams,
     out: &mut Vec<Detection>,
 ) {
+    detect_with(map, range_bins, doppler_bins, first_range_bin, params, false, out);
+}
+
+/// As `detect`, and with `beside_stronger` also the cells that are local maxima along Doppler and
+/// pass every other test but are beaten by a cell of the range rows before or after (flagged
+/// [`Detection::beside_stronger`]).
+///
+/// # Panics
+///
+/// If `map.len() != range_bins * doppler_bins`.
+pub(super) fn detect_with(
+    map: &[f32],
+    range_bins: usize,
+    doppler_bins: usize,
+    first_range_bin: usize,
+    params: &CfarParams,
+    beside_stronger: bool,
+    out: &mut Vec<Detection>,
+) {
     assert_eq!(map.len(), range_bins * doppler_bins, "map size does not match its shape");
     out.clear();
     let scale = 10f64.powf(params.threshold_db / 10.0) as f32;
     let sidelobe = 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32;
-    let cell = Cell { map, range_bins, doppler_bins, params, scale, sidelobe };
+    let cell = Cell { map, range_bins, doppler_bins, params, scale, sidelobe, beside_stronger };
     for r in first_range_bin..range_bins {
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         // Most cells fail against their Doppler neighbours: the cells 1 … n − 2 are tested against
@@ -149,17 +173,20 @@ struct Cell<'a> {
     params: &'a CfarParams,
     scale: f32,
     sidelobe: f32,
+    /// Whether cells beaten only by the range rows before or after are kept (flagged).
+    beside_stronger: bool,
 }
 
 impl Cell<'_> {
     #[inline(always)]
     fn test(&self, r: usize, d: usize, out: &mut Vec<Detection>) {
-        let Self { map, range_bins, doppler_bins, params, scale, sidelobe } = *self;
+        let Self { map, range_bins, doppler_bins, params, scale, sidelobe, .. } = *self;
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         let p = row[d];
         // The caller found that the cell beats its two Doppler neighbours: the rest of the 3 × 3
         // neighbourhood is in the rows before and after.
-        if !beats_adjacent_rows(map, range_bins, doppler_bins, r, d) {
+        let beside_stronger = !beats_adjacent_rows(map, range_bins, doppler_bins, r, d);
+        if beside_stronger && !self.beside_stronger {
             return;
         }
         let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
@@ -175,7 +202,7 @@ impl Cell<'_> {
         {
             return;
         }
-        out.push(Detection { range_bin: r, doppler_bin: d, power: p, noise });
+        out.push(Detection { range_bin: r, doppler_bin: d, power: p, noise, beside_stronger });
     }
 }
 
@@ -479,6 +506,7 @@ mod tests {
                 params: &params,
                 scale: 10f64.powf(params.threshold_db / 10.0) as f32,
                 sidelobe: 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32,
+                beside_stronger: false,
             };
             let mut want = Vec::new();
             for r in 3..nr {
@@ -570,5 +598,22 @@ mod tests {
         detect(&map, nr, nd, 0, &CfarParams::default(), &mut out);
         let cells: Vec<usize> = out.iter().map(|d| d.doppler_bin).collect();
         assert_eq!(cells, vec![20, 40]);
+    }
+
+    #[test]
+    fn a_peak_beside_a_stronger_one_along_range_is_kept_flagged_only_when_asked() {
+        let (nr, nd) = (40, 32);
+        let mut map = vec![1.0f32; nr * nd];
+        map[20 * nd + 10] = 1000.0;
+        map[21 * nd + 10] = 400.0;
+        let mut out = Vec::new();
+        detect(&map, nr, nd, 0, &CfarParams::default(), &mut out);
+        let cells: Vec<_> = out.iter().map(|d| (d.range_bin, d.doppler_bin)).collect();
+        assert_eq!(cells, vec![(20, 10)]);
+        assert!(!out[0].beside_stronger);
+        detect_with(&map, nr, nd, 0, &CfarParams::default(), true, &mut out);
+        let found: Vec<_> =
+            out.iter().map(|d| (d.range_bin, d.doppler_bin, d.beside_stronger)).collect();
+        assert_eq!(found, vec![(20, 10, false), (21, 10, true)]);
     }
 }

@@ -829,3 +829,78 @@ fn a_doppler_folded_beyond_the_span_gives_one_point_per_cell() {
         assert!((points[0].azimuth_rad.to_degrees() - deg).abs() < 1.0, "{deg}°: {points:?}");
     }
 }
+
+#[test]
+fn two_reflectors_a_range_bin_apart_at_different_angles_give_two_points_with_few_loops() {
+    // A wall seen at a slant on a configuration of few loops: two static reflectors 0.9 range bins
+    // apart, 55° apart in angle, their radial speeds within one Doppler bin. The 3 × 3 peak search
+    // merges them into the stronger one's point; the cell beside it along range is the weaker's own.
+    let config = slow_two_tx_config();
+    assert!(config.loops_per_frame <= DspParams::default().range_neighbour_max_loops);
+    let bin_m = config.range_resolution_m();
+    let reflectors = [(3.0, -30.0, -0.20, 400.0), (3.0 + 0.9 * bin_m, 25.0, -0.22, 250.0)].map(
+        |(range_m, deg, v, a)| Reflector {
+            range_m,
+            azimuth_rad: f64::to_radians(deg),
+            radial_velocity_mps: v,
+            amplitude: a,
+        },
+    );
+    let frame = synth_frame(&config, &reflectors, 10.0, SEED);
+    let (plan, out) = run(&config, &frame);
+    let near = |out: &DspOutput| -> Vec<Point> {
+        out.points().iter().filter(|p| (p.range_m - 3.0).abs() < 3.0 * bin_m).copied().collect()
+    };
+    let points = near(&out);
+    assert_eq!(points.len(), 2, "{points:?}");
+    for refl in &reflectors {
+        let p = points
+            .iter()
+            .min_by(|a, b| {
+                (a.azimuth_rad - refl.azimuth_rad)
+                    .abs()
+                    .total_cmp(&(b.azimuth_rad - refl.azimuth_rad).abs())
+            })
+            .unwrap();
+        assert!((p.azimuth_rad - refl.azimuth_rad).abs() < 3f64.to_radians(), "{refl:?}: {p:?}");
+        assert!((p.range_m - refl.range_m).abs() < bin_m, "{refl:?}: {p:?}");
+        assert!(
+            (p.radial_velocity_mps - refl.radial_velocity_mps).abs()
+                < 0.5 * plan.velocity_bin_mps(),
+            "{refl:?}: {p:?}"
+        );
+    }
+    // Without second arrivals (which also find this pair in the stronger one's cell), the search
+    // alone finds both; without either, the stronger reflector alone.
+    let count = |params: DspParams| {
+        let mut plan = DspPlan::with_params(&config, params).unwrap();
+        let mut out = DspOutput::new(&plan);
+        plan.process(&frame, &mut out);
+        near(&out).len()
+    };
+    let no_seconds = DspParams { second_azimuth_ratio: 0.0, ..DspParams::default() };
+    assert_eq!(count(no_seconds), 2);
+    assert_eq!(count(DspParams { range_neighbour_max_loops: 0, ..no_seconds }), 1);
+}
+
+#[test]
+fn a_lone_reflector_gives_one_point_at_any_angle_and_range_offset_with_few_loops() {
+    // Its range mainlobe fills the cells beside its peak: they point where it does, so they are not
+    // points of their own.
+    let config = slow_two_tx_config();
+    let bin_m = config.range_resolution_m();
+    for (deg, offset) in [(-60.0, 0.0), (-25.0, 0.3), (0.0, 0.5), (15.0, 0.7), (45.0, 0.45)] {
+        let range_m = 3.0 + offset * bin_m;
+        let refl = Reflector {
+            range_m,
+            azimuth_rad: f64::to_radians(deg),
+            radial_velocity_mps: -0.3,
+            amplitude: 2000.0,
+        };
+        let frame = synth_frame(&config, &[refl], 10.0, SEED);
+        let (_, out) = run(&config, &frame);
+        let near: Vec<&Point> =
+            out.points().iter().filter(|p| (p.range_m - range_m).abs() < 4.0 * bin_m).collect();
+        assert_eq!(near.len(), 1, "{deg}°, {offset} bin: {near:?}");
+    }
+}
