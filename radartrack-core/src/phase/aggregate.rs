@@ -118,7 +118,8 @@ pub(crate) fn aggregate(
 }
 
 /// The σ of a frame speed `speed_mps` from the `n` reflectors' speeds (each the median of its samples'
-/// speeds) among the reflector indices flagged in `include`: `1.4826·MAD/√n` of them, and at least the
+/// speeds) among the reflector indices flagged in `include`: `1.4826·MAD/√n` of them widened for few
+/// reflectors ([`mad_sigma_widening`]), and at least the
 /// distance of `speed_mps` from their median. The first says how far the reflectors disagree when they
 /// disagree more than the modal window shows; the second catches a mode that sits on a few reflectors
 /// agreeing closely with each other but not with the rest (two of five, 40 mm/s below the other three,
@@ -152,7 +153,25 @@ pub(crate) fn between_reflectors_sigma_mps(
         *v = (*v - centre).abs();
     }
     let mad = median(&mut medians[..n])?;
-    Some((1.4826 * mad / (n as f64).sqrt()).max((speed_mps - centre).abs()))
+    Some((mad_sigma_widening(n) * 1.4826 * mad / (n as f64).sqrt()).max((speed_mps - centre).abs()))
+}
+
+/// How much wider `1.4826·MAD/√n` of `n` reflectors' speeds must be for three of it to cover 99 % of
+/// the errors of their median, were the speeds normal: the MAD of a few values is often far below
+/// their spread (three of five close together), so unwidened its 3σ misses 16 % of the errors with five
+/// reflectors, 8 % with eight and 4 % with twenty. Quantiles of `|median| / (3·1.4826·MAD/√n)` over
+/// 400 000 normal draws per `n` (3 to 20), then `1 + 7.4/n`, which meets the table at 20; the test
+/// `the_widened_between_reflector_sigma_covers_the_median_at_three_sigma` draws its own.
+fn mad_sigma_widening(n: usize) -> f64 {
+    const K: [f64; 18] = [
+        37.04, 5.2, 5.2, 2.85, 2.87, 2.13, 2.19, 1.82, 1.86, 1.66, 1.67, 1.53, 1.56, 1.47, 1.49,
+        1.4, 1.43, 1.37,
+    ];
+    match n {
+        0..=2 => f64::INFINITY,
+        3..=20 => K[n - 3],
+        _ => 1.0 + 7.4 / n as f64,
+    }
 }
 
 #[cfg(test)]
@@ -216,7 +235,7 @@ mod tests {
     #[test]
     fn disagreeing_reflectors_set_the_between_reflector_sigma() {
         // Five reflectors whose own series agree to 0.1 mm/s but whose speeds are 0.48 … 0.52 m/s:
-        // median 0.50, |deviations| 0.02 0.01 0 0.01 0.02, MAD 0.01.
+        // median 0.50, |deviations| 0.02 0.01 0 0.01 0.02, MAD 0.01; five reflectors' widening 5.2.
         let mut values = Vec::new();
         for (r, v) in [0.48, 0.49, 0.50, 0.51, 0.52].iter().enumerate() {
             values.extend([(v - 0.0001, r), (*v, r), (v + 0.0001, r)]);
@@ -228,7 +247,7 @@ mod tests {
         include[5] = false;
         let mut scratch = vec![0.0; s.len() + include.len()];
         let sigma = between_reflectors_sigma_mps(&s, &include, 0.50, &mut scratch).unwrap();
-        let expected = 1.4826 * 0.01 / 5f64.sqrt();
+        let expected = 5.2 * 1.4826 * 0.01 / 5f64.sqrt();
         assert!((sigma - expected).abs() < 1e-6, "{sigma} vs {expected}");
         // The modal window of the same samples holds the reflectors that agree best, and a σ ten
         // times smaller.
@@ -262,9 +281,54 @@ mod tests {
             between_reflectors_sigma_mps(&s, &include, agg.speed_mps, &mut scratch).unwrap();
         assert!((sigma - (0.6342 - agg.speed_mps)).abs() < 1e-6, "{sigma}");
         assert!(0.6389 - agg.speed_mps < 3.0 * sigma + 1e-3, "the truth within 3σ: σ {sigma}");
-        // A speed at the reflectors' median keeps the spread's σ.
+        // A speed at the reflectors' median keeps the spread's σ (widened 5.2 times for five).
         let at_median = between_reflectors_sigma_mps(&s, &include, 0.6342, &mut scratch).unwrap();
-        let spread = 1.4826 * (0.6408 - 0.6342) / 5f64.sqrt();
+        let spread = 5.2 * 1.4826 * (0.6408 - 0.6342) / 5f64.sqrt();
         assert!((at_median - spread).abs() < 1e-6, "{at_median} vs {spread}");
+    }
+
+    #[test]
+    fn the_widened_between_reflector_sigma_covers_the_median_at_three_sigma() {
+        // n reflectors' speeds, normal around the truth 0 with σ 1 (one sample each): the σ covers
+        // the median (the frame's speed) at three of it in 99 % of draws, where the bare
+        // 1.4826·MAD/√n misses far more often.
+        let mut state = 0x5EED_u64;
+        let mut uniform = || {
+            // SplitMix64.
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let trials = 20_000;
+        for (n, bare_misses_at_least) in [(5, 0.12), (8, 0.06), (12, 0.04)] {
+            let (mut missed, mut bare_missed) = (0, 0);
+            for _ in 0..trials {
+                let speeds: Vec<f64> = (0..n)
+                    .map(|_| {
+                        let (u1, u2) = (uniform().max(1e-300), uniform());
+                        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+                    })
+                    .collect();
+                let values: Vec<(f64, usize)> = speeds.iter().copied().zip(0..n).collect();
+                let s = samples(&values);
+                let mut scratch = vec![0.0; 2 * n];
+                let mut sorted = speeds.clone();
+                sorted.sort_by(f64::total_cmp);
+                let median = if n % 2 == 1 {
+                    sorted[n / 2]
+                } else {
+                    0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+                };
+                let sigma =
+                    between_reflectors_sigma_mps(&s, &vec![true; n], median, &mut scratch).unwrap();
+                missed += usize::from(median.abs() > 3.0 * sigma);
+                bare_missed += usize::from(median.abs() > 3.0 * sigma / mad_sigma_widening(n));
+            }
+            let (share, bare) = (missed as f64 / trials as f64, bare_missed as f64 / trials as f64);
+            assert!(share < 0.0125, "{n} reflectors: {share} outside 3σ");
+            assert!(bare > bare_misses_at_least, "{n} reflectors unwidened: {bare} outside 3σ");
+        }
     }
 }

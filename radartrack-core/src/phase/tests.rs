@@ -537,7 +537,7 @@ fn a_heading_fit_on_two_reflectors_keeps_its_correction_in_the_sigma() {
 
 /// The pipeline's two heading σs: the Doppler fit's own windows and weighs the heading, the one widened
 /// for the fit's few degrees of freedom is what the speed's σ carries. The speed stays the same; its σ
-/// grows with the cost σ alone and then covers the given heading's 4° error.
+/// grows with the cost σ alone and covers the given heading's 4° error.
 #[test]
 fn the_given_headings_cost_sigma_widens_the_speed_sigma_and_nothing_else() {
     let truth_heading = 10f64.to_radians();
@@ -556,6 +556,11 @@ fn the_given_headings_cost_sigma_widens_the_speed_sigma_and_nothing_else() {
     let widened = run(Some(4f64.to_radians()));
     assert_eq!(narrow.speed_mps.to_bits(), widened.speed_mps.to_bits());
     assert_eq!(narrow.heading_rad.to_bits(), widened.heading_rad.to_bits());
-    assert!(widened.sigma_mps > 1.5 * narrow.sigma_mps, "{narrow:?} vs {widened:?}");
-    assert!((widened.speed_mps - 1.2).abs() <= 3.0 * widened.sigma_mps, "{widened:?}");
+    // The cost σ adds its own term in quadrature: a 4° σ of the heading is worth about what the 4°
+    // error does to the speed (the between-reflector σ already holds part of that error, as the
+    // reflectors' speeds along the wrong heading disagree).
+    let added = (widened.sigma_mps.powi(2) - narrow.sigma_mps.powi(2)).max(0.0).sqrt();
+    let error = (widened.speed_mps - 1.2).abs();
+    assert!(added > 0.5 * error, "added {added} for an error {error}: {narrow:?} vs {widened:?}");
+    assert!(error <= 3.0 * widened.sigma_mps, "{widened:?}");
 }
