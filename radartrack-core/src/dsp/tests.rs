@@ -469,6 +469,87 @@ fn output_is_the_same_to_the_bit_whatever_the_thread_count() {
     }
 }
 
+/// The range cube of `out` overwritten with NaN, so a chirp the next frame does not write shows.
+fn poison_range_cube(out: &mut DspOutput) {
+    out.range_cube.fill(Complex::new(f32::NAN, f32::NAN));
+}
+
+/// Lending the frame (the range FFT shared too, in blocks of chirps) gives the one-thread bits on
+/// consecutive frames through one plan, whatever the thread count (3 and 5 threads: the 137 blocks
+/// of 16 chirps do not divide), writes every block of chirps into the range cube exactly once (each
+/// frame starts from a cube of NaN, so a skipped chirp shows too), and leaves the frame as it was.
+#[test]
+fn lending_the_frame_shares_the_range_fft_with_the_same_bits() {
+    let config = RadarConfig::radartrack();
+    let frames = [sim_frame(&config, "crowd", 4), sim_frame(&config, "corridor", 9)];
+    let one = DspParams { threads: 1, ..DspParams::default() };
+    let (expect, _) = outputs_through_one_plan(&config, one, &frames);
+    for threads in [1, 2, 3, 5] {
+        let params = DspParams { threads, ..DspParams::default() };
+        let mut plan = DspPlan::with_params(&config, params).unwrap();
+        assert_eq!(plan.params().threads, threads);
+        let mut out = DspOutput::new(&plan);
+        for (i, (frame, expect)) in frames.iter().zip(&expect).enumerate() {
+            let mut lent = frame.clone();
+            poison_range_cube(&mut out);
+            plan.process_lending(&mut lent, &mut out);
+            assert!(lent == *frame, "{threads} threads, frame {i}: the frame changed");
+            let got = output_bits(&out);
+            assert!(got.range_cube == expect.range_cube, "{threads} threads, frame {i}: cube");
+            assert!(got.power_map == expect.power_map, "{threads} threads, frame {i}: map");
+            assert!(got.range_profile == expect.range_profile, "{threads} threads, frame {i}");
+            assert!(got.point_values == expect.point_values, "{threads} threads, frame {i}");
+            assert!(got.point_bins == expect.point_bins, "{threads} threads, frame {i}");
+            if threads > 1 {
+                let writes = &plan.pool.chirp_block_writes;
+                assert_eq!(writes.len(), (182 * 12usize).div_ceil(RANGE_BLOCK));
+                assert!(writes.iter().all(|&w| w == 1), "{threads} threads, frame {i}: {writes:?}");
+            }
+        }
+    }
+}
+
+/// A worker that never picks up its job (as one the operating system does not schedule) does not
+/// delay the frame: the calling thread takes both stages' jobs back and does every block itself, with
+/// the same bits; and a worker that is slow on every block it takes (2 ms each) is waited for only for
+/// those, with the same bits again.
+#[test]
+fn a_worker_that_never_runs_or_runs_slowly_changes_no_bit() {
+    let config = RadarConfig::radartrack();
+    let frames = [sim_frame(&config, "crowd", 4), sim_frame(&config, "corridor", 9)];
+    let one = DspParams { threads: 1, ..DspParams::default() };
+    let (expect, _) = outputs_through_one_plan(&config, one, &frames);
+    let two = DspParams { threads: 2, ..DspParams::default() };
+    let mut plan = DspPlan::with_params(&config, two).unwrap();
+    let mut out = DspOutput::new(&plan);
+    let stall = Arc::clone(&plan.pool.stall);
+    let check = |plan: &mut DspPlan, out: &mut DspOutput, what: &str, held: bool| {
+        for (i, (frame, expect)) in frames.iter().zip(&expect).enumerate() {
+            let mut lent = frame.clone();
+            poison_range_cube(out);
+            plan.process_lending(&mut lent, out);
+            assert!(lent == *frame, "{what}, frame {i}: the frame changed");
+            assert!(output_bits(out) == *expect, "{what}, frame {i}: output differs");
+            let writes = &plan.pool.chirp_block_writes;
+            assert!(writes.iter().all(|&w| w == 1), "{what}, frame {i}: {writes:?}");
+            if held {
+                assert_eq!(plan.pool.worker_chirp_blocks, 0, "{what}, frame {i}");
+            }
+            // The borrowed-frame path, whose range FFT is the calling thread's alone.
+            plan.process(frame, out);
+            assert!(output_bits(out) == *expect, "{what}, frame {i}: process differs");
+        }
+    };
+    {
+        let _held = stall.gate.lock().unwrap();
+        check(&mut plan, &mut out, "worker held back", true);
+    }
+    stall.block_delay_us.store(2000, std::sync::atomic::Ordering::Relaxed);
+    check(&mut plan, &mut out, "worker slow", false);
+    stall.block_delay_us.store(0, std::sync::atomic::Ordering::Relaxed);
+    check(&mut plan, &mut out, "worker back to speed", false);
+}
+
 /// Without the range profile (`DspParams::range_profile = false`) the profile reads zeros and every
 /// other output keeps its bits, on one thread and on two, with 182 loops (even) and 37 (odd: the
 /// Doppler gather's last loop alone).
