@@ -428,7 +428,15 @@ impl Pool {
             for &block in &job.blocks {
                 if let Some(chirps) = transforms.chirp_blocks_range(block) {
                     let (first, last) = (chirps.start * n, chirps.end * n);
-                    cube[first..last].copy_from_slice(&job.spectra[first..last]);
+                    // Chirp by chirp: copies of one spectrum (2 kB for 256 samples) run as vector
+                    // loads and stores, a whole block's (32 kB) as `rep movsb` on x86, which
+                    // callgrind counts byte by byte.
+                    for (to, from) in cube[first..last]
+                        .chunks_exact_mut(n)
+                        .zip(job.spectra[first..last].chunks_exact(n))
+                    {
+                        to.copy_from_slice(from);
+                    }
                     #[cfg(test)]
                     {
                         writes[block] += 1;
