@@ -119,7 +119,7 @@ pub(crate) fn run(
             Err(e) => return Err(e).context("the frame source failed"),
         };
         pace.frame(meta.index, meta.timestamp_s);
-        let estimate = pipeline.process_lending(&mut frame, &meta);
+        let estimate = pipeline.process(&frame, &meta);
         stats.frames += 1;
         stats.incomplete_frames += u64::from(!estimate.complete);
         stats.phase_estimates += u64::from(estimate.phase_speed_mps.is_some());

@@ -3,8 +3,7 @@
 //! [`DspPlan`] is made once per [`RadarConfig`] (FFT plans, windows, steering vectors, scratch);
 //! [`DspPlan::process`] then turns each [`AdcFrame`] into a [`DspOutput`] the caller made once with
 //! [`DspOutput::new`], without allocating its buffers; [`DspParams::threads`] threads share the
-//! range–Doppler stage (and the range FFT, with [`DspPlan::process_lending`]), with the same output to
-//! the bit whatever their number.
+//! range–Doppler stage, with the same output to the bit whatever their number.
 
 mod angle;
 mod cfar;
@@ -91,11 +90,10 @@ pub struct DspParams {
     /// Threads sharing the range–Doppler stage of each frame, at least 1.
     ///
     /// 1 runs the whole chain on the calling thread and starts no thread. With more, the plan starts
-    /// `threads − 1` worker threads once (joined when it is dropped); per frame the calling thread and
-    /// the workers take blocks of 16 chirps of the range FFT ([`DspPlan::process_lending`]; with
-    /// [`DspPlan::process`] the calling thread does the whole range FFT), then blocks of 8 range bins
-    /// of the Doppler stage from a shared counter, so a worker that is not scheduled in time leaves its
-    /// share to the others rather than delaying the frame. The output is bit-identical whatever the number: every cell of
+    /// `threads − 1` worker threads once (joined when it is dropped); per frame the calling thread does
+    /// the range FFT, then it and the workers take blocks of 8 range bins of the Doppler stage from a
+    /// shared counter, so a worker that is not scheduled in time leaves its share to the others
+    /// rather than delaying the frame. The output is bit-identical whatever the number: every cell of
     /// the power map and range profile gets the same additions in the same order (virtual antenna
     /// outer, loops inner). CFAR and the per-point refinement stay on the calling thread. More threads
     /// than there are blocks of 8 range bins are not used.
@@ -224,11 +222,6 @@ impl DspParams {
 /// Range bins transformed along Doppler together, so each strided read of the range cube uses a
 /// whole cache line (8 × 8 bytes).
 const DOPPLER_BLOCK: usize = 8;
-
-/// Chirps whose range FFTs a thread takes together when the range FFT is shared
-/// ([`DspPlan::process_lending`]): 16 chirps are about 5 µs of work, so blocks are taken 137 times per
-/// RadarTrack frame and the last one leaves little to wait for.
-const RANGE_BLOCK: usize = 16;
 
 /// The Doppler FFT length of the RadarTrack profile (182 loops padded to 192), for which the Doppler
 /// stage's gather is compiled with the length as a constant.
@@ -535,8 +528,7 @@ impl DspPlan {
     }
 
     /// Runs the whole chain on `frame`, overwriting `out`, sharing the range–Doppler stage among
-    /// [`DspParams::threads`] threads (the range FFT runs on the calling thread: the workers cannot
-    /// read a borrowed frame; [`process_lending`](Self::process_lending) shares it too).
+    /// [`DspParams::threads`] threads.
     ///
     /// Allocation-free, whatever the thread count: the workers and their buffers are made with the
     /// plan, and the range cube is lent to them by moving `out`'s buffer, not by copying it.
@@ -546,7 +538,8 @@ impl DspPlan {
     /// If `frame` or `out` does not match this plan's layout (`out` must come from
     /// [`DspOutput::new`] with this plan).
     pub fn process(&mut self, frame: &AdcFrame, out: &mut DspOutput) {
-        self.check_shapes(frame, out);
+        assert_eq!(frame.layout(), self.layout, "frame layout does not match the DSP plan");
+        assert_eq!(out.layout, self.layout, "DspOutput was made for another plan");
         if self.pool.workers() == 0 {
             self.transforms.range_doppler_one_thread(frame, out, &mut self.scratch);
         } else {
@@ -564,44 +557,6 @@ impl DspPlan {
                 &mut self.scratch,
             );
         }
-        self.detect(out);
-    }
-
-    /// [`process`](Self::process) with the range FFT shared too: `frame` is lent to the workers for
-    /// the call (its buffer swapped into the plan and back, not copied) and is unchanged on return.
-    /// The output is the same to the bit.
-    ///
-    /// The threads take blocks of 16 chirps from a shared counter, as for the Doppler stage (a worker
-    /// not scheduled in time leaves its share to the others); each worker writes its chirps' spectra
-    /// into its own buffer (one range cube's size per worker, made with the plan), which the calling
-    /// thread copies into `out`'s range cube. Allocation-free, as `process`.
-    ///
-    /// # Panics
-    ///
-    /// As [`process`](Self::process).
-    pub fn process_lending(&mut self, frame: &mut AdcFrame, out: &mut DspOutput) {
-        self.check_shapes(frame, out);
-        if self.pool.workers() == 0 {
-            self.transforms.range_doppler_one_thread(frame, out, &mut self.scratch);
-        } else {
-            self.pool.range(frame, &mut out.range_cube, &mut self.scratch.fft);
-            self.pool.doppler(
-                &mut out.range_cube,
-                &mut out.power_map,
-                &mut out.range_profile,
-                &mut self.scratch,
-            );
-        }
-        self.detect(out);
-    }
-
-    fn check_shapes(&self, frame: &AdcFrame, out: &DspOutput) {
-        assert_eq!(frame.layout(), self.layout, "frame layout does not match the DSP plan");
-        assert_eq!(out.layout, self.layout, "DspOutput was made for another plan");
-    }
-
-    /// The chain after the range–Doppler stage: the range profile scaled, CFAR, and the points.
-    fn detect(&mut self, out: &mut DspOutput) {
         let chirps = (self.layout.loops * self.layout.slots * self.layout.rx) as f32;
         out.range_profile.iter_mut().for_each(|p| *p /= chirps);
         cfar::detect(

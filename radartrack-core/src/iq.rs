@@ -80,20 +80,9 @@ impl IqCorrector {
     /// of fewer than [`MIN_PARTED_LOOPS`] loops fill every part from its own loops: the estimate is then the
     /// whole frame's, as if each frame were estimated alone.
     pub(crate) fn correct<'a>(&'a mut self, frame: &'a AdcFrame, index: u64) -> &'a AdcFrame {
-        if self.update(frame, index) { &self.corrected } else { frame }
-    }
-
-    /// The corrected frame of the last [`update`](Self::update) that returned true.
-    pub(crate) fn corrected_mut(&mut self) -> &mut AdcFrame {
-        &mut self.corrected
-    }
-
-    /// [`correct`](Self::correct) without the choice of frame: whether `frame` needed correcting (then
-    /// the corrected frame is [`corrected_mut`](Self::corrected_mut)).
-    pub(crate) fn update(&mut self, frame: &AdcFrame, index: u64) -> bool {
         let layout = frame.layout();
         if self.corrected.layout() != layout {
-            return false;
+            return frame;
         }
         let restart =
             layout.loops < MIN_PARTED_LOOPS || self.last_index.is_none_or(|last| index <= last);
@@ -134,7 +123,7 @@ impl IqCorrector {
             any |= self.ratios[r].norm() > MIN_IMAGE_RATIO;
         }
         if !any {
-            return false;
+            return frame;
         }
         let chirps = self.corrected.samples_mut().chunks_exact_mut(samples);
         for (c, (dst, src)) in chirps.zip(frame.samples().chunks_exact(samples)).enumerate() {
@@ -145,7 +134,7 @@ impl IqCorrector {
                 *o = Complex::new(quantize(z.re), quantize(z.im));
             }
         }
-        true
+        &self.corrected
     }
 }
 

@@ -135,21 +135,6 @@ pub struct Pipeline {
     array_centre_m: [f64; 2],
 }
 
-/// A frame as [`Pipeline::process`] (borrowed) or [`Pipeline::process_lending`] (lent) gets it.
-enum Input<'a> {
-    Shared(&'a AdcFrame),
-    Lent(&'a mut AdcFrame),
-}
-
-impl Input<'_> {
-    fn frame(&self) -> &AdcFrame {
-        match self {
-            Self::Shared(frame) => frame,
-            Self::Lent(frame) => frame,
-        }
-    }
-}
-
 /// The centre of the chirp train after the frame start, s: the mean of the chirps' ramp starts, where a
 /// range–Doppler map's detection sits in time.
 fn chirp_train_centre_s(config: &RadarConfig) -> f64 {
@@ -245,18 +230,6 @@ impl Pipeline {
     /// An incomplete frame (bytes lost and zero-filled) is estimated from its repaired loops when it
     /// lost little enough ([`lossy`]), flagged `complete: false` with widened σ.
     pub fn process(&mut self, frame: &AdcFrame, meta: &FrameMeta) -> SpeedEstimate {
-        self.estimate(Input::Shared(frame), meta)
-    }
-
-    /// [`process`](Self::process), the frame lent to the DSP's worker threads so that they share its
-    /// range FFT too ([`DspPlan::process_lending`]); `frame` is unchanged on return and the estimate
-    /// is the same.
-    pub fn process_lending(&mut self, frame: &mut AdcFrame, meta: &FrameMeta) -> SpeedEstimate {
-        self.estimate(Input::Lent(frame), meta)
-    }
-
-    fn estimate(&mut self, input: Input<'_>, meta: &FrameMeta) -> SpeedEstimate {
-        let frame = input.frame();
         if !meta.is_complete()
             && frame.layout() == self.dsp.layout()
             && let Some(e) = self.process_incomplete(frame, meta)
@@ -274,19 +247,8 @@ impl Pipeline {
             e.doppler_reason = e.phase_reason;
             return e;
         }
-        match input {
-            Input::Shared(frame) => {
-                let corrected = self.iq.correct(frame, meta.index);
-                self.dsp.process(corrected, &mut self.out);
-            }
-            Input::Lent(frame) => {
-                if self.iq.update(frame, meta.index) {
-                    self.dsp.process_lending(self.iq.corrected_mut(), &mut self.out);
-                } else {
-                    self.dsp.process_lending(frame, &mut self.out);
-                }
-            }
-        }
+        let input = self.iq.correct(frame, meta.index);
+        self.dsp.process(input, &mut self.out);
         self.reflectors.clear();
         let doppler_fit = if !meta.is_complete() {
             e.doppler_reason = Some(Reason::FrameIncomplete);
@@ -587,7 +549,7 @@ impl Pipeline {
         loop {
             match source.read_frame(&mut frame) {
                 Ok(meta) => {
-                    let estimate = self.process_lending(&mut frame, &meta);
+                    let estimate = self.process(&frame, &meta);
                     each(&estimate)?;
                     frames += 1;
                 }

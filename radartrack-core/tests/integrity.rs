@@ -72,42 +72,6 @@ fn reversed(v: [f64; 2], truth: [f64; 2]) -> bool {
     speed(truth) > 0.05 && speed(v) > 0.05 && v[0] * truth[0] + v[1] * truth[1] < 0.0
 }
 
-/// A frame lent to the pipeline (its DSP's threads sharing the range FFT) gives the estimate of the
-/// same frame borrowed, and comes back unchanged: on a balanced receiver's frames and on an
-/// IQ-imbalanced one's (whose corrected copy is what the DSP gets), and on frames that lost bytes
-/// (repaired into the pipeline's own copy first).
-#[test]
-fn a_lent_frame_gives_the_borrowed_frames_estimate() {
-    for scene in ["corridor", "decel-iq"] {
-        let mut sim = worlds::radar(scene, 13, 8);
-        let config = sim.config().clone();
-        let mut options = radartrack_core::PipelineOptions::default();
-        options.dsp.threads = 2;
-        let mut borrowed = Pipeline::with_options(&config, options.clone()).unwrap();
-        let mut lent = Pipeline::with_options(&config, options).unwrap();
-        let mut frame = AdcFrame::new(config.layout());
-        let mut corrected = 0;
-        while let Ok(mut meta) = sim.read_frame(&mut frame) {
-            if meta.index % 3 == 2 {
-                // Two lost packets' worth of bytes, zero-filled, in one loop.
-                let loop_bytes = config.layout().frame_bytes() / config.layout().loops;
-                let lost = 5 * loop_bytes + 100..5 * loop_bytes + 3000;
-                let samples = lost.start / 4..lost.end / 4;
-                frame.samples_mut()[samples].fill(radar_hal::Complex::new(0, 0));
-                meta.zero_filled = vec![lost];
-            }
-            let expect = borrowed.process(&frame, &meta);
-            let before = frame.clone();
-            let got = lent.process_lending(&mut frame, &meta);
-            assert!(frame == before, "{scene} frame {}: the frame changed", meta.index);
-            assert_eq!(got, expect, "{scene} frame {}", meta.index);
-            corrected +=
-                usize::from(lent.iq_image_ratios().any(|w| w > radartrack_core::MIN_IMAGE_RATIO));
-        }
-        assert_eq!(corrected > 0, scene.ends_with("-iq"), "{scene}: {corrected} frames corrected");
-    }
-}
-
 #[test]
 fn the_mirrored_iq_image_set_never_wins() {
     for scene in ["decel-iq", "fast-iq"] {

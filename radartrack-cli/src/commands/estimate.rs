@@ -57,7 +57,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         if stop.is_set() {
             break true;
         }
-        let (mut frame, meta) = match reader.next() {
+        let (frame, meta) = match reader.next() {
             Ok(x) => x,
             Err(e) if e.kind() == ErrorKind::EndOfStream => break false,
             Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
@@ -65,8 +65,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         let started = std::time::Instant::now();
         // An incomplete frame is repaired and estimated by the pipeline when it lost little enough
         // (radartrack_core::lossy), with or without the old --allow-incomplete.
-        // Lent, so the DSP's threads share the range FFT too (the frame is unchanged).
-        let estimate = pipeline.process_lending(&mut frame, &meta);
+        let estimate = pipeline.process(&frame, &meta);
         if let Some(r) = replay.as_mut() {
             r.publish(&estimate, &meta, &pipeline, &stop);
         }

@@ -182,7 +182,7 @@ impl Pipeline {
         };
         repair_lost_loops(&mut repaired, &mask)?;
         let whole = FrameMeta { zero_filled: Vec::new(), ..meta.clone() };
-        let mut e = self.process_lending(&mut repaired, &whole);
+        let mut e = self.process(&repaired, &whole);
         self.repair = Some(repaired);
         e.complete = false;
         let k = mask.sigma_factor();
