@@ -93,9 +93,7 @@ pub struct DspParams {
     /// `threads − 1` worker threads once (joined when it is dropped); per frame the calling thread does
     /// the range FFT, then it and the workers take blocks of 8 range bins of the Doppler stage from a
     /// shared counter, so a worker that is not scheduled in time leaves its share to the others
-    /// rather than delaying the frame; a block that a worker has taken but not finished when the
-    /// counter runs out (the worker stopped by the operating system) is computed by the calling
-    /// thread too, which never waits for a worker. The output is bit-identical whatever the number: every cell of
+    /// rather than delaying the frame. The output is bit-identical whatever the number: every cell of
     /// the power map and range profile gets the same additions in the same order (virtual antenna
     /// outer, loops inner). CFAR and the per-point refinement stay on the calling thread. More threads
     /// than there are blocks of 8 range bins are not used.
@@ -572,9 +570,7 @@ impl DspPlan {
     /// [`DspParams::threads`] threads.
     ///
     /// Allocation-free, whatever the thread count: the workers and their buffers are made with the
-    /// plan, and the range cube is shared with them (an `Arc`), not copied. A worker still in the
-    /// middle of a block of the last frame into `out` (stopped by the operating system since) is waited
-    /// for here, before the cube is written.
+    /// plan, and the range cube is lent to them by moving `out`'s buffer, not by copying it.
     ///
     /// # Panics
     ///
@@ -588,14 +584,13 @@ impl DspPlan {
         } else {
             // The whole range FFT here, in the cube's order, then the Doppler stage shared.
             let n = self.layout.samples;
-            let cube = self.pool.reclaim(&mut out.range_cube);
             for (chirp_in, chirp_out) in
-                frame.samples().chunks_exact(n).zip(cube.chunks_exact_mut(n))
+                frame.samples().chunks_exact(n).zip(out.range_cube.chunks_exact_mut(n))
             {
                 self.transforms.range_fft_chirp(chirp_in, chirp_out, &mut self.scratch.fft);
             }
             self.pool.doppler(
-                &out.range_cube,
+                &mut out.range_cube,
                 &mut out.power_map,
                 &mut out.range_profile,
                 &mut self.scratch,
@@ -1092,8 +1087,6 @@ impl Transforms {
         let virt = slots * rx;
         // (Antenna 0's Doppler rows write the whole power map.)
         out.range_profile.fill(0.0);
-        // (Unique: no worker shares it.)
-        let cube = Arc::make_mut(&mut out.range_cube);
         // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
         // when the Doppler pass reads them back across loops.
         for v in 0..virt {
@@ -1101,11 +1094,18 @@ impl Transforms {
                 let start = (l * virt + v) * n;
                 self.range_fft_chirp(
                     &frame.samples()[start..start + n],
-                    &mut cube[start..start + n],
+                    &mut out.range_cube[start..start + n],
                     &mut scratch.fft,
                 );
             }
-            self.doppler_rows(cube, v, 0, &mut out.power_map, &mut out.range_profile, scratch);
+            self.doppler_rows(
+                &out.range_cube,
+                v,
+                0,
+                &mut out.power_map,
+                &mut out.range_profile,
+                scratch,
+            );
         }
     }
 
@@ -1354,9 +1354,7 @@ pub struct DspOutput {
     doppler_bins: usize,
     range_bin_m: f64,
     velocity_bin_mps: f64,
-    /// Shared with the plan's workers during [`DspPlan::process`] (and for a while after it by a worker
-    /// the operating system stopped in the middle of a block).
-    range_cube: Arc<Vec<Complex<f32>>>,
+    range_cube: Vec<Complex<f32>>,
     power_map: Vec<f32>,
     range_profile: Vec<f32>,
     points: Vec<Point>,
@@ -1372,7 +1370,7 @@ impl DspOutput {
             doppler_bins: m,
             range_bin_m: plan.range_bin_m,
             velocity_bin_mps: plan.velocity_bin_mps,
-            range_cube: Arc::new(vec![Complex::default(); l.sample_count()]),
+            range_cube: vec![Complex::default(); l.sample_count()],
             power_map: vec![0.0; l.samples * m],
             range_profile: vec![0.0; l.samples],
             points: Vec::with_capacity(plan.params.max_points),

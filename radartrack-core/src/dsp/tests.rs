@@ -572,48 +572,6 @@ fn a_cloned_plan_with_workers_gives_the_one_thread_bits() {
     assert!(run(&mut copy) == expect, "cloned plan differs after the original is dropped");
 }
 
-/// A worker held in the middle of a block (test hook) delays no frame: its block is computed by the
-/// calling thread, the frame's bits are the one-thread plan's, and so are those of the next frames:
-/// one into another output while the worker is still held (run without it), one into the first output
-/// after its release (its late block, of the first frame, must not be taken for this frame's), and
-/// one after that. Were a frame to wait for the held worker, the hook would give up after minutes
-/// and the test would fail on it.
-#[test]
-fn a_worker_held_in_a_block_delays_no_frame_and_its_late_block_is_discarded() {
-    use super::pool::StallAt;
-    let config = RadarConfig::radartrack();
-    let frames: Vec<AdcFrame> = (1..=4).map(|i| sim_frame(&config, "crowd", i)).collect();
-    let one = DspParams { threads: 1, ..DspParams::default() };
-    let (expect, _) = outputs_through_one_plan(&config, one, &frames);
-    for threads in [2, 3] {
-        for first_stall in [StallAt::Computing, StallAt::Taken] {
-            let what = format!("{threads} threads, held {first_stall:?}");
-            let params = DspParams { threads, ..DspParams::default() };
-            let mut plan = DspPlan::with_params(&config, params).unwrap();
-            let (mut a, mut b) = (DspOutput::new(&plan), DspOutput::new(&plan));
-            let held = plan.pool.stall_next(first_stall);
-            plan.process(&frames[0], &mut a);
-            assert_eq!(held.block(), Some(0), "{what}: no worker was held");
-            assert!(output_bits(&a) == expect[0], "{what}: frame 1 differs");
-            plan.process(&frames[1], &mut b);
-            assert!(output_bits(&b) == expect[1], "{what}: frame 2 differs");
-            held.release();
-            // The next frame into `a` waits for the released worker's clone of `a`'s cube; the first
-            // worker to take a block (block 0, whose slot has the late results of frame 1 if it was
-            // held computing) is held before it begins.
-            let _ = plan.pool.stall_next(StallAt::Taken);
-            plan.process(&frames[2], &mut a);
-            assert_eq!(held.block(), Some(0), "{what}: no worker was held in frame 3");
-            assert!(output_bits(&a) == expect[2], "{what}: frame 3 differs");
-            held.release();
-            plan.process(&frames[3], &mut a);
-            assert!(output_bits(&a) == expect[3], "{what}: frame 4 differs");
-            drop(plan);
-            assert!(!held.timed_out(), "{what}: a frame waited for the held worker");
-        }
-    }
-}
-
 #[test]
 fn doppler_fft_length_is_the_next_2a_3b() {
     let lengths: Vec<usize> =
