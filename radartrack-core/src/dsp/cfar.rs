@@ -114,7 +114,24 @@ pub(super) fn detect_with(
     out.clear();
     let scale = 10f64.powf(params.threshold_db / 10.0) as f32;
     let sidelobe = 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32;
-    let cell = Cell { map, range_bins, doppler_bins, params, scale, sidelobe, beside_stronger };
+    // The choice made once, as a constant of the scan: without it the scan compiles to the plain peak
+    // search (a run-time flag tested per cell cost 0.08 M instructions per RadarTrack frame).
+    if beside_stronger {
+        let cell = Cell::<true> { map, range_bins, doppler_bins, params, scale, sidelobe };
+        scan(&cell, first_range_bin, out);
+    } else {
+        let cell = Cell::<false> { map, range_bins, doppler_bins, params, scale, sidelobe };
+        scan(&cell, first_range_bin, out);
+    }
+}
+
+/// The scan of `detect_with` over the rows from `first_range_bin`.
+fn scan<const BESIDE_STRONGER: bool>(
+    cell: &Cell<'_, BESIDE_STRONGER>,
+    first_range_bin: usize,
+    out: &mut Vec<Detection>,
+) {
+    let (map, range_bins, doppler_bins) = (cell.map, cell.range_bins, cell.doppler_bins);
     for r in first_range_bin..range_bins {
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         // Most cells fail against their Doppler neighbours: the cells 1 … n − 2 are tested against
@@ -165,28 +182,27 @@ pub(super) fn detect_with(
     }
 }
 
-/// The rest of the CFAR for a cell that beats its two Doppler neighbours.
-struct Cell<'a> {
+/// The rest of the CFAR for a cell that beats its two Doppler neighbours; with `BESIDE_STRONGER` the
+/// cells a range neighbour beats are kept too (flagged).
+struct Cell<'a, const BESIDE_STRONGER: bool> {
     map: &'a [f32],
     range_bins: usize,
     doppler_bins: usize,
     params: &'a CfarParams,
     scale: f32,
     sidelobe: f32,
-    /// Whether cells beaten only by the range rows before or after are kept (flagged).
-    beside_stronger: bool,
 }
 
-impl Cell<'_> {
+impl<const BESIDE_STRONGER: bool> Cell<'_, BESIDE_STRONGER> {
     #[inline(always)]
     fn test(&self, r: usize, d: usize, out: &mut Vec<Detection>) {
-        let Self { map, range_bins, doppler_bins, params, scale, sidelobe, .. } = *self;
+        let Self { map, range_bins, doppler_bins, params, scale, sidelobe } = *self;
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         let p = row[d];
         // The caller found that the cell beats its two Doppler neighbours: the rest of the 3 × 3
         // neighbourhood is in the rows before and after.
         let beside_stronger = !beats_adjacent_rows(map, range_bins, doppler_bins, r, d);
-        if beside_stronger && !self.beside_stronger {
+        if beside_stronger && !BESIDE_STRONGER {
             return;
         }
         let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
@@ -499,14 +515,13 @@ mod tests {
             let params = CfarParams::default();
             let mut got = Vec::new();
             detect(&map, nr, nd, 3, &params, &mut got);
-            let cell = Cell {
+            let cell = Cell::<false> {
                 map: &map,
                 range_bins: nr,
                 doppler_bins: nd,
                 params: &params,
                 scale: 10f64.powf(params.threshold_db / 10.0) as f32,
                 sidelobe: 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32,
-                beside_stronger: false,
             };
             let mut want = Vec::new();
             for r in 3..nr {
