@@ -16,7 +16,7 @@ pub(crate) use self::window::hann_peak_offset;
 #[cfg(test)]
 mod tests;
 #[cfg(test)]
-mod testutil;
+pub(crate) mod testutil;
 
 use std::{f64::consts::TAU, sync::Arc};
 
@@ -663,12 +663,12 @@ impl DspPlan {
             return None;
         }
         let along_x = point.azimuth_rad.sin();
-        let near = |p: &&Point| {
+        let near = |p: &Point| {
             p.range_bin.abs_diff(det.range_bin) <= 2
                 && p.doppler_bin.abs_diff(det.doppler_bin) <= 1
                 && (p.azimuth_rad.sin() - along_x).abs() < NEIGHBOUR_MIN_SEPARATION
         };
-        out.points.iter().find(near).is_none().then_some(point)
+        (!out.points.iter().any(near)).then_some(point)
     }
 
     /// [`DspParams::unfold_doppler`] for one detection whose element values (slot phases corrected at

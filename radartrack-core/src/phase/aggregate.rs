@@ -292,35 +292,16 @@ mod tests {
         // n reflectors' speeds, normal around the truth 0 with σ 1 (one sample each): the σ covers
         // the median (the frame's speed) at three of it in 99 % of draws, where the bare
         // 1.4826·MAD/√n misses far more often.
-        let mut state = 0x5EED_u64;
-        let mut uniform = || {
-            // SplitMix64.
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::dsp::testutil::Rng(0x5EED);
         let trials = 20_000;
         for (n, bare_misses_at_least) in [(5, 0.12), (8, 0.06), (12, 0.04)] {
             let (mut missed, mut bare_missed) = (0, 0);
             for _ in 0..trials {
-                let speeds: Vec<f64> = (0..n)
-                    .map(|_| {
-                        let (u1, u2) = (uniform().max(1e-300), uniform());
-                        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-                    })
-                    .collect();
+                let mut speeds: Vec<f64> = (0..n).map(|_| rng.gaussian_pair().0).collect();
                 let values: Vec<(f64, usize)> = speeds.iter().copied().zip(0..n).collect();
                 let s = samples(&values);
                 let mut scratch = vec![0.0; 2 * n];
-                let mut sorted = speeds.clone();
-                sorted.sort_by(f64::total_cmp);
-                let median = if n % 2 == 1 {
-                    sorted[n / 2]
-                } else {
-                    0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-                };
+                let median = median(&mut speeds).unwrap();
                 let sigma =
                     between_reflectors_sigma_mps(&s, &vec![true; n], median, &mut scratch).unwrap();
                 missed += usize::from(median.abs() > 3.0 * sigma);
