@@ -179,16 +179,21 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
                 let iq: Vec<String> =
                     pipeline.iq_image_ratios().map(|w| format!("{w:.4}")).collect();
                 println!(
-                    "{} seed {seed} frame {}: iq {iq:?} truth {:.4} phase {:?}±{:?} {:?} doppler {:?}±{:?} {:?} static {} moving {}",
+                    "{} seed {seed} frame {}: iq {iq:?} truth {:.4} {:?} phase {:?}±{:?} {:?} v {:?} refl {} doppler {:?}±{:?} {:?} v {:?} yaw {:?} static {} moving {}",
                     name,
                     meta.index,
                     truth[0].hypot(truth[1]),
+                    truth,
                     e.phase_speed_mps,
                     e.phase_sigma_mps,
                     e.phase_reason,
+                    e.phase_velocity_mps,
+                    e.reflectors_used,
                     e.doppler_speed_mps,
                     e.doppler_sigma_mps,
                     e.doppler_reason,
+                    e.velocity_mps,
+                    e.yaw_rate_rad_per_s,
                     e.static_points,
                     e.dynamic_points
                 );

@@ -104,6 +104,7 @@
 mod aggregate;
 mod heading;
 mod kinematics;
+mod separate;
 mod series;
 mod spectrum;
 mod tracking;
@@ -124,6 +125,20 @@ use self::{
 
 /// The heading refinement's residual gates on the range rates, in modal-bin widths: wide, then narrow.
 const GATES: [f64; 2] = [10.0, 3.0];
+
+/// A candidate bin is used when its reflector's direction explains at least this share of its energy,
+/// once the neighbours sharing the bin are removed. A bin that holds its reflector gives 0.7–1.0 at the
+/// fixtures' SNRs; one whose peak is another reflector's, 0.05–0.2 (turn-lever on the 20-loop
+/// `xwr_raw_ros_1843_range_v0`, where such bins read 0.20 m/s for 0.34).
+const MIN_EXPLAINED: f64 = 0.5;
+
+/// Followed reflectors within this many range bins of a candidate's bin are in its window's main lobe
+/// (a Hann window's is ±2 bins) and are separated from it.
+const MAIN_LOBE_BINS: f64 = 2.0;
+
+/// Neighbours whose steering vectors are more alike than this (|gᵢᴴ·gⱼ|/N) are not separated: the least
+/// squares would amplify the noise by `1/(1 − c²)`, five times at 0.9.
+const MAX_COHERENCE: f64 = 0.9;
 
 /// Shared with the pipeline's yaw-rate match.
 pub(crate) use self::{series::median, tracking::wrap_pi};
@@ -246,6 +261,9 @@ pub struct PhaseOptions {
     pub track_gate_bins: f64,
     /// Gate for matching a reported reflector to a followed one in azimuth, rad. Default 0.15 (≈ 9°).
     pub track_gate_azimuth_rad: f64,
+    /// Tell apart the followed reflectors that share a range bin by their directions, and drop a bin
+    /// that its reflector's direction does not explain (module `separate`). Default true.
+    pub separate_neighbours: bool,
 }
 
 impl Default for PhaseOptions {
@@ -273,6 +291,7 @@ impl Default for PhaseOptions {
             track_max_misses: 3,
             track_gate_bins: 3.0,
             track_gate_azimuth_rad: 0.15,
+            separate_neighbours: true,
         }
     }
 }
@@ -385,6 +404,10 @@ struct Candidate {
     offset_bins: f64,
     /// |cos| of the angle between the line of sight and the heading.
     cos_off: f64,
+    /// Share of the bin's energy its direction explains, once the neighbours are removed.
+    explained: f64,
+    /// Index of its track among the tracker's.
+    track_idx: usize,
 }
 
 /// The phase-based ego-speed estimator for one radar configuration. Holds every buffer it needs and the
@@ -434,6 +457,14 @@ pub struct PhaseEstimator {
     migration: Vec<(f64, f64)>,
     /// The fits' sums for the current series length.
     fit_sums: FitSums,
+    /// The platform velocity the bins were picked with (the hint or the last frame's), m/s.
+    bin_velocity_mps: [f64; 3],
+    /// Whether there was one (else `bin_velocity_mps` is 0 and the candidates' advances unknown).
+    velocity_known: bool,
+    /// Steering vectors of one candidate and its range neighbours ([`separate`]).
+    steer: Vec<Complex<f64>>,
+    /// The neighbours' amplitudes per loop ([`separate`]).
+    amplitudes: Vec<Complex<f32>>,
 }
 
 impl PhaseEstimator {
@@ -494,6 +525,10 @@ impl PhaseEstimator {
             heading_cost_sigma: None,
             migration: Vec::with_capacity(max_bins),
             fit_sums: FitSums::for_len(loops),
+            bin_velocity_mps: [0.0; 3],
+            velocity_known: false,
+            steer: vec![Complex::new(0.0, 0.0); separate::MAX_SOURCES * antennas],
+            amplitudes: vec![Complex::new(0.0, 0.0); separate::MAX_SOURCES * loops],
             options,
         }
     }
@@ -741,6 +776,9 @@ impl PhaseEstimator {
             self.loops_used,
             &mut self.series,
         );
+        if self.options.separate_neighbours {
+            self.separate_neighbours();
+        }
         let near_limit = self.series_speeds(heading);
         if near_limit > self.samples.len() {
             return Err(PhaseNoEstimate::BeyondUnambiguous { limit_mps: self.max_radial_mps });
@@ -1056,11 +1094,13 @@ impl PhaseEstimator {
         };
         let min_cos = self.options.max_off_heading_rad.cos();
         let search = self.options.peak_search_bins;
-        let velocity =
-            self.velocity_hint.take().or(self.last_frame.map(|(_, v)| v)).unwrap_or([0.0; 3]);
+        let velocity = self.velocity_hint.take().or(self.last_frame.map(|(_, v)| v));
+        self.velocity_known = velocity.is_some();
+        let velocity = velocity.unwrap_or([0.0; 3]);
         let bins_per_loop = self.geometry_base.loop_period_s / self.range_resolution_m;
+        self.bin_velocity_mps = velocity;
         self.candidates.clear();
-        for track in self.tracker.tracks() {
+        for (track_idx, track) in self.tracker.tracks().iter().enumerate() {
             let p = track.position_m;
             let r = norm(p);
             let cos_off = (p[0] * heading[0] + p[1] * heading[1] + p[2] * heading[2]) / r;
@@ -1089,6 +1129,8 @@ impl PhaseEstimator {
                     power: profile[bin],
                     offset_bins: (bin as f64 - centre).abs(),
                     cos_off: cos_off.abs(),
+                    explained: 1.0,
+                    track_idx,
                 });
             }
         }
@@ -1109,6 +1151,87 @@ impl PhaseEstimator {
         self.bins.extend(self.candidates.iter().map(|c| c.bin));
     }
 
+    /// Removes from each candidate's series the terms of the other followed reflectors within the
+    /// range window's main lobe of its bin, where their directions tell them apart ([`separate`]).
+    fn separate_neighbours(&mut self) {
+        let antennas = self.layout.slots * self.layout.rx;
+        let loops = self.loops_used.1 - self.loops_used.0;
+        let stride = self.layout.loops;
+        let v = self.bin_velocity_mps;
+        let m_per_rad = self.geometry_base.mps_per_rad_per_s;
+        let loop_period_s = self.geometry_base.loop_period_s;
+        for (bin_idx, c) in self.candidates.iter_mut().enumerate() {
+            let start = bin_idx * antennas * stride;
+            let (own, _) = self.steer.split_at_mut(antennas);
+            separate::steering(
+                c.position_m,
+                if self.velocity_known { c.advance_rad } else { 0.0 },
+                &self.antenna_centres_m,
+                &self.slot_offsets_s,
+                loop_period_s,
+                m_per_rad,
+                own,
+            );
+            if !self.velocity_known {
+                separate::fit_slot_ramp(
+                    &self.series[start..start + antennas * stride],
+                    self.layout.rx,
+                    (stride, loops),
+                    own,
+                );
+            }
+            let mut sources = 1;
+            for (track_idx, t) in self.tracker.tracks().iter().enumerate() {
+                if sources == separate::MAX_SOURCES {
+                    break;
+                }
+                if track_idx == c.track_idx {
+                    continue;
+                }
+                let p = t.position_m;
+                let r = norm(p);
+                if (r / self.range_resolution_m - c.bin as f64).abs() >= MAIN_LOBE_BINS {
+                    continue;
+                }
+                let rate = -(p[0] * v[0] + p[1] * v[1] + p[2] * v[2]) / r;
+                let (head, rest) = self.steer.split_at_mut(sources * antennas);
+                let g = &mut rest[..antennas];
+                separate::steering(
+                    p,
+                    rate * loop_period_s / m_per_rad,
+                    &self.antenna_centres_m,
+                    &self.slot_offsets_s,
+                    loop_period_s,
+                    m_per_rad,
+                    g,
+                );
+                if (0..sources).all(|j| {
+                    separate::coherence(&head[j * antennas..(j + 1) * antennas], g) < MAX_COHERENCE
+                }) {
+                    sources += 1;
+                }
+            }
+            let series = &mut self.series[start..start + antennas * stride];
+            if sources > 1 {
+                separate::remove_others(
+                    series,
+                    antennas,
+                    (stride, loops),
+                    &self.steer,
+                    sources,
+                    &mut self.amplitudes,
+                );
+            }
+            c.explained = separate::explained_fraction(
+                series,
+                antennas,
+                (stride, loops),
+                &self.steer[..antennas],
+                &mut self.amplitudes,
+            );
+        }
+    }
+
     /// Fills `samples` with one speed per usable (bin, antenna) series; returns how many series advance
     /// by about π per loop (at the unambiguous limit).
     fn series_speeds(&mut self, heading: [f64; 3]) -> usize {
@@ -1122,6 +1245,10 @@ impl PhaseEstimator {
         }
         self.samples.clear();
         for (bin_idx, candidate) in self.candidates.iter().enumerate() {
+            // A bin its reflector's direction does not explain holds another reflector (a track
+            // that picked a neighbour's peak, or one that is gone): it gives no speed, though it
+            // still counts towards the unambiguous limit below (an aliased bin's direction is off).
+            let explained = candidate.explained >= MIN_EXPLAINED;
             for antenna_idx in 0..antennas {
                 let start = (bin_idx * antennas + antenna_idx) * stride;
                 let series = &self.series[start..start + loops];
@@ -1137,6 +1264,9 @@ impl PhaseEstimator {
                     || advance.abs() >= PI
                 {
                     near_limit += 1;
+                    continue;
+                }
+                if !explained {
                     continue;
                 }
                 let Some((slope_rad, se)) = slope_with(&self.phase[..loops], &self.fit_sums) else {

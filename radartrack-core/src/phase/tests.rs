@@ -1,6 +1,7 @@
 //! Tests of the phase estimator against beat signals generated here, independently of the simulator:
 //! point reflectors, a platform at constant velocity, the textbook dechirped FMCW sample
-//! `exp(j·4π·r(t)·f(t_n)/c)`, Gaussian noise and int16 quantisation.
+//! `exp(j·4π·r(t)·f(t_n)/c)` with `r` half the path from each chirp's TX to the reflector and back
+//! to each RX (the IWR1843BOOST's antenna positions), Gaussian noise and int16 quantisation.
 
 use radar_hal::SPEED_OF_LIGHT_MPS;
 
@@ -90,14 +91,20 @@ impl Synthetic {
         let v = self.velocity();
         let frame_start = index as f64 * c.frame_period_s;
         let mut acc = vec![Complex::new(0.0f64, 0.0); layout.samples];
+        let d = antenna::ELEMENT_SPACING_M;
+        let at = |(x, z): (f64, f64)| [x * d, 0.0, z * d];
         for loop_idx in 0..layout.loops {
             for slot in 0..layout.slots {
                 let t = frame_start + c.chirp_start_s(loop_idx, slot);
+                let tx_m = at(antenna::tx_position_d(c.tx_of_slot[slot]));
                 for rx in 0..layout.rx {
+                    let rx_m = at(antenna::rx_position_d(c.rx_channels[rx]));
                     acc.fill(Complex::new(0.0, 0.0));
                     for &(p, amplitude) in &self.reflectors {
                         let rel = [p[0] - v[0] * t, p[1] - v[1] * t, p[2] - v[2] * t];
-                        let r = norm(rel);
+                        // Half the two-way path TX → reflector → RX.
+                        let leg = |a: [f64; 3]| norm([rel[0] - a[0], rel[1] - a[1], rel[2] - a[2]]);
+                        let r = 0.5 * (leg(tx_m) + leg(rx_m));
                         // exp(j·4π·r·(f0 + S·(t_adc + n/fs))/c), by recurrence over n.
                         let k = 4.0 * PI * r / SPEED_OF_LIGHT_MPS;
                         let phase0 = k * (c.start_freq_hz + c.slope_hz_per_s * c.adc_start_time_s);
@@ -389,7 +396,10 @@ fn reflectors_near_the_heading_are_preferred_over_far_ones_with_angle_errors() {
     let (e_preferring, e_all) = ((preferring.speed_mps - 3.0).abs(), (all.speed_mps - 3.0).abs());
     assert!(preferring.reflectors_used <= near.len(), "{preferring:?}");
     assert!(e_preferring < 0.003, "{preferring:?}");
-    assert!(e_all > 2.0 * e_preferring, "{all:?} vs {preferring:?}");
+    // With the generator's antenna aperture the heading fit and the mode already keep most of the far
+    // reflectors' error out (0.44 mm/s against 0.32); without it, the far reflectors' series were also
+    // inconsistent across the array and the gap looked twice as wide.
+    assert!(e_all > e_preferring, "{all:?} vs {preferring:?}");
 }
 
 /// A multipath ghost: a reflector whose range rate follows one line of sight (its echo's path) while
@@ -431,14 +441,16 @@ fn unknown_elevations_on_an_azimuth_only_array_are_in_the_sigma() {
     let deg = f64::to_radians;
     let mut synth = Synthetic::new(1.0, 0.0);
     synth.config = radar_hal::sim::still_capture_config();
-    // 0.4 m above or below the radar at 1.8–3.6 m: 6–13° of elevation.
+    // 5.7° above or below the radar (0.18–0.48 m at 1.8–4.8 m), so every reflector reads the same
+    // cos e and their spread cannot show it; 0.6 m (2.7 range bins of this configuration) apart, so that
+    // no two share a range window's main lobe.
     let polar = [
-        (1.8, -25.0, 0.4),
-        (2.2, 10.0, -0.4),
-        (2.6, 35.0, 0.4),
-        (3.0, -5.0, 0.4),
-        (3.3, -40.0, -0.4),
-        (3.6, 20.0, 0.4),
+        (1.8, -25.0, 0.18),
+        (2.4, 10.0, -0.24),
+        (3.0, 35.0, 0.3),
+        (3.6, -5.0, 0.36),
+        (4.2, -40.0, -0.42),
+        (4.8, 20.0, 0.48),
     ];
     synth.reflectors = polar
         .iter()
@@ -563,4 +575,66 @@ fn the_given_headings_cost_sigma_widens_the_speed_sigma_and_nothing_else() {
     let error = (widened.speed_mps - 1.2).abs();
     assert!(added > 0.5 * error, "added {added} for an error {error}: {narrow:?} vs {widened:?}");
     assert!(error <= 3.0 * widened.sigma_mps, "{widened:?}");
+}
+
+/// Reflector pairs that share a range bin at different angles: each bin's series on an antenna is the
+/// sum of two reflectors with two range rates, and the speed it gives is neither's. Told apart by their
+/// directions, every pair gives its two reflectors' speeds.
+#[test]
+fn reflectors_sharing_a_range_bin_at_different_angles_are_told_apart() {
+    let deg = f64::to_radians;
+    let mut synth = Synthetic::new(0.5, 0.0);
+    // Four bins, each with two reflectors 0.01 m apart in range (a bin is 0.04 m) and 45–60° apart
+    // in azimuth, of similar strength.
+    let pairs = [(1.7, -35.0, 20.0), (2.6, 30.0, -25.0), (3.5, -10.0, 40.0), (4.4, 15.0, -40.0)];
+    let polar: Vec<(f64, f64, f64)> =
+        pairs.iter().flat_map(|&(r, a, b)| [(r, a, 250.0), (r + 0.01, b, 200.0)]).collect();
+    synth.reflectors =
+        polar.iter().map(|&(r, a, amp)| ([r * deg(a).sin(), r * deg(a).cos(), 0.0], amp)).collect();
+    let (frame, meta) = synth.frame(0);
+    let reported: Vec<StaticReflector> =
+        polar.iter().map(|&(r, a, _)| StaticReflector::new(r, deg(a))).collect();
+    let estimate = |separate_neighbours| {
+        let options = PhaseOptions { separate_neighbours, ..PhaseOptions::default() };
+        PhaseEstimator::with_options(&synth.config, options)
+            .estimate(&frame, &meta, &reported, 0.0)
+            .unwrap()
+    };
+    let apart = estimate(true);
+    let error = (apart.speed_mps - 0.5).abs();
+    assert!(error < 0.002 && error <= 3.0 * apart.sigma_mps + 0.001, "{apart:?}");
+    assert!(apart.reflectors_used >= 3, "{apart:?}");
+    let mixed = estimate(false);
+    assert!((mixed.speed_mps - 0.5).abs() > 3.0 * error.max(0.001), "{mixed:?} vs {apart:?}");
+}
+
+/// Followed reflectors whose bins now hold reflectors in other directions (the tracker kept them
+/// after the platform turned, or matched them to a neighbour's peak) read those reflectors' phases
+/// with their own geometry. A bin whose follower's direction does not explain it gives no speed, so
+/// such followers give no estimate rather than a wrong one, and the right ones an unchanged one.
+#[test]
+fn followers_whose_bins_hold_reflectors_in_other_directions_give_no_speed() {
+    let deg = f64::to_radians;
+    let mut synth = Synthetic::new(0.5, 0.0);
+    let truth = [(1.6, -30.0), (2.3, -12.0), (2.9, 5.0), (3.6, 18.0), (4.3, 33.0)];
+    synth.reflectors =
+        truth.iter().map(|&(r, a)| ([r * deg(a).sin(), r * deg(a).cos(), 0.0], 250.0)).collect();
+    let (frame, meta) = synth.frame(0);
+    let at = |turn: f64| -> Vec<StaticReflector> {
+        truth.iter().map(|&(r, a)| StaticReflector::new(r, deg(a + turn))).collect()
+    };
+    let blind_options = PhaseOptions { separate_neighbours: false, ..PhaseOptions::default() };
+    let estimate = |options: PhaseOptions, reported: &[StaticReflector]| {
+        PhaseEstimator::with_options(&synth.config, options).estimate(&frame, &meta, reported, 0.0)
+    };
+    // 25° off: the positions say the bins hold reflectors they do not.
+    let checked = estimate(PhaseOptions::default(), &at(25.0));
+    assert!(matches!(checked, Err(PhaseNoEstimate::NoUsableReflector { .. })), "{checked:?}");
+    let blind = estimate(blind_options.clone(), &at(25.0)).unwrap();
+    assert!((blind.speed_mps - 0.5).abs() > 0.01, "{blind:?}");
+    // Where they are: the check changes nothing.
+    let right = estimate(PhaseOptions::default(), &at(0.0)).unwrap();
+    let right_blind = estimate(blind_options, &at(0.0)).unwrap();
+    assert_eq!(right.reflectors_used, 5, "{right:?}");
+    assert!((right.speed_mps - right_blind.speed_mps).abs() < 1e-9, "{right:?} vs {right_blind:?}");
 }
