@@ -66,7 +66,7 @@ pub use self::{
 };
 use self::{
     gridder::{GridPlan, Gridder, ToneBatch},
-    rng::{Rng, Ziggurat},
+    rng::{NoiseRng, Rng, Ziggurat},
 };
 use crate::{
     AdcFrame, Error, FrameLayout, FrameMeta, FrameSource, RadarConfig, RadarControl,
@@ -375,10 +375,12 @@ impl SimRadar {
         let mut noise = Vec::with_capacity(n);
         let mut paths = Vec::with_capacity(self.scene.targets.len() * 4);
         let mut tx_legs = Vec::with_capacity(paths.capacity());
-        let zig = Rng::ziggurat();
+        let zig = rng::ziggurat();
         let mut chirps = out.chunks_exact_mut(layout.rx * n);
         for loop_idx in first_loop..layout.loops {
-            let mut g = Rng::new(stream_seed(self.seed, frame, loop_idx as u64));
+            let loop_seed = stream_seed(self.seed, frame, loop_idx as u64);
+            let mut g = Rng::new(loop_seed);
+            let mut noise_rng = NoiseRng::new(loop_seed);
             for slot in 0..layout.slots {
                 let Some(chirp) = chirps.next() else { return };
                 let chirp_idx = loop_idx * layout.slots + slot;
@@ -447,7 +449,8 @@ impl SimRadar {
                                 iq.mu_nu(rx_idx)
                             });
                         let dc = imp.dc_offset.map_or([0.0; 2], |dc| dc.counts[rx_idx]);
-                        receive(acc.finish(), mu, nu, dc, (&mut g, zig, sigma), &mut noise, out_rx);
+                        let noise_source = (&mut noise_rng, zig, sigma);
+                        receive(acc.finish(), mu, nu, dc, noise_source, &mut noise, out_rx);
                     }
                 }
             }
@@ -538,7 +541,7 @@ fn receive(
     mu: Complex<f64>,
     nu: Complex<f64>,
     dc: [f64; 2],
-    (rng, zig, sigma): (&mut Rng, &Ziggurat, f64),
+    (rng, zig, sigma): (&mut NoiseRng, &Ziggurat, f64),
     noise: &mut Vec<[f64; 2]>,
     out: &mut [Complex<i16>],
 ) {
