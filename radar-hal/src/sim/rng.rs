@@ -11,37 +11,47 @@ pub(crate) struct Rng {
     state: u64,
 }
 
-/// Layers of the ziggurat.
-const ZIG_LAYERS: usize = 128;
-/// Where the normal's tail starts in Marsaglia and Tsang's 128-layer ziggurat.
-const ZIG_R: f64 = 3.442_619_855_899;
+/// Bits of a draw that pick the ziggurat's layer.
+const ZIG_BITS: u32 = 9;
+/// Layers of the ziggurat (Marsaglia and Tsang use 128; with 512, 0.8 % of the draws take the slow
+/// path instead of 2.8 %).
+const ZIG_LAYERS: usize = 1 << ZIG_BITS;
+/// Where the normal's tail starts in a 512-layer ziggurat: the r for which the layers of equal area
+/// `r·φ(r) + ∫_r^∞ φ` reach the density's top (solved to 40 digits, rounded to the double; the layers' areas are tested).
+const ZIG_R: f64 = 3.852_046_150_368_391;
 /// The area of each layer.
-const ZIG_V: f64 = 9.912_563_035_262_17e-3;
+const ZIG_V: f64 = 2.456_766_351_541_356e-3;
+/// Bits of a 32-bit noise draw beyond the layer's, less the sign: the fast path's draw is
+/// `s ∈ [−2^POS_BITS, 2^POS_BITS)` and `u = s·2^−POS_BITS ∈ [−1, 1)`.
+const POS_BITS: u32 = 31 - ZIG_BITS;
+/// `2^POS_BITS`.
+const POS_ONE: i32 = 1 << POS_BITS;
 
 /// The ziggurat's tables: the layers' right edges `x[i]` (`x[0]` the base's equivalent width,
 /// `x[ZIG_LAYERS] = 0`) and the density there `f[i]`.
 pub(crate) struct Ziggurat {
     x: [f64; ZIG_LAYERS + 1],
     f: [f64; ZIG_LAYERS + 1],
-    /// The fast path's test `|u·x[i]| < x[i + 1]` as `|s| < accept_24[i]`, found by evaluating that
+    /// The fast path's test `|u·x[i]| < x[i + 1]` as `|s| < accept_pos[i]`, found by evaluating that
     /// very test, so the two agree for every draw (kept for the tests).
     #[cfg(test)]
-    accept_24: [u32; ZIG_LAYERS],
+    accept_pos: [u32; ZIG_LAYERS],
     /// Each layer's fast path, in one place.
     fast: [FastLayer; ZIG_LAYERS],
     /// Lines `c₀ + c₁·|x|` below and above the density on each layer's wedge (see [`Squeeze`]).
     squeeze: [Squeeze; ZIG_LAYERS],
 }
 
-/// The ziggurat's fast path on one layer, for a 25-bit signed draw `s` (u = s·2⁻²⁴ ∈ [−1, 1)).
+/// The ziggurat's fast path on one layer, for a signed draw `s` of [`POS_BITS`] + 1 bits
+/// (u = s·2^−POS_BITS ∈ [−1, 1)).
 #[derive(Debug, Clone, Copy, Default)]
 struct FastLayer {
     /// The test `|u·x[i]| < x[i + 1]` as `|s| < k`, and that as one unsigned comparison:
     /// `(s + k − 1) as u32 < 2k − 1` (for k ≥ 1; (0, 0), which accepts nothing, for k = 0).
     offset: i32,
     width: u32,
-    /// `x[i]·2⁻²⁴`: `s` times this is `u·x[i]`, to the bit.
-    x_24: f64,
+    /// `x[i]·2^−POS_BITS`: `s` times this is `u·x[i]`, to the bit.
+    x_pos: f64,
 }
 
 /// Two lines that bound the density `e^{−x²/2}` on a layer's wedge, `x[i + 1] ≤ |x| ≤ x[i]`, with a
@@ -109,12 +119,12 @@ pub(crate) fn ziggurat() -> &'static Ziggurat {
         for i in 0..=ZIG_LAYERS {
             f[i] = density(x[i]);
         }
-        let scale = 1.0 / f64::from(1u32 << 24);
-        let x_24: [f64; ZIG_LAYERS] = std::array::from_fn(|i| x[i] * scale);
-        let accept_24: [u32; ZIG_LAYERS] = std::array::from_fn(|i| {
+        let scale = 1.0 / f64::from(POS_ONE);
+        let x_pos: [f64; ZIG_LAYERS] = std::array::from_fn(|i| x[i] * scale);
+        let accept_pos: [u32; ZIG_LAYERS] = std::array::from_fn(|i| {
             // The least |s| the test rejects (it is monotone in |s|), by bisection.
-            let accepted = |s: u32| f64::from(s) * x_24[i] < x[i + 1];
-            let (mut lo, mut hi) = (0u32, 1u32 << 24);
+            let accepted = |s: u32| f64::from(s) * x_pos[i] < x[i + 1];
+            let (mut lo, mut hi) = (0u32, POS_ONE.cast_unsigned());
             if accepted(hi) {
                 return hi + 1;
             }
@@ -129,12 +139,12 @@ pub(crate) fn ziggurat() -> &'static Ziggurat {
             lo
         });
         let fast = std::array::from_fn(|i| {
-            let k = accept_24[i];
+            let k = accept_pos[i];
             let (offset, width) = match k.checked_sub(1) {
                 Some(k1) => (k1.cast_signed(), 2 * k - 1),
                 None => (0, 0),
             };
-            FastLayer { offset, width, x_24: x_24[i] }
+            FastLayer { offset, width, x_pos: x_pos[i] }
         });
         let squeeze = std::array::from_fn(|i| Squeeze::of_layer(&x, &f, i));
         Ziggurat {
@@ -142,7 +152,7 @@ pub(crate) fn ziggurat() -> &'static Ziggurat {
             f,
             squeeze,
             #[cfg(test)]
-            accept_24,
+            accept_pos,
             fast,
         }
     })
@@ -163,7 +173,7 @@ pub(crate) const NOISE_LANES: usize = 8;
 /// The receiver noise's generator: [`NOISE_LANES`] independent xoshiro128++ generators run side by side
 /// (32-bit additions, shifts, rotations and exclusive ors only, no multiplication, so that the compiler
 /// runs the lanes in vector registers), one draw of each per step, taken in lane order. Each 32-bit draw
-/// gives one normal by the ziggurat's fast path (7 bits for the layer, 25 for the sign and the position),
+/// gives one normal by the ziggurat's fast path ([`ZIG_BITS`] for the layer, the rest for the sign and the position),
 /// which is tested for the lanes of a step together; a draw it rejects goes to the ziggurat's slow path,
 /// which takes its further uniforms from a SplitMix64 generator of its own, so that the lanes' draws are
 /// used in order whatever the slow path consumes.
@@ -279,14 +289,13 @@ fn normals_of(
     bits: [u32; NOISE_LANES],
 ) -> [f64; NOISE_LANES] {
     let layer = bits.map(|b| (b & (ZIG_LAYERS as u32 - 1)) as usize);
-    // s ∈ [−2²⁴, 2²⁴): u = s·2⁻²⁴ ∈ [−1, 1).
-    let s = bits.map(|b| (b >> 7).cast_signed() - (1 << 24));
+    let s = bits.map(|b| (b >> ZIG_BITS).cast_signed() - POS_ONE);
     let mut x = [0.0; NOISE_LANES];
     let mut rejected = false;
     for l in 0..NOISE_LANES {
         let f = &z.fast[layer[l]];
         rejected |= (s[l] + f.offset).cast_unsigned() >= f.width;
-        x[l] = f64::from(s[l]) * f.x_24;
+        x[l] = f64::from(s[l]) * f.x_pos;
     }
     if rejected {
         redraw_rejected(side, z, &layer, &s, &mut x);
@@ -307,7 +316,7 @@ fn redraw_rejected(
     for l in 0..NOISE_LANES {
         let f = &z.fast[layer[l]];
         if (s[l] + f.offset).cast_unsigned() >= f.width {
-            let u = f64::from(s[l]) * (1.0 / f64::from(1u32 << 24));
+            let u = f64::from(s[l]) * (1.0 / f64::from(POS_ONE));
             x[l] = side.normal_from(z, layer[l], u);
         }
     }
@@ -630,24 +639,25 @@ mod tests {
         let z = ziggurat();
         for i in 0..ZIG_LAYERS {
             let float_accepts = |s: i32| {
-                let u = f64::from(s) * (1.0 / f64::from(1u32 << 24));
+                let u = f64::from(s) * (1.0 / f64::from(POS_ONE));
                 (u * z.x[i]).abs() < z.x[i + 1]
             };
-            let k = i64::from(z.accept_24[i]);
+            let k = i64::from(z.accept_pos[i]);
             // Both sides of the threshold, both signs, and the range's ends.
-            for a in [k - 2, k - 1, k, k + 1, 0, 1 << 24] {
-                let Ok(a) = i32::try_from(a.clamp(0, 1 << 24)) else { continue };
+            let one = i64::from(POS_ONE);
+            for a in [k - 2, k - 1, k, k + 1, 0, one] {
+                let Ok(a) = i32::try_from(a.clamp(0, one)) else { continue };
                 for s in [a, -a] {
-                    if s == 1 << 24 {
-                        continue; // s ∈ [−2²⁴, 2²⁴)
+                    if s == POS_ONE {
+                        continue; // s ∈ [−2^POS_BITS, 2^POS_BITS)
                     }
                     let int_accepts = i64::from(s.unsigned_abs()) < k;
                     assert_eq!(int_accepts, float_accepts(s), "layer {i}, s {s}");
-                    let FastLayer { offset, width, x_24 } = z.fast[i];
+                    let FastLayer { offset, width, x_pos } = z.fast[i];
                     let window_accepts = (s + offset).cast_unsigned() < width;
                     assert_eq!(window_accepts, int_accepts, "layer {i}, s {s}");
-                    let u = f64::from(s) * (1.0 / f64::from(1u32 << 24));
-                    assert_eq!((f64::from(s) * x_24).to_bits(), (u * z.x[i]).to_bits());
+                    let u = f64::from(s) * (1.0 / f64::from(POS_ONE));
+                    assert_eq!((f64::from(s) * x_pos).to_bits(), (u * z.x[i]).to_bits());
                 }
             }
         }
