@@ -249,15 +249,17 @@ impl GridPlan {
         let (e2_quads, e2_rest) = e2.as_chunks_mut::<LANES>();
         for (e1, e2) in e1_quads.iter_mut().zip(e2_quads.iter_mut()) {
             let frac = *e2;
-            let big_e = exp_taylor_lanes(frac.map(|f| f / (2.0 * self.t)));
-            let small = exp_taylor_lanes(frac.map(|f| -f * f / (4.0 * self.t)));
+            let big_e = exp_taylor_lanes::<LANES, BIG_DEGREE>(frac.map(|f| f / (2.0 * self.t)));
+            let small =
+                exp_taylor_lanes::<LANES, SMALL_DEGREE>(frac.map(|f| -f * f / (4.0 * self.t)));
             *e1 = std::array::from_fn(|l| self.k1 * small[l] / powi_spread(big_e[l]));
             *e2 = big_e.map(|e| self.k2 * e);
         }
         for (e1, e2) in e1_rest.iter_mut().zip(e2_rest.iter_mut()) {
             let frac = *e2;
-            let big_e = exp_taylor(frac / (2.0 * self.t));
-            *e1 = self.k1 * exp_taylor(-frac * frac / (4.0 * self.t)) / powi_spread(big_e);
+            let big_e = exp_taylor::<BIG_DEGREE>(frac / (2.0 * self.t));
+            let small = exp_taylor::<SMALL_DEGREE>(-frac * frac / (4.0 * self.t));
+            *e1 = self.k1 * small / powi_spread(big_e);
             *e2 = self.k2 * big_e;
         }
     }
@@ -463,18 +465,29 @@ fn powi_spread(x: f64) -> f64 {
     x2 * x2 * x2
 }
 
-/// `e^x` for |x| ≤ 0.7 (the spreading weights' arguments): its Taylor series to x¹⁴ in Horner form
-/// (the next term is 4e-15 of the result): 14 multiply-adds, no library call.
+/// Degree of the Taylor series of `E = e^{frac/2t}`, frac ∈ [0, 1), so x ∈ [0, 0.674): the
+/// remainder is below x¹¹/11! = 3.3e-10 of the result.
+const BIG_DEGREE: usize = 10;
+/// Degree of the Taylor series of `e^{−frac²/4t}`, x ∈ (−0.337, 0]: the remainder is below
+/// |x|⁹/9!·e^{|x|} = 2.2e-10 of the result.
+const SMALL_DEGREE: usize = 8;
+
+/// `e^x` by its Taylor series to x^DEG in Horner form (DEG multiply-adds, no library call), for the
+/// spreading weights' small arguments. Accuracy: tap i's weight is `k1·e^{−frac²/4t}·E^{−(SPREAD−1)}
+/// ·(k2·E)^i·e3[i]`, so relative errors δ_E of E and δ_s of the other series give it an error of at
+/// most |i − (SPREAD − 1)|·δ_E + δ_s ≤ 7·3.3e-10 + 2.2e-10 = 2.5e-9, a twenty-fourth of the rounding
+/// of the weight to f32 that follows (half an ulp, 6e-8) and far below the gridding's own error
+/// (about e^{−16} = 1.1e-7 of the tones' total amplitude).
 #[inline(always)]
-fn exp_taylor(x: f64) -> f64 {
-    exp_taylor_lanes([x])[0]
+fn exp_taylor<const DEG: usize>(x: f64) -> f64 {
+    exp_taylor_lanes::<1, DEG>([x])[0]
 }
 
 /// [`exp_taylor`] of each lane, each Horner step done for every lane before the next (the same
-/// operations per lane, so the same bits), so that the processor overlaps the lanes' chains of 14
+/// operations per lane, so the same bits), so that the processor overlaps the lanes' chains of
 /// dependent multiply-adds.
 #[inline(always)]
-fn exp_taylor_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
+fn exp_taylor_lanes<const L: usize, const DEG: usize>(x: [f64; L]) -> [f64; L] {
     const INV_FACTORIAL: [f64; 15] = {
         let mut inv = [1.0; 15];
         let mut k = 1;
@@ -484,8 +497,8 @@ fn exp_taylor_lanes<const L: usize>(x: [f64; L]) -> [f64; L] {
         }
         inv
     };
-    let mut e = [INV_FACTORIAL[14]; L];
-    for &c in INV_FACTORIAL[..14].iter().rev() {
+    let mut e = [INV_FACTORIAL[DEG]; L];
+    for &c in INV_FACTORIAL[..DEG].iter().rev() {
         e = std::array::from_fn(|l| c + x[l] * e[l]);
     }
     e
@@ -623,21 +636,27 @@ mod tests {
         for _ in 0..10_000 {
             let x: [f64; LANES] = std::array::from_fn(|_| g.range(-PI, PI));
             let (sin, cos) = sin_cos_pi_lanes(x);
-            let e = exp_taylor_lanes(x.map(|x| x / 5.0));
+            let e = exp_taylor_lanes::<LANES, BIG_DEGREE>(x.map(|x| x / 5.0));
             for l in 0..LANES {
                 let (s, c) = sin_cos_pi(x[l]);
                 assert_eq!((sin[l].to_bits(), cos[l].to_bits()), (s.to_bits(), c.to_bits()));
-                assert_eq!(e[l].to_bits(), exp_taylor(x[l] / 5.0).to_bits());
+                assert_eq!(e[l].to_bits(), exp_taylor::<BIG_DEGREE>(x[l] / 5.0).to_bits());
             }
         }
     }
 
     #[test]
-    fn exp_taylor_matches_exp() {
-        for i in -700..=700 {
-            let x = f64::from(i) / 1000.0;
-            let rel = (exp_taylor(x) - x.exp()).abs() / x.exp();
-            assert!(rel < 1e-14, "{x}: {rel}");
+    fn exp_taylor_matches_exp_on_the_weights_arguments() {
+        let plan = GridPlan::new(256);
+        // frac ∈ [0, 1): E's argument frac/2t and the other's −frac²/4t, ends included.
+        for i in 0..=1000 {
+            let frac = f64::from(i) / 1000.0;
+            let (big, small) = (frac / (2.0 * plan.t), -frac * frac / (4.0 * plan.t));
+            let rel_big = (exp_taylor::<BIG_DEGREE>(big) - big.exp()).abs() / big.exp();
+            let rel_small = (exp_taylor::<SMALL_DEGREE>(small) - small.exp()).abs() / small.exp();
+            // The remainders' bounds of the degrees' notes, and a few ulps of rounding.
+            assert!(rel_big < 3.3e-10 + 1e-15, "{big}: {rel_big}");
+            assert!(rel_small < 2.2e-10 + 1e-15, "{small}: {rel_small}");
         }
     }
 
