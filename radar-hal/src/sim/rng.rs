@@ -17,7 +17,8 @@ const ZIG_BITS: u32 = 9;
 /// path instead of 2.8 %).
 const ZIG_LAYERS: usize = 1 << ZIG_BITS;
 /// Where the normal's tail starts in a 512-layer ziggurat: the r for which the layers of equal area
-/// `r·φ(r) + ∫_r^∞ φ` reach the density's top (solved to 40 digits, rounded to the double; the layers' areas are tested).
+/// `r·φ(r) + ∫_r^∞ φ` reach the density's top (solved to 40 digits, rounded to the double; the
+/// layers' areas are tested).
 const ZIG_R: f64 = 3.852_046_150_368_391;
 /// The area of each layer.
 const ZIG_V: f64 = 2.456_766_351_541_356e-3;
@@ -166,17 +167,17 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Lanes of [`NoiseRng`]: draws made together, in vector registers (two of four 32-bit lanes on
-/// baseline x86-64's SSE2 and on aarch64's NEON).
+/// Lanes of [`NoiseRng`]: draws made together, in vector registers (two registers of four 32-bit lanes
+/// on baseline x86-64's SSE2 and on aarch64's NEON).
 pub(crate) const NOISE_LANES: usize = 8;
 
 /// The receiver noise's generator: [`NOISE_LANES`] independent xoshiro128++ generators run side by side
 /// (32-bit additions, shifts, rotations and exclusive ors only, no multiplication, so that the compiler
 /// runs the lanes in vector registers), one draw of each per step, taken in lane order. Each 32-bit draw
-/// gives one normal by the ziggurat's fast path ([`ZIG_BITS`] for the layer, the rest for the sign and the position),
-/// which is tested for the lanes of a step together; a draw it rejects goes to the ziggurat's slow path,
-/// which takes its further uniforms from a SplitMix64 generator of its own, so that the lanes' draws are
-/// used in order whatever the slow path consumes.
+/// gives one normal by the ziggurat's fast path ([`ZIG_BITS`] bits for the layer, the rest for the sign
+/// and the position), which is tested for the lanes of a step together; a draw it rejects goes to the
+/// ziggurat's slow path, which takes its further uniforms from a SplitMix64 generator of its own, so
+/// that the lanes' draws are used in order whatever the slow path consumes.
 ///
 /// The lanes' states and the slow path's seed are drawn by SplitMix64 from the seed, as xoshiro's
 /// authors recommend: with a period of 2¹²⁸ − 1 per lane, the lanes' (and two seeds') sequences overlap
