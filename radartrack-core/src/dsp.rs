@@ -259,6 +259,10 @@ const DOPPLER_BLOCK: usize = 8;
 /// stage's gather is compiled with the length as a constant.
 const RADARTRACK_DOPPLER_LEN: usize = 192;
 
+/// Chirps per call of [`Transforms::range_fft_chirps`] (16 kB of spectra, in the L1 cache between
+/// the window and the FFT).
+const RANGE_BATCH: usize = 8;
+
 const ZERO_BLOCK: [Complex<f32>; DOPPLER_BLOCK] = [Complex::new(0.0, 0.0); DOPPLER_BLOCK];
 
 /// The Doppler FFT length for `loops` loops: the smallest 2^a·3^b ≥ `loops`, a length rustfft runs
@@ -358,8 +362,9 @@ pub struct DspPlan {
     element_values: Vec<Complex<f32>>,
     /// Every virtual antenna's windowed DFT at one detection's refined Doppler frequency.
     antenna_values: Vec<Complex<f32>>,
-    /// Windowed DFT kernel at one detection's refined Doppler frequency.
-    doppler_twiddles: Vec<Complex<f32>>,
+    /// Windowed DFT kernel at one detection's refined Doppler frequency, each `t` as the vectors
+    /// `[t.re; 4]` and `[−t.im, t.im, −t.im, t.im]` ([`antenna_dfts`]).
+    doppler_twiddles: Vec<[[f32; 4]; 2]>,
     /// `e^{−j2πk/M}` for the Doppler FFT's M bins: the kernel of a second arrival's Doppler DFT.
     doppler_kernel: Vec<Complex<f32>>,
     /// Per azimuth element, its offset in a loop of the range cube (its antenna's row).
@@ -487,7 +492,7 @@ impl DspPlan {
             transforms,
             element_values: vec![Complex::default(); elements.len()],
             antenna_values: vec![Complex::default(); layout.slots * layout.rx],
-            doppler_twiddles: vec![Complex::default(); layout.loops],
+            doppler_twiddles: vec![[[0.0; 4]; 2]; layout.loops],
             doppler_kernel: (0..doppler_bins)
                 .map(|k| Complex::from_polar(1.0, (-TAU * k as f64 / doppler_bins as f64) as f32))
                 .collect(),
@@ -583,11 +588,11 @@ impl DspPlan {
             self.transforms.range_doppler_one_thread(frame, out, &mut self.scratch);
         } else {
             // The whole range FFT here, in the cube's order, then the Doppler stage shared.
-            let n = self.layout.samples;
-            for (chirp_in, chirp_out) in
-                frame.samples().chunks_exact(n).zip(out.range_cube.chunks_exact_mut(n))
+            let batch = RANGE_BATCH * self.layout.samples;
+            for (chirps_in, chirps_out) in
+                frame.samples().chunks(batch).zip(out.range_cube.chunks_mut(batch))
             {
-                self.transforms.range_fft_chirp(chirp_in, chirp_out, &mut self.scratch.fft);
+                self.transforms.range_fft_chirps(chirps_in, chirps_out, &mut self.scratch.fft);
             }
             self.pool.doppler(
                 &mut out.range_cube,
@@ -741,36 +746,12 @@ impl DspPlan {
         let step = Complex::from_polar(1.0, -TAU * cycles_per_loop);
         let mut twiddle = Complex::new(1.0f64, 0.0);
         for (t, &w) in self.doppler_twiddles.iter_mut().zip(&self.transforms.doppler_window) {
-            *t = Complex::new(
-                (twiddle.re * f64::from(w)) as f32,
-                (twiddle.im * f64::from(w)) as f32,
-            );
+            let (re, im) = ((twiddle.re * f64::from(w)) as f32, (twiddle.im * f64::from(w)) as f32);
+            *t = [[re; 4], [-im, im, -im, im]];
             twiddle *= step;
         }
-        let (virt, rx) = (self.layout.slots * self.layout.rx, self.layout.rx);
-        // All virtual antennas loop by loop (each antenna's sum over the loops in their order, as
-        // one antenna at a time would add them): one loop's antennas share its twiddle.
-        self.antenna_values.fill(Complex::new(0.0, 0.0));
-        let cube = &out.range_cube;
-        for (l, &t) in self.doppler_twiddles.iter().enumerate() {
-            let mut at = l * virt * n + r;
-            // Two antennas at a time, their products `x·t` written out as `Complex`'s
-            // (`(x.re·t.re − x.im·t.im, x.re·t.im + x.im·t.re)`) in one vector each.
-            let (sums, rest) = self.antenna_values.as_chunks_mut::<2>();
-            for s in sums {
-                let (x0, x1) = (cube[at], cube[at + n]);
-                let a = [x0.re * t.re, x0.im * t.re, x1.re * t.re, x1.im * t.re];
-                let b = [x0.im * t.im, x0.re * t.im, x1.im * t.im, x1.re * t.im];
-                s[0].re += a[0] - b[0];
-                s[0].im += b[1] + a[1];
-                s[1].re += a[2] - b[2];
-                s[1].im += b[3] + a[3];
-                at += 2 * n;
-            }
-            for sum in rest {
-                *sum += cube[at] * t;
-            }
-        }
+        let rx = self.layout.rx;
+        antenna_dfts(&out.range_cube, n, r, &self.doppler_twiddles, &mut self.antenna_values);
         let (sums, slot_delay_loops) = (&self.antenna_values, &self.slot_delay_loops);
         let element_value = |slot: usize, rx_idx: usize| {
             let phase = -TAU * cycles_per_loop * slot_delay_loops[slot];
@@ -1069,6 +1050,110 @@ impl DspPlan {
     }
 }
 
+/// Every virtual antenna's DFT at range bin `r` with the kernel `twiddles` (one per loop, `t` as
+/// `[[t.re; 4], [−t.im, t.im, −t.im, t.im]]`): `sums[v] = Σ_l cube[l][v][r]·t_l` over the loops in
+/// their order, `n` range bins, as many antennas as `sums` holds. (The kernel is stored as vectors so
+/// the compiler cannot fold the sign back into a subtraction and blend the lanes again.)
+fn antenna_dfts(
+    cube: &[Complex<f32>],
+    n: usize,
+    r: usize,
+    twiddles: &[[[f32; 4]; 2]],
+    sums: &mut [Complex<f32>],
+) {
+    match (sums.len(), n) {
+        (12, 256) => antenna_dfts_fixed::<6, 256>(cube, r, twiddles, sums),
+        (8, 256) => antenna_dfts_fixed::<4, 256>(cube, r, twiddles, sums),
+        _ => antenna_dfts_any(cube, n, r, twiddles, sums),
+    }
+}
+
+/// [`antenna_dfts`] for any number of antennas.
+fn antenna_dfts_any(
+    cube: &[Complex<f32>],
+    n: usize,
+    r: usize,
+    twiddles: &[[[f32; 4]; 2]],
+    sums: &mut [Complex<f32>],
+) {
+    let virt = sums.len();
+    // All virtual antennas loop by loop (each antenna's sum over the loops in their order, as
+    // one antenna at a time would add them): one loop's antennas share its twiddle.
+    sums.fill(Complex::new(0.0, 0.0));
+    for (l, t) in twiddles.iter().enumerate() {
+        let t = Complex::new(t[0][0], t[1][1]);
+        let mut at = l * virt * n + r;
+        // Two antennas at a time, their products `x·t` written out as `Complex`'s
+        // (`(x.re·t.re − x.im·t.im, x.re·t.im + x.im·t.re)`) in one vector each.
+        let (pairs, rest) = sums.as_chunks_mut::<2>();
+        for s in pairs {
+            let (x0, x1) = (cube[at], cube[at + n]);
+            let a = [x0.re * t.re, x0.im * t.re, x1.re * t.re, x1.im * t.re];
+            let b = [x0.im * t.im, x0.re * t.im, x1.im * t.im, x1.re * t.im];
+            s[0].re += a[0] - b[0];
+            s[0].im += b[1] + a[1];
+            s[1].re += a[2] - b[2];
+            s[1].im += b[3] + a[3];
+            at += 2 * n;
+        }
+        for sum in rest {
+            *sum += cube[at] * t;
+        }
+    }
+}
+
+/// [`antenna_dfts`] for `2·PAIRS` antennas of `N` range bins, the same values (with both constants
+/// every read is at a fixed offset from one pointer per loop, without bounds checks): the sums of
+/// two antennas at a time in
+/// one vector of registers for the whole pass over the loops (not read from and written to memory
+/// every loop), each product `x·t` as `x.re·t.re + x.im·(−t.im)` and `x.im·t.re + x.re·t.im`, which
+/// are `Complex`'s `x.re·t.re − x.im·t.im` and `x.re·t.im + x.im·t.re` to the bit (a product's sign
+/// is its factors', `a + (−b)` is `a − b`, and a sum of two terms does not depend on their order).
+fn antenna_dfts_fixed<const PAIRS: usize, const N: usize>(
+    cube: &[Complex<f32>],
+    r: usize,
+    twiddles: &[[[f32; 4]; 2]],
+    sums: &mut [Complex<f32>],
+) {
+    assert!(r < N, "range bin {r} out of {N}");
+    let mut acc = [[0.0f32; 4]; PAIRS];
+    for (rows, [re, im]) in cube.as_chunks::<N>().0.chunks_exact(2 * PAIRS).zip(twiddles) {
+        for (p, acc) in acc.iter_mut().enumerate() {
+            let (x0, x1) = (rows[2 * p][r], rows[2 * p + 1][r]);
+            let x = [x0.re, x0.im, x1.re, x1.im];
+            let swapped = [x0.im, x0.re, x1.im, x1.re];
+            for k in 0..4 {
+                acc[k] += x[k] * re[k] + swapped[k] * im[k];
+            }
+        }
+    }
+    for (s, acc) in sums.as_chunks_mut::<2>().0.iter_mut().zip(&acc) {
+        *s = [Complex::new(acc[0], acc[1]), Complex::new(acc[2], acc[3])];
+    }
+}
+
+/// [`Transforms::window`] of two chirps in one pass, each weight read once for both. Its own
+/// function, with every slice an argument of its own (so the compiler knows they do not overlap and
+/// needs no run-time overlap checks), wherever it is called from: LLVM vectorises this loop two
+/// samples a step, 15 instructions for 4 windowed samples where the one-chirp loop takes 16 (written
+/// with iterators or in chunks of four, or inlined into some callers, it does not vectorise).
+#[inline(never)]
+fn window_two(
+    window: &[Complex<f32>],
+    x0: &[Complex<i16>],
+    x1: &[Complex<i16>],
+    y0: &mut [Complex<f32>],
+    y1: &mut [Complex<f32>],
+) {
+    let n = window.len();
+    let (x0, x1, y0, y1) = (&x0[..n], &x1[..n], &mut y0[..n], &mut y1[..n]);
+    for i in 0..n {
+        let w = window[i];
+        y0[i] = Complex::new(f32::from(x0[i].re) * w.re, f32::from(x0[i].im) * w.im);
+        y1[i] = Complex::new(f32::from(x1[i].re) * w.re, f32::from(x1[i].im) * w.im);
+    }
+}
+
 /// `z` in double precision.
 fn widen(z: Complex<f32>) -> Complex<f64> {
     Complex::new(f64::from(z.re), f64::from(z.im))
@@ -1089,11 +1174,21 @@ impl Transforms {
         out.range_profile.fill(0.0);
         // One virtual antenna at a time: its 182 range spectra (370 kB) are still in the L2 cache
         // when the Doppler pass reads them back across loops.
+        let samples = frame.samples();
         for v in 0..virt {
-            for l in 0..loops {
-                let start = (l * virt + v) * n;
+            // Two loops at a time through the window.
+            for l in (0..loops - 1).step_by(2) {
+                let (s0, s1) = ((l * virt + v) * n, ((l + 1) * virt + v) * n);
+                let (head, tail) = out.range_cube.split_at_mut(s1);
+                let (y0, y1) = (&mut head[s0..s0 + n], &mut tail[..n]);
+                window_two(&self.range_window, &samples[s0..], &samples[s1..], y0, y1);
+                self.range_fft.process_with_scratch(y0, &mut scratch.fft);
+                self.range_fft.process_with_scratch(y1, &mut scratch.fft);
+            }
+            if loops % 2 == 1 {
+                let start = ((loops - 1) * virt + v) * n;
                 self.range_fft_chirp(
-                    &frame.samples()[start..start + n],
+                    &samples[start..start + n],
                     &mut out.range_cube[start..start + n],
                     &mut scratch.fft,
                 );
@@ -1126,6 +1221,34 @@ impl Transforms {
         }
     }
 
+    /// Windowed range FFTs of consecutive whole chirps (as many in `chirps_out` as in `chirps_in`),
+    /// each as [`range_fft_chirp`](Self::range_fft_chirp) gives it: two chirps at a time through the
+    /// window ([`window_two`]), then one FFT call for them all.
+    fn range_fft_chirps(
+        &self,
+        chirps_in: &[Complex<i16>],
+        chirps_out: &mut [Complex<f32>],
+        fft_scratch: &mut [Complex<f32>],
+    ) {
+        let n = self.layout.samples;
+        let mut ins = chirps_in.chunks_exact(2 * n);
+        let mut outs = chirps_out.chunks_exact_mut(2 * n);
+        for (x, y) in ins.by_ref().zip(outs.by_ref()) {
+            let (x0, x1) = x.split_at(n);
+            let (y0, y1) = y.split_at_mut(n);
+            window_two(&self.range_window, x0, x1, y0, y1);
+        }
+        self.window(ins.remainder(), outs.into_remainder());
+        self.range_fft.process_with_scratch(chirps_out, fft_scratch);
+    }
+
+    /// The range window of one chirp: `f32::from(x.re)·w.re`, `f32::from(x.im)·w.im`.
+    fn window(&self, chirp_in: &[Complex<i16>], chirp_out: &mut [Complex<f32>]) {
+        for ((x, w), y) in chirp_in.iter().zip(&self.range_window).zip(chirp_out.iter_mut()) {
+            *y = Complex::new(f32::from(x.re) * w.re, f32::from(x.im) * w.im);
+        }
+    }
+
     /// Windowed range FFT of one chirp.
     fn range_fft_chirp(
         &self,
@@ -1133,9 +1256,7 @@ impl Transforms {
         chirp_out: &mut [Complex<f32>],
         fft_scratch: &mut [Complex<f32>],
     ) {
-        for ((x, w), y) in chirp_in.iter().zip(&self.range_window).zip(chirp_out.iter_mut()) {
-            *y = Complex::new(f32::from(x.re) * w.re, f32::from(x.im) * w.im);
-        }
+        self.window(chirp_in, chirp_out);
         self.range_fft.process_with_scratch(chirp_out, fft_scratch);
     }
 

@@ -550,6 +550,93 @@ fn the_fixed_length_gather_is_the_generic_one_to_the_bit() {
     }
 }
 
+/// The antenna DFTs compiled for 12 and 8 antennas of 256 range bins (the RadarTrack profile and
+/// its two-TX form) give the generic loop's sums to the bit, at every range bin of a simulated
+/// frame's cube, with the kernel of a refined Doppler as `point_of` makes it and with random kernels
+/// (signed zeros included), for an even and an odd number of loops.
+#[test]
+fn the_fixed_antenna_dfts_are_the_generic_ones_to_the_bit() {
+    let mut rng = Rng(SEED);
+    for (tx_of_slot, loops) in [(vec![0, 2, 1], 182), (vec![0, 2, 1], 37), (vec![0, 2], 64)] {
+        let config =
+            RadarConfig { tx_of_slot, loops_per_frame: loops, ..RadarConfig::radartrack() };
+        let frame = sim_frame(&config, "crowd", 4);
+        let (plan, out) = run(&config, &frame);
+        let FrameLayout { slots, rx, samples: n, .. } = plan.layout;
+        let virt = slots * rx;
+        assert_eq!(n, 256);
+        let window = &plan.transforms.doppler_window;
+        let refined: Vec<[[f32; 4]; 2]> = window
+            .iter()
+            .enumerate()
+            .map(|(l, &w)| {
+                let t = Complex::from_polar(f64::from(w), -TAU * 0.137 * l as f64);
+                let (re, im) = (t.re as f32, t.im as f32);
+                [[re; 4], [-im, im, -im, im]]
+            })
+            .collect();
+        let random: Vec<[[f32; 4]; 2]> = (0..loops)
+            .map(|l| {
+                let mut draw = || match rng.next_u64() % 8 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    _ => (rng.uniform() * 2.0 - 1.0) as f32,
+                };
+                let (re, im) = if l == 0 { (1.0, 0.0) } else { (draw(), draw()) };
+                [[re; 4], [-im, im, -im, im]]
+            })
+            .collect();
+        for kernel in [&refined, &random] {
+            for r in 0..n {
+                let (mut fixed, mut any) =
+                    (vec![Complex::new(7.0f32, 7.0); virt], vec![Complex::default(); virt]);
+                antenna_dfts(&out.range_cube, n, r, kernel, &mut fixed);
+                antenna_dfts_any(&out.range_cube, n, r, kernel, &mut any);
+                let bits = |c: &[Complex<f32>]| -> Vec<(u32, u32)> {
+                    c.iter().map(|x| (x.re.to_bits(), x.im.to_bits())).collect()
+                };
+                assert!(bits(&fixed) == bits(&any), "{virt} antennas, {loops} loops, bin {r}");
+            }
+        }
+    }
+}
+
+/// Two chirps windowed in one pass are each one chirp's window to the bit, over the whole i16
+/// range (the extremes included).
+#[test]
+fn two_chirps_through_the_window_are_each_the_one_chirp_window_to_the_bit() {
+    let config = RadarConfig::radartrack();
+    let plan = DspPlan::new(&config).unwrap();
+    let t = &*plan.transforms;
+    let n = t.layout.samples;
+    let mut rng = Rng(SEED);
+    for round in 0..50 {
+        let mut chirp = || -> Vec<Complex<i16>> {
+            (0..n)
+                .map(|i| {
+                    let mut draw = || match (round + i) % 17 {
+                        0 => i16::MIN,
+                        1 => i16::MAX,
+                        2 => 0,
+                        _ => rng.next_u64() as i16,
+                    };
+                    Complex::new(draw(), draw())
+                })
+                .collect()
+        };
+        let (x0, x1) = (chirp(), chirp());
+        let (mut y0, mut y1) = (vec![Complex::default(); n], vec![Complex::default(); n]);
+        window_two(&t.range_window, &x0, &x1, &mut y0, &mut y1);
+        let (mut z0, mut z1) = (vec![Complex::default(); n], vec![Complex::default(); n]);
+        t.window(&x0, &mut z0);
+        t.window(&x1, &mut z1);
+        let bits = |c: &[Complex<f32>]| -> Vec<(u32, u32)> {
+            c.iter().map(|x| (x.re.to_bits(), x.im.to_bits())).collect()
+        };
+        assert!(bits(&y0) == bits(&z0) && bits(&y1) == bits(&z1), "round {round}");
+    }
+}
+
 /// A cloned plan starts workers of its own: it gives the one-thread plan's bits while the original
 /// is in use and after the original (and its workers) are dropped.
 #[test]
