@@ -296,7 +296,8 @@ struct Transforms {
 #[derive(Clone)]
 struct Scratch {
     fft: Vec<Complex<f32>>,
-    /// One block of Doppler columns, `DOPPLER_BLOCK × doppler_bins` (zero-padded past the loops).
+    /// One block of Doppler columns of every virtual antenna, `virtual antennas × DOPPLER_BLOCK ×
+    /// doppler_bins` (zero-padded past the loops; `doppler_rows` uses the first antenna's part).
     columns: Vec<Complex<f32>>,
 }
 
@@ -308,7 +309,13 @@ impl Scratch {
                 Complex::default();
                 range.get_inplace_scratch_len().max(doppler.get_inplace_scratch_len())
             ],
-            columns: vec![Complex::default(); DOPPLER_BLOCK * doppler.len()],
+            columns: vec![
+                Complex::default();
+                transforms.layout.slots
+                    * transforms.layout.rx
+                    * DOPPLER_BLOCK
+                    * doppler.len()
+            ],
         }
     }
 }
@@ -1154,6 +1161,53 @@ fn window_two(
     }
 }
 
+/// `out[i] = Σ_v |spectra[v·stride + first + i]|²` over the `virt` antennas in their order (the
+/// first antenna's power written, then the others' added, as `doppler_rows` adds them into the map:
+/// a power is never −0, so starting from +0 gives the same bits), 32 cells at a time in registers
+/// (then 8, then one).
+fn antenna_powers(
+    spectra: &[Complex<f32>],
+    stride: usize,
+    virt: usize,
+    first: usize,
+    out: &mut [f32],
+) {
+    let (wide, rest) = out.as_chunks_mut::<32>();
+    let mut at = first;
+    for out in wide {
+        antenna_powers_of(spectra, stride, virt, at, out);
+        at += 32;
+    }
+    let (narrow, rest) = rest.as_chunks_mut::<8>();
+    for out in narrow {
+        antenna_powers_of(spectra, stride, virt, at, out);
+        at += 8;
+    }
+    for out in rest {
+        antenna_powers_of(spectra, stride, virt, at, std::array::from_mut(out));
+        at += 1;
+    }
+}
+
+/// [`antenna_powers`] of `W` cells from `first`.
+#[inline(always)]
+fn antenna_powers_of<const W: usize>(
+    spectra: &[Complex<f32>],
+    stride: usize,
+    virt: usize,
+    first: usize,
+    out: &mut [f32; W],
+) {
+    let mut acc = [0.0f32; W];
+    for v in 0..virt {
+        let x = &spectra[v * stride + first..][..W];
+        for (acc, x) in acc.iter_mut().zip(x) {
+            *acc += x.re * x.re + x.im * x.im;
+        }
+    }
+    *out = acc;
+}
+
 /// `z` in double precision.
 fn widen(z: Complex<f32>) -> Complex<f64> {
     Complex::new(f64::from(z.re), f64::from(z.im))
@@ -1214,10 +1268,41 @@ impl Transforms {
         profile: &mut [f32],
         scratch: &mut Scratch,
     ) {
-        // (Antenna 0's Doppler rows write the whole of `power_rows`.)
         profile.fill(0.0);
-        for v in 0..self.layout.slots * self.layout.rx {
-            self.doppler_rows(cube, v, block * DOPPLER_BLOCK, power_rows, profile, scratch);
+        let virt = self.layout.slots * self.layout.rx;
+        let Ok(profile) = <&mut [f32; DOPPLER_BLOCK]>::try_from(&mut *profile) else {
+            // A block short of `DOPPLER_BLOCK` bins (the last of a map whose bins are not a multiple
+            // of it); antenna 0's Doppler rows write the whole of `power_rows`.
+            for v in 0..virt {
+                self.doppler_rows(cube, v, block * DOPPLER_BLOCK, power_rows, profile, scratch);
+            }
+            return;
+        };
+        // Every antenna's columns of the block gathered and transformed (one FFT call for all), then
+        // each cell's power summed over the antennas in their order in registers and stored once.
+        let FrameLayout { loops, samples: n, .. } = self.layout;
+        let m = self.doppler_fft.len();
+        let columns = &mut scratch.columns[..virt * DOPPLER_BLOCK * m];
+        for (v, columns) in columns.chunks_exact_mut(DOPPLER_BLOCK * m).enumerate() {
+            let offset = v * n + block * DOPPLER_BLOCK;
+            if self.range_profile {
+                self.gather_block::<true>(cube, offset, columns, profile);
+            } else {
+                self.gather_block::<false>(cube, offset, columns, profile);
+            }
+            for column in columns.chunks_exact_mut(m) {
+                column[loops..].fill(Complex::default());
+            }
+        }
+        self.doppler_fft.process_with_scratch(columns, &mut scratch.fft);
+        let half = m / 2;
+        for (b, row) in power_rows.chunks_exact_mut(m).enumerate() {
+            // fftshift: FFT bins 0 … m − half − 1 (zero and positive) go to half …, the negative
+            // bins m − half … m − 1 to 0 … half − 1.
+            let (negative, positive) = row.split_at_mut(half);
+            let spectra = &columns[b * m..];
+            antenna_powers(spectra, DOPPLER_BLOCK * m, virt, 0, positive);
+            antenna_powers(spectra, DOPPLER_BLOCK * m, virt, m - half, negative);
         }
     }
 

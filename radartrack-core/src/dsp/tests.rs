@@ -469,6 +469,50 @@ fn output_is_the_same_to_the_bit_whatever_the_thread_count() {
     }
 }
 
+/// The shared Doppler stage (every antenna of a block of range bins transformed, then each cell's
+/// power summed over the antennas in registers) gives the one-thread stage's bits (one antenna at a
+/// time, its powers added into the map) on other shapes than the RadarTrack profile's: Doppler FFTs
+/// of 16, 24, 27 and 256 points (halves of 8, 12, 13 and 14, and 128 cells), and 100 range bins with
+/// 3 RX (a last block of 4 bins, 9 antennas).
+#[test]
+fn the_shared_doppler_stage_is_the_one_thread_one_to_the_bit_on_other_shapes() {
+    let shapes = [
+        RadarConfig { tx_of_slot: vec![0, 2], loops_per_frame: 16, ..RadarConfig::radartrack() },
+        RadarConfig { loops_per_frame: 20, samples_per_chirp: 112, ..RadarConfig::radartrack() },
+        RadarConfig { loops_per_frame: 26, ..RadarConfig::radartrack() },
+        RadarConfig { loops_per_frame: 255, ..RadarConfig::radartrack() },
+        RadarConfig {
+            loops_per_frame: 37,
+            samples_per_chirp: 100,
+            rx_channels: vec![0, 1, 2],
+            ..RadarConfig::radartrack()
+        },
+    ];
+    for config in shapes {
+        let frames = [sim_frame(&config, "crowd", 4), sim_frame(&config, "corridor", 9)];
+        let run = |threads: usize| {
+            let params = DspParams { threads, ..DspParams::default() };
+            outputs_through_one_plan(&config, params, &frames).0
+        };
+        let one = run(1);
+        for threads in [2, 3] {
+            for (frame, (got, expect)) in run(threads).iter().zip(&one).enumerate() {
+                let what = format!(
+                    "{} loops, {} bins, {} RX, {threads} threads, frame {frame}",
+                    config.loops_per_frame,
+                    config.samples_per_chirp,
+                    config.rx_channels.len()
+                );
+                assert!(expect.power_map.iter().any(|&p| p != 0), "{what}: empty map");
+                assert!(got.power_map == expect.power_map, "{what}: power map differs");
+                assert!(got.range_profile == expect.range_profile, "{what}: profile differs");
+                assert!(got.range_cube == expect.range_cube, "{what}: range cube differs");
+                assert!(got.point_values == expect.point_values, "{what}: points differ");
+            }
+        }
+    }
+}
+
 /// Without the range profile (`DspParams::range_profile = false`) the profile reads zeros and every
 /// other output keeps its bits, on one thread and on two, with 182 loops (even) and 37 (odd: the
 /// Doppler gather's last loop alone).
