@@ -22,6 +22,9 @@
 //!    A reflector whose range drifts by half a bin or more within the frame (the platform's velocity from
 //!    [`PhaseEstimator::set_velocity_hint`] or the last estimate) is followed: each loop reads the bin
 //!    nearest its range then, with the bin change's phase removed.
+//!    Other followed reflectors within the bin's window main lobe are fitted by their directions on
+//!    every loop and subtracted from every antenna's series, and a bin its own reflector's direction
+//!    does not explain gives no speed ([`PhaseOptions::separate_neighbours`], module `separate`).
 //! 3. **Speed per (bin, antenna)** by [`PhaseMethod`]: a least-squares phase slope fed to the kinematic
 //!    relation, or the paper's per-chirp-pair quartic. Both pick the physically consistent root
 //!    (the root of the unsquared relation `ṙ·r(t) = v·(v·t − K)`, not the smallest-magnitude root,
