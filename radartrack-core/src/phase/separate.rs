@@ -264,6 +264,38 @@ mod tests {
         }
     }
 
+    /// A reflector's motion between the TX slots turns its phase from slot to slot; a steering vector
+    /// without it explains the series poorly, and the ramp fitted from the series restores it.
+    #[test]
+    fn the_slot_ramp_fitted_from_the_series_is_the_reflectors_motion() {
+        let (rx, slots, loops) = (4, 3, 16);
+        let antennas = rx * slots;
+        let centres: Vec<[f64; 3]> = (0..antennas)
+            .map(|k| [0.25 * 3.9e-3 * ((k % rx) + 4 * (k / rx)) as f64, 0.0, 0.0])
+            .collect();
+        let m_per_rad = 3.9e-3 / (4.0 * std::f64::consts::PI);
+        let slot_offsets: Vec<f64> = (0..antennas).map(|k| (k / rx) as f64 * 6e-5).collect();
+        let position = [1.2, 3.1, 0.0];
+        // 2.5 rad per loop: 0.83 rad between slots, which the steering without a velocity lacks.
+        let mut truth = vec![Complex::new(0.0, 0.0); antennas];
+        steering(position, 2.5, &centres, &slot_offsets, 1.8e-4, m_per_rad, &mut truth);
+        let mut series = vec![Complex::new(0.0f32, 0.0); antennas * loops];
+        for k in 0..antennas {
+            for l in 0..loops {
+                let z = truth[k] * Complex::from_polar(500.0, 2.5 * l as f64);
+                series[k * loops + l] = Complex::new(z.re as f32, z.im as f32);
+            }
+        }
+        let mut own = vec![Complex::new(0.0, 0.0); antennas];
+        steering(position, 0.0, &centres, &slot_offsets, 1.8e-4, m_per_rad, &mut own);
+        let mut scratch = vec![Complex::new(0.0f32, 0.0); 2 * loops];
+        let before = explained_fraction(&series, antennas, (loops, loops), &own, &mut scratch);
+        fit_slot_ramp(&series, rx, (loops, loops), &mut own);
+        let after = explained_fraction(&series, antennas, (loops, loops), &own, &mut scratch);
+        assert!(before < 0.8, "{before}");
+        assert!(after > 0.999, "{after}");
+    }
+
     /// Two reflectors in one direction cannot be told apart: the series is left as it was.
     #[test]
     fn reflectors_in_one_direction_are_left_alone() {
