@@ -460,10 +460,9 @@ pub struct PhaseEstimator {
     migration: Vec<(f64, f64)>,
     /// The fits' sums for the current series length.
     fit_sums: FitSums,
-    /// The platform velocity the bins were picked with (the hint or the last frame's), m/s.
-    bin_velocity_mps: [f64; 3],
-    /// Whether there was one (else `bin_velocity_mps` is 0 and the candidates' advances unknown).
-    velocity_known: bool,
+    /// The platform velocity the bins were picked with (the hint or the last frame's), m/s; `None`
+    /// when there was none (the candidates' advances are then 0, not known).
+    bin_velocity_mps: Option<[f64; 3]>,
     /// Steering vectors of one candidate and its range neighbours ([`separate`]).
     steer: Vec<Complex<f64>>,
     /// The neighbours' amplitudes per loop ([`separate`]).
@@ -528,8 +527,7 @@ impl PhaseEstimator {
             heading_cost_sigma: None,
             migration: Vec::with_capacity(max_bins),
             fit_sums: FitSums::for_len(loops),
-            bin_velocity_mps: [0.0; 3],
-            velocity_known: false,
+            bin_velocity_mps: None,
             steer: vec![Complex::new(0.0, 0.0); separate::MAX_SOURCES * antennas],
             amplitudes: vec![Complex::new(0.0, 0.0); separate::MAX_SOURCES * loops],
             options,
@@ -1097,11 +1095,9 @@ impl PhaseEstimator {
         };
         let min_cos = self.options.max_off_heading_rad.cos();
         let search = self.options.peak_search_bins;
-        let velocity = self.velocity_hint.take().or(self.last_frame.map(|(_, v)| v));
-        self.velocity_known = velocity.is_some();
-        let velocity = velocity.unwrap_or([0.0; 3]);
+        self.bin_velocity_mps = self.velocity_hint.take().or(self.last_frame.map(|(_, v)| v));
+        let velocity = self.bin_velocity_mps.unwrap_or([0.0; 3]);
         let bins_per_loop = self.geometry_base.loop_period_s / self.range_resolution_m;
-        self.bin_velocity_mps = velocity;
         self.candidates.clear();
         for (track_idx, track) in self.tracker.tracks().iter().enumerate() {
             let p = track.position_m;
@@ -1121,8 +1117,7 @@ impl PhaseEstimator {
                 })
                 .max_by(|&a, &b| profile[a].total_cmp(&profile[b]));
             if let Some(bin) = peak {
-                // A static reflector's range rate is −p̂·v.
-                let rate = -(p[0] * velocity[0] + p[1] * velocity[1] + p[2] * velocity[2]) / r;
+                let rate = range_rate_mps(p, velocity);
                 self.candidates.push(Candidate {
                     position_m: p,
                     migration: (centre, rate * bins_per_loop),
@@ -1160,7 +1155,8 @@ impl PhaseEstimator {
         let antennas = self.layout.slots * self.layout.rx;
         let loops = self.loops_used.1 - self.loops_used.0;
         let stride = self.layout.loops;
-        let v = self.bin_velocity_mps;
+        let velocity_known = self.bin_velocity_mps.is_some();
+        let v = self.bin_velocity_mps.unwrap_or([0.0; 3]);
         let m_per_rad = self.geometry_base.mps_per_rad_per_s;
         let loop_period_s = self.geometry_base.loop_period_s;
         for (bin_idx, c) in self.candidates.iter_mut().enumerate() {
@@ -1168,14 +1164,14 @@ impl PhaseEstimator {
             let (own, _) = self.steer.split_at_mut(antennas);
             separate::steering(
                 c.position_m,
-                if self.velocity_known { c.advance_rad } else { 0.0 },
+                c.advance_rad,
                 &self.antenna_centres_m,
                 &self.slot_offsets_s,
                 loop_period_s,
                 m_per_rad,
                 own,
             );
-            if !self.velocity_known {
+            if !velocity_known {
                 separate::fit_slot_ramp(
                     &self.series[start..start + antennas * stride],
                     self.layout.rx,
@@ -1192,11 +1188,10 @@ impl PhaseEstimator {
                     continue;
                 }
                 let p = t.position_m;
-                let r = norm(p);
-                if (r / self.range_resolution_m - c.bin as f64).abs() >= MAIN_LOBE_BINS {
+                if (norm(p) / self.range_resolution_m - c.bin as f64).abs() >= MAIN_LOBE_BINS {
                     continue;
                 }
-                let rate = -(p[0] * v[0] + p[1] * v[1] + p[2] * v[2]) / r;
+                let rate = range_rate_mps(p, v);
                 let (head, rest) = self.steer.split_at_mut(sources * antennas);
                 let g = &mut rest[..antennas];
                 separate::steering(
@@ -1341,6 +1336,11 @@ impl PhaseEstimator {
         v.extend(self.spectrum.buffer_fingerprint());
         v
     }
+}
+
+/// A static reflector's range rate `−p̂·v` at position `p` relative to a radar moving at `v`, m/s.
+fn range_rate_mps(p: [f64; 3], v: [f64; 3]) -> f64 {
+    -(p[0] * v[0] + p[1] * v[1] + p[2] * v[2]) / norm(p)
 }
 
 /// Phase centre of each virtual antenna (slot-major, then RX), m, relative to the radar origin: half

@@ -13,6 +13,8 @@
 
 use num_complex::Complex;
 
+use super::tracking::norm;
+
 /// At most this many reflectors (the candidate and its neighbours) are separated in one bin.
 pub(crate) const MAX_SOURCES: usize = 4;
 
@@ -213,10 +215,6 @@ pub(crate) fn explained_fraction(
     let explained: f32 = beam.iter().map(|b| b.norm_sqr()).sum();
     let total: f32 = energy.iter().map(|e| e.re).sum();
     if total > 0.0 { f64::from(explained) / (antennas as f64 * f64::from(total)) } else { 0.0 }
-}
-
-fn norm(p: [f64; 3]) -> f64 {
-    (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt()
 }
 
 #[cfg(test)]
