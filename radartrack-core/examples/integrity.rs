@@ -10,7 +10,10 @@
 //!
 //! The availability in brackets counts the frames with at least 8 static reflectors in view (in front,
 //! within ±60°, 0.5 m to 90 % of the maximum range) and slower than the configuration's unambiguous
-//! radial speed.
+//! radial speed. The column "with ≥ 8 detected" is the availability over the frames in which at least
+//! 8 of those reflectors were detected as static (matched to a point of SNR ≥ 15 dB at their range,
+//! azimuth and static radial velocity), and how many such frames there were: a reflector in view
+//! may be below the noise or share its range–Doppler cell with another, and then no estimator sees it.
 //!
 //! The same table on the real configurations of `shared/fixtures/cfg/` is the `radartrack-tests`
 //! example `fixture_integrity` (it needs the `.cfg` parser, which this crate does not depend on).
@@ -44,6 +47,10 @@ struct Method {
     /// Frames with ≥ 8 static reflectors in view, and those of them with an estimate.
     frames_in_view: usize,
     estimated_in_view: usize,
+    /// Frames with ≥ 8 static reflectors detected as static ([`static_detected`]), and those of them
+    /// with an estimate.
+    frames_detected: usize,
+    estimated_detected: usize,
     errors: Vec<f64>,
     within: usize,
     /// The largest (error − 1 mm/s)/σ: how far outside its σ the worst estimate was.
@@ -60,15 +67,18 @@ impl Method {
         reason: Option<&'static str>,
         truth: [f64; 2],
         in_view: bool,
+        detected: bool,
     ) {
         self.frames += 1;
         self.frames_in_view += usize::from(in_view);
+        self.frames_detected += usize::from(detected);
         let truth_speed = truth[0].hypot(truth[1]);
         let Some((speed, sigma, velocity)) = value else {
             *self.reasons.entry(reason.unwrap_or("?")).or_default() += 1;
             return;
         };
         self.estimated_in_view += usize::from(in_view);
+        self.estimated_detected += usize::from(detected);
         let err = (speed - truth_speed).abs();
         self.errors.push(err);
         self.within += usize::from(err <= 3.0 * sigma + 0.001);
@@ -98,9 +108,18 @@ impl Method {
         } else {
             format!("{:.0} % (–)", 100.0 * n as f64 / self.frames as f64)
         };
+        let detected = if self.frames_detected > 0 {
+            format!(
+                "{:.0} % of {}",
+                100.0 * self.estimated_detected as f64 / self.frames_detected as f64,
+                self.frames_detected
+            )
+        } else {
+            "– of 0".into()
+        };
         let reasons: Vec<String> = self.reasons.iter().map(|(r, c)| format!("{r} {c}")).collect();
         format!(
-            "{avail} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {}",
+            "{avail} | {detected} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {}",
             pct(0.5),
             pct(0.95),
             pct(1.0),
@@ -145,9 +164,55 @@ fn peak_bin_doppler(
         ..*p
     }));
     match ego.estimate(scratch) {
-        Ok(v) => (Some((v.speed_mps, v.sigma_mps(), Some(v.velocity_mps))), None),
+        // Rounded radial velocities can fit exactly (every residual 0); such a peer still knows its
+        // rounding: at least the quantisation's σ (a bin over √12) over the static points' count.
+        Ok(v) => {
+            let quantisation_mps = resolution_mps / (12.0 * v.inliers.len().max(1) as f64).sqrt();
+            (Some((v.speed_mps, v.sigma_mps().max(quantisation_mps), Some(v.velocity_mps))), None)
+        }
         Err(_) => (None, Some("no_fit")),
     }
+}
+
+/// Static reflectors in view at frame `index` (as [`worlds::static_in_view`] counts them) that the
+/// radar detected as static: each matched one-to-one to a detected point within 2 range resolutions,
+/// 0.1 in the sine of azimuth and 0.1 m/s of the radial velocity a static reflector there has (the
+/// Doppler estimator's static gate), with an SNR of 15 dB or more. A reflector in view may sit below
+/// the noise (weak, far, near the IF filter's edge) or share its range–Doppler cell with another;
+/// this count says how many the data holds.
+fn static_detected(sim: &radar_hal::sim::SimRadar, index: u64, points: &[Point]) -> usize {
+    let truth = sim.truth(index);
+    let config = sim.config();
+    let state = sim.scene().trajectory.radar_state_at(truth.timestamp_s);
+    let max_range = 0.9 * config.max_range_m();
+    let range_tolerance_m = 2.0 * config.range_resolution_m();
+    let mut used = vec![false; points.len()];
+    let mut count = 0;
+    for t in sim.scene().static_targets() {
+        let p = state.to_radar(t.position_m);
+        let [x, y, z] = p;
+        let ground = x.hypot(y);
+        if !(y > 0.0 && ground > 0.5 && ground < max_range && x.atan2(y).abs() < 60f64.to_radians())
+        {
+            continue;
+        }
+        let r = (ground * ground + z * z).sqrt();
+        let rate = state.velocity_to_radar(t.position_m, [0.0; 3]);
+        let radial_mps = (p[0] * rate[0] + p[1] * rate[1] + p[2] * rate[2]) / r;
+        let sin_az = x / r;
+        let found = points.iter().enumerate().position(|(i, q)| {
+            !used[i]
+                && q.snr_db >= 15.0
+                && (q.range_m - r).abs() <= range_tolerance_m
+                && (q.azimuth_rad.sin() * q.elevation_rad.cos() - sin_az).abs() <= 0.1
+                && (q.radial_velocity_mps - radial_mps).abs() <= 0.1
+        });
+        if let Some(i) = found {
+            used[i] = true;
+            count += 1;
+        }
+    }
+    count
 }
 
 /// Makes the simulated radar of a scene name, a noise seed and a frame count.
@@ -175,6 +240,8 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
             let in_view = worlds::static_in_view(&sim, meta.index) >= 8
                 && truth[0].hypot(truth[1]) <= config.max_radial_velocity_mps();
             let e = pipeline.process(&frame, &meta);
+            let detected = static_detected(&sim, meta.index, pipeline.points()) >= 8
+                && truth[0].hypot(truth[1]) <= config.max_radial_velocity_mps();
             if std::env::var_os("INTEGRITY_TRACE").is_some() {
                 let iq: Vec<String> =
                     pipeline.iq_image_ratios().map(|w| format!("{w:.4}")).collect();
@@ -201,6 +268,19 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
             if std::env::var("INTEGRITY_POINTS").ok().and_then(|v| v.parse::<u64>().ok())
                 == Some(meta.index)
             {
+                let state = sim.scene().trajectory.radar_state_at(sim.truth(meta.index).timestamp_s);
+                for t in sim.scene().static_targets() {
+                    let [x, y, z] = state.to_radar(t.position_m);
+                    let r = (x * x + y * y + z * z).sqrt();
+                    if y > 0.0 && r < config.max_range_m() {
+                        println!(
+                            "  truth static r {r:.3} az {:.1} el {:.1} rcs {:.1}",
+                            x.atan2(y).to_degrees(),
+                            z.atan2(x.hypot(y)).to_degrees(),
+                            t.rcs_dbsm
+                        );
+                    }
+                }
                 for (p, l) in pipeline.points().iter().zip(pipeline.labels()) {
                     println!(
                         "  r {:.3} bin {} az {:.1} vr {:.4} snr {:.1} {:?}",
@@ -213,8 +293,8 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
                     );
                 }
             }
-            phase.add(phase_of(&e), e.phase_reason.map(|r| r.as_str()), truth, in_view);
-            doppler.add(doppler_of(&e), e.doppler_reason.map(|r| r.as_str()), truth, in_view);
+            phase.add(phase_of(&e), e.phase_reason.map(|r| r.as_str()), truth, in_view, detected);
+            doppler.add(doppler_of(&e), e.doppler_reason.map(|r| r.as_str()), truth, in_view, detected);
             if with_peak_bin_row(name) {
                 let (value, reason) = peak_bin_doppler(
                     &mut peak_ego,
@@ -222,7 +302,7 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
                     resolution_mps,
                     &mut scratch,
                 );
-                peak.add(value, reason, truth, in_view);
+                peak.add(value, reason, truth, in_view, detected);
             }
         }
     }
@@ -243,13 +323,13 @@ fn main() {
 /// radars made by `radar`.
 pub(crate) fn table(names: &[String], frames: u64, seeds: u64, radar: &MakeRadar) {
     println!(
-        "{frames} frames × {seeds} seeds per scene; errors in mm/s; availability: all frames (frames with ≥ 8 static reflectors in view)"
+        "{frames} frames × {seeds} seeds per scene; errors in mm/s; availability: all frames (frames with ≥ 8 static reflectors in view); with ≥ 8 detected: availability over the frames with at least 8 of them detected as static, and their count"
     );
     println!();
     println!(
-        "| scene | method | availability | median | p95 | max | within 3σ+1 mm/s | worst (error − 1 mm/s)/σ | misleading | reversed | reasons (frames without) |"
+        "| scene | method | availability | with ≥ 8 detected | median | p95 | max | within 3σ+1 mm/s | worst (error − 1 mm/s)/σ | misleading | reversed | reasons (frames without) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let next = std::sync::atomic::AtomicUsize::new(0);
     let mut results: Vec<(usize, (Method, Method, Method))> = std::thread::scope(|s| {
         let work = || {
