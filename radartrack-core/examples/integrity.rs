@@ -268,7 +268,8 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
             if std::env::var("INTEGRITY_POINTS").ok().and_then(|v| v.parse::<u64>().ok())
                 == Some(meta.index)
             {
-                let state = sim.scene().trajectory.radar_state_at(sim.truth(meta.index).timestamp_s);
+                let state =
+                    sim.scene().trajectory.radar_state_at(sim.truth(meta.index).timestamp_s);
                 for t in sim.scene().static_targets() {
                     let [x, y, z] = state.to_radar(t.position_m);
                     let r = (x * x + y * y + z * z).sqrt();
@@ -294,7 +295,13 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
                 }
             }
             phase.add(phase_of(&e), e.phase_reason.map(|r| r.as_str()), truth, in_view, detected);
-            doppler.add(doppler_of(&e), e.doppler_reason.map(|r| r.as_str()), truth, in_view, detected);
+            doppler.add(
+                doppler_of(&e),
+                e.doppler_reason.map(|r| r.as_str()),
+                truth,
+                in_view,
+                detected,
+            );
             if with_peak_bin_row(name) {
                 let (value, reason) = peak_bin_doppler(
                     &mut peak_ego,
