@@ -6,7 +6,7 @@
 //! reasons given for the frames without an estimate.
 //!
 //! `cargo run --release -p radartrack-core --example integrity -- [FRAMES] [SEEDS] [SCENE…]`
-//! (defaults 40 and 3, every scene). The truth of a frame is the radar's mean velocity over its chirps.
+//! (defaults 40 and 3, every named scene; `random:N` adds the random worlds `random-1` … `random-N`). The truth of a frame is the radar's mean velocity over its chirps.
 //!
 //! The availability in brackets counts the frames with at least 8 static reflectors in view (in front,
 //! within ±60°, 0.5 m to 90 % of the maximum range) and slower than the configuration's unambiguous
@@ -320,10 +320,20 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let frames: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(40);
     let seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(3);
-    let only: Vec<String> = args.collect();
+    let only: Vec<String> = args.flat_map(|a| expand_random(&a)).collect();
     let mut all: Vec<String> = worlds::names().into_iter().map(str::to_owned).collect();
     all.retain(|w| only.is_empty() || only.contains(w));
+    all.extend(only.iter().filter(|w| w.starts_with("random-")).cloned());
     table(&all, frames, seeds, &worlds::radar);
+}
+
+/// A scene argument: `random:N` stands for `random-1` … `random-N` (the random worlds of
+/// [`worlds::random`]), anything else for itself.
+pub(crate) fn expand_random(arg: &str) -> Vec<String> {
+    match arg.strip_prefix("random:").and_then(|n| n.parse().ok()) {
+        Some(n) => worlds::random_names(n),
+        None => vec![arg.to_owned()],
+    }
 }
 
 /// Prints the table of `names` (`frames` frames × `seeds` seeds each, two scenes at a time), the

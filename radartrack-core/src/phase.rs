@@ -120,7 +120,10 @@ use radar_hal::{AdcFrame, FrameLayout, FrameMeta, RadarConfig, antenna};
 
 use self::{
     aggregate::{Aggregate, Sample, aggregate, between_reflectors_sigma_mps},
-    series::{FitSums, SeriesGeometry, mean_slope_cubic_with, slope_with, unwrap_aided},
+    series::{
+        FitSums, SeriesGeometry, mean_slope_cubic_with, rms_about_parabola_with, slope_with,
+        unwrap_aided,
+    },
     spectrum::{RangeSpectrum, Source},
     tracking::{Tracker, norm},
     velocity::fit_velocity,
@@ -231,8 +234,10 @@ pub struct PhaseOptions {
     /// Trim half-width of the quartic method around the per-series median (relative). Default 0.1, the
     /// authors' ±10 %.
     pub quartic_trim: f64,
-    /// Series whose unwrapped phase scatters more than this around its linear fit are dropped, rad RMS.
-    /// Default 0.5 rad (an SNR of about 3 dB per chirp, where unwrapping starts to slip).
+    /// Series whose unwrapped phase scatters more than this around its linear fit, and around its
+    /// parabola too (a reflector whose range rate changes within the frame: braking, a shake), are
+    /// dropped, rad RMS. Default 0.5 rad (an SNR of about 3 dB per chirp, where unwrapping starts to
+    /// slip).
     pub max_phase_rms_rad: f64,
     /// An incomplete frame is estimated from its longest run of complete loops when that run holds at
     /// least this fraction of the loops (the precision falls as the run's length^1.5). Default 0.5.
@@ -1270,8 +1275,14 @@ impl PhaseEstimator {
                 let Some((slope_rad, se)) = slope_with(&self.phase[..loops], &self.fit_sums) else {
                     continue;
                 };
+                // A series noisier than the limit about its line is still taken when its excess is
+                // the curvature of a reflector accelerating within the frame (the slope is then the
+                // range rate at the chirp train's middle, its mean for a constant acceleration).
                 let sum_x2 = (loops as f64).powi(3) / 12.0;
-                if se * sum_x2.sqrt() > self.options.max_phase_rms_rad {
+                if se * sum_x2.sqrt() > self.options.max_phase_rms_rad
+                    && rms_about_parabola_with(&self.phase[..loops], &self.fit_sums, slope_rad)
+                        .is_none_or(|rms| rms > self.options.max_phase_rms_rad)
+                {
                     continue;
                 }
                 let c = self.antenna_centres_m[antenna_idx];

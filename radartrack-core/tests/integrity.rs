@@ -73,6 +73,51 @@ fn reversed(v: [f64; 2], truth: [f64; 2]) -> bool {
 }
 
 #[test]
+fn random_worlds_mixing_every_hazard_are_never_confidently_wrong_nor_reversed() {
+    // Worlds the catalogue does not hold: random rooms, clutter, walkers and groups, speeds 0–3 m/s
+    // that change within seconds, turns with a lever arm, shakes, a mirror wall, IQ imbalance up to
+    // twice the typical (worlds::random).
+    for k in 1..=16 {
+        let scene = format!("random-{k}");
+        let (frames, _) = run(&scene, 1, 6);
+        assert_never_confidently_wrong(&scene, &frames);
+        for (i, f) in frames.iter().enumerate() {
+            for v in [f.estimate.phase_velocity_mps, f.estimate.velocity_mps].into_iter().flatten()
+            {
+                assert!(!reversed(v, f.truth), "{scene} frame {i}: {v:?} against {:?}", f.truth);
+            }
+        }
+    }
+}
+
+#[test]
+fn braking_hard_within_a_frame_keeps_the_phase_estimate_and_its_sigma_covers_it() {
+    // 5 m/s² from 2.5 m/s to a stop: a static reflector's phase bends by about half a radian over
+    // the chirp train, beyond the straight line's noise limit, yet the series is clean about its
+    // parabola and its slope is the frame's mean range rate.
+    let (frames, config) = run("brake", 1, 12);
+    let frame_s = 1.0 / config.frame_rate_hz();
+    let braking: Vec<&Frame> = frames
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| {
+            let t = *i as f64 * frame_s;
+            t > 0.3 && t + frame_s < 0.8
+        })
+        .map(|(_, f)| f)
+        .collect();
+    assert!(braking.len() >= 3, "{} braking frames", braking.len());
+    for f in &braking {
+        let truth = speed(f.truth);
+        let (Some(v), Some(s)) = (f.estimate.phase_speed_mps, f.estimate.phase_sigma_mps) else {
+            panic!("no phase speed while braking at {truth:.3} m/s: {:?}", f.estimate.phase_reason);
+        };
+        assert!((v - truth).abs() <= 3.0 * s + 0.001, "phase {v:.4} ± {s:.4} for {truth:.4}");
+    }
+    assert_never_confidently_wrong("brake", &frames);
+}
+
+#[test]
 fn the_mirrored_iq_image_set_never_wins() {
     for scene in ["decel-iq", "fast-iq"] {
         let (frames, _) = run(scene, 13, 16);

@@ -52,7 +52,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let frames: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(40);
     let seeds: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(2);
-    let mut scenes: Vec<String> = args.collect();
+    let mut scenes: Vec<String> = args.flat_map(|a| integrity::expand_random(&a)).collect();
     if scenes.is_empty() {
         scenes = SCENES.iter().map(|s| (*s).to_owned()).collect();
     }

@@ -261,6 +261,32 @@ pub(crate) fn slope_with(phase: &[f64], sums: &FitSums) -> Option<(f64, f64)> {
     Some((b, (rss / (n as f64 - 2.0) / sxx).sqrt()))
 }
 
+/// The residual RMS of `phase` about its least-squares parabola, rad (`n − 3` degrees of freedom), given
+/// the linear fit's `slope` (rad per loop, from [`slope_with`]): the noise of a series whose reflector
+/// accelerates within the frame, which the straight line's residual overstates by the curvature (a
+/// platform braking at 5 m/s² over a 30 ms chirp train bends the phase by about half a radian at 77 GHz).
+/// The parabola's even term is orthogonal to the line on the symmetric abscissae, so it is the linear
+/// residuals' projection on `x² − mean(x²)`. `None` for fewer than four points or when `sums` is not for
+/// `phase.len()`.
+pub(crate) fn rms_about_parabola_with(phase: &[f64], sums: &FitSums, slope: f64) -> Option<f64> {
+    let n = phase.len();
+    if n < 4 || sums.n != n {
+        return None;
+    }
+    let centre = (n as f64 - 1.0) / 2.0;
+    let mean = phase.iter().sum::<f64>() / n as f64;
+    let mean_x2 = sums.s2 / n as f64;
+    let (mut rss, mut rq) = (0.0, 0.0);
+    for (l, (&p, &[x, _])) in phase.iter().zip(&sums.cubic_x).enumerate() {
+        let r = p - mean - slope * (l as f64 - centre);
+        rss += r * r;
+        rq += r * (x * x - mean_x2);
+    }
+    let qq = sums.s4 - sums.s2 * mean_x2;
+    let rss = if qq > 0.0 { rss - rq * rq / qq } else { rss };
+    Some((rss.max(0.0) / (n as f64 - 3.0)).sqrt())
+}
+
 /// The mean phase rate over the series, rad per loop, from a least-squares cubic: `(P(end) − P(start))
 /// / (n − 1)` of the fitted polynomial. Unlike the linear slope, which weights the middle of the chirp
 /// train most (a parabolic kernel on the velocity), this is the uniform mean of the velocity whenever the
@@ -598,6 +624,47 @@ mod tests {
         let expected_se = 0.1 / (400f64.powi(3) / 12.0).sqrt();
         assert!((se / expected_se - 1.0).abs() < 0.2, "{se} vs {expected_se}");
         assert!((b - 0.05).abs() < 4.0 * expected_se, "{b}");
+    }
+
+    #[test]
+    fn the_rms_about_the_parabola_is_the_noise_of_an_accelerating_series() {
+        let mut x = 777u64;
+        let mut noise = || {
+            let mut s = 0.0;
+            for _ in 0..12 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                s += (x >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            0.1 * (s - 6.0)
+        };
+        let n = 182;
+        let sums = FitSums::for_len(n);
+        // 0.1 rad of noise on a line, then on a parabola bending the phase by 4 rad end to end.
+        let line: Vec<f64> = (0..n).map(|l| 0.8 * l as f64 + noise()).collect();
+        let curve: Vec<f64> = (0..n)
+            .map(|l| {
+                let u = (l as f64 - 90.5) / 90.5;
+                0.8 * l as f64 + 4.0 * u * u + noise()
+            })
+            .collect();
+        for (series, bent) in [(&line, false), (&curve, true)] {
+            let (b, se) = slope_with(series, &sums).unwrap();
+            let linear_rms = se * sums.sxx.sqrt();
+            let rms = rms_about_parabola_with(series, &sums, b).unwrap();
+            assert!((rms / 0.1 - 1.0).abs() < 0.15, "bent {bent}: {rms}");
+            if bent {
+                assert!(linear_rms > 0.9, "{linear_rms}");
+            } else {
+                assert!((linear_rms / rms - 1.0).abs() < 0.01, "{linear_rms} vs {rms}");
+            }
+        }
+        // A series that jumps half way (a slip, a second reflector) is not a parabola either.
+        let jump: Vec<f64> =
+            (0..n).map(|l| 0.8 * l as f64 + if l < n / 2 { 0.0 } else { 2.0 } + noise()).collect();
+        let (b, _) = slope_with(&jump, &sums).unwrap();
+        assert!(rms_about_parabola_with(&jump, &sums, b).unwrap() > 0.5);
+        assert_eq!(rms_about_parabola_with(&jump[..3], &FitSums::for_len(3), b), None);
+        assert_eq!(rms_about_parabola_with(&jump, &FitSums::for_len(n - 1), b), None);
     }
 
     #[test]
