@@ -551,18 +551,50 @@ impl DopplerEgo {
                 .filter(|&i| fit::residual(&points[i], best.v).abs() >= p.inlier_threshold_mps),
         );
         let min_rival = needed.max((p.rival_fraction * best.count as f64).ceil() as usize);
-        let rival = if pool.len() >= min_rival.max(2) {
+        // The rival is searched for down to the veto's size (below): a set too small to be taken can
+        // still say that the best one is not the world. Three points are the fewest that test a
+        // two-component velocity at all.
+        let min_veto = 3;
+        let rival = if pool.len() >= min_veto.max(2) {
+            let veto_params = DopplerParams { min_inliers: min_veto, ..self.params };
             self.ransac(points, &pool)
                 .ok()
-                .and_then(|v| Self::fit_set(&self.params, &mut self.core, points, &pool, v).ok())
+                .and_then(|v| Self::fit_set(&veto_params, &mut self.core, points, &pool, v).ok())
         } else {
             None
         };
         self.pool = pool;
-        let Some(rival) = rival.filter(|r| {
-            r.count >= min_rival
-                && (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps
-        }) else {
+        let distinct =
+            |r: &Fit| (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps;
+        let agrees_with_prior = |f: &Fit| {
+            prior.is_some_and(|prior| {
+                (f.v[0] - prior.velocity_mps[0]).hypot(f.v[1] - prior.velocity_mps[1])
+                    <= prior.tolerance_mps
+            })
+        };
+        // A set below the rival's support (too few points, or not beyond chance) still vetoes a
+        // compact best set (within COMPACT_SPREAD_RAD) whose lines of sight it surrounds: the static
+        // world surrounds the radar, a group walking as one is compact. Say a group of walkers ahead
+        // and the few static reflectors left in the field of view (a narrow-range configuration, a
+        // platform faster than the span, whose unfolded points the chance test does not count):
+        // taking the group would be confidently wrong; the frame is ambiguous unless the temporal
+        // prior vouches for the best set.
+        if let Some(veto) = rival.as_ref().filter(|r| r.count < min_rival && distinct(r))
+            && !agrees_with_prior(&best)
+        {
+            let best_spread = self.azimuth_spread(points, best.v);
+            let veto_spread = self.azimuth_spread(points, veto.v);
+            if best_spread <= COMPACT_SPREAD_RAD && veto_spread >= p.min_spread_ratio * best_spread
+            {
+                return Err(NoEstimate::RivalConsensus {
+                    best: best.count,
+                    best_mps: best.v,
+                    rival: veto.count,
+                    rival_mps: veto.v,
+                });
+            }
+        }
+        let Some(rival) = rival.filter(|r| r.count >= min_rival && distinct(r)) else {
             return Ok(best);
         };
         // The IQ image set: the forward part reversed, (v_x, −v_y), and much weaker.
@@ -578,18 +610,10 @@ impl DopplerEgo {
                 return self.fit_gated(points, rival.v);
             }
         }
-        if let Some(prior) = prior {
-            let agrees = |f: &Fit| {
-                (f.v[0] - prior.velocity_mps[0]).hypot(f.v[1] - prior.velocity_mps[1])
-                    <= prior.tolerance_mps
-            };
-            match (agrees(&best), agrees(&rival)) {
-                (true, false) => return Ok(best),
-                (false, true) => {
-                    return self.fit_gated(points, rival.v);
-                }
-                _ => {}
-            }
+        match (agrees_with_prior(&best), agrees_with_prior(&rival)) {
+            (true, false) => return Ok(best),
+            (false, true) => return self.fit_gated(points, rival.v),
+            _ => {}
         }
         // Neither the image relation nor the prior tells them apart: the wider set is the world.
         let best_spread = self.azimuth_spread(points, best.v);
@@ -849,6 +873,12 @@ fn small_sample_variance_factor(dof: usize) -> f64 {
 /// The probability, over all of a RANSAC's draws, that some draw's velocity collects by chance as many
 /// points it was not drawn through as a set has: below this the set is taken as real.
 const CHANCE_FALSE_ALARM: f64 = 0.01;
+
+/// A best rigid set whose lines of sight spread (`1.4826·MAD` of their azimuths) no wider than this,
+/// 10°, is compact: a group walking together looks so, and so does a corridor seen far ahead. Such a
+/// set can be vetoed by a wider one too small to be a rival ([`DopplerEgo::estimate_with_prior`]); a
+/// wider set cannot (a static world across the view is not vetoed by three movers around it).
+const COMPACT_SPREAD_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
 /// The narrower gates (τ/2, τ/4, … τ/2^this) at which a static set is also tested against chance.
 const TIGHT_GATES: u32 = 3;

@@ -54,7 +54,8 @@ pub struct PipelineOptions {
     /// index or timestamp that goes backwards). Default 1 s.
     pub prior_max_age_s: f64,
     /// The phase speed is refused ([`Reason::MethodsDisagree`]) when it differs from the Doppler speed
-    /// of the same frame by more than this many combined σ plus 2 mm/s. Default 5.
+    /// of the same frame by more than this many combined σ plus 2 mm/s, or points the other way along
+    /// its heading by more than that. Default 5.
     pub max_disagreement_sigmas: f64,
 }
 
@@ -411,7 +412,14 @@ impl Pipeline {
             let doppler_speed = v[0].hypot(v[1]);
             let doppler_sigma = self.ego.fit_sigma_mps();
             let allowed = self.options.max_disagreement_sigmas * doppler_sigma.hypot(sigma) + 0.002;
-            if (speed - doppler_speed).abs() > allowed {
+            // The phase speed is signed along its heading: a set of static reflectors read backwards
+            // (one reflector's IQ image, a mover taken for static) gives the Doppler's speed with the
+            // opposite sign, which the magnitudes alone do not tell.
+            let (sh, ch) = p.heading_rad.sin_cos();
+            let doppler_along = v[0] * sh + v[1] * ch;
+            let opposed = p.speed_mps * doppler_along < 0.0
+                && p.speed_mps.abs().min(doppler_along.abs()) > allowed;
+            if (speed - doppler_speed).abs() > allowed || opposed {
                 e.phase_reason = Some(Reason::MethodsDisagree);
                 return;
             }

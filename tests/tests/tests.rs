@@ -15,6 +15,7 @@ mod configure;
 mod dashboard;
 mod estimate;
 mod faults;
+mod fixture_worlds;
 mod fuzz_replay;
 mod hardware_guide;
 mod hostile;

@@ -240,6 +240,31 @@ fn a_compact_group_loses_to_the_wide_static_world_without_a_prior() {
 }
 
 #[test]
+fn a_compact_group_is_not_taken_when_a_few_static_points_surround_it() {
+    // A narrow-range configuration: five walkers ahead in a 12° sector share one velocity, and only
+    // four static reflectors are left in the field of view, too few to be a set of their own; the
+    // group's velocity is so loosely held by its narrow sector that one of them fits it too.
+    let world = [0.0, 0.3];
+    let group = rigid([0.6, -0.9], &[-15.0, -12.0, -9.0, -6.0, -3.0], 3.0);
+    let statics = rigid(world, &[-50.0, -35.0, 28.0, 55.0], 3.5);
+    let pts: Vec<Point> = group.iter().chain(&statics).copied().collect();
+    let why = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap_err();
+    assert!(matches!(why, NoEstimate::RivalConsensus { rival: 3.., .. }), "{why:?}");
+    // A prior that vouches for the group's velocity (it has been the estimate) keeps it ...
+    let prior = VelocityPrior { velocity_mps: [0.6, -0.9], tolerance_mps: 0.3 };
+    let mut ego = DopplerEgo::new(DopplerParams::default());
+    let mut out = EgoVelocity::default();
+    ego.estimate_with_prior(&pts, Some(prior), &mut out).unwrap();
+    assert!((out.velocity_mps[1] + 0.9).abs() < 0.1, "{:?}", out.velocity_mps);
+    // ... and the same three points do not veto a static world as wide as they are.
+    let wide = rigid(world, &[-45.0, -30.0, -15.0, 0.0, 15.0, 30.0, 45.0], 2.0);
+    let movers = rigid([0.6, -0.9], &[-50.0, -35.0, 28.0, 55.0], 3.5);
+    let pts: Vec<Point> = wide.iter().chain(&movers).copied().collect();
+    let v = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!((v.velocity_mps[1] - world[1]).abs() < 1e-3, "{:?}", v.velocity_mps);
+}
+
+#[test]
 fn two_rigid_sets_of_like_spread_stay_ambiguous_without_a_prior() {
     let a = rigid([0.0, 0.5], &[-50.0, -35.0, -20.0, -5.0, 10.0, 25.0, 40.0, 55.0], 2.0);
     let b = rigid([0.9, 0.0], &[-52.0, -37.0, -22.0, -7.0, 8.0, 23.0, 38.0], 2.1);

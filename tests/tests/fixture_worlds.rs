@@ -1,0 +1,76 @@
+//! The integrity contract on the real configurations of `shared/fixtures/cfg/`, in worlds the
+//! simulator's catalogue does not hold (`radartrack-core/tests/worlds.rs`): a 2-TX configuration of
+//! 20 loops (±1.2 m/s unambiguous, 6 m range), where the phase stage is left with one or two
+//! reflectors, and a 5 m-range configuration where a group of walkers fills the view.
+
+use radar_hal::{AdcFrame, FrameSource as _};
+use radartrack_core::Pipeline;
+
+use crate::util::fixture;
+
+#[allow(dead_code, reason = "the test worlds of radartrack-core, of which these tests use a few")]
+#[path = "../../radartrack-core/tests/worlds.rs"]
+mod worlds;
+
+fn fixture_config(stem: &str) -> radar_hal::RadarConfig {
+    let path = fixture(&format!("cfg/{stem}.cfg"));
+    let cfg = iwr1843_config::parse(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    iwr1843_config::to_radar_config(&cfg).unwrap()
+}
+
+/// One frame's truth, phase velocity and Doppler velocity, m/s.
+type Velocities = ([f64; 2], Option<[f64; 2]>, Option<[f64; 2]>);
+
+/// Every phase and Doppler velocity of `frames` frames of random world `k` on `cfg`, seed `seed`,
+/// with the truth.
+fn velocities(k: u64, cfg: &str, seed: u64, frames: u64) -> Vec<Velocities> {
+    let config = fixture_config(cfg);
+    let mut sim = radar_hal::sim::SimRadar::new(config.clone(), worlds::random(k), seed)
+        .unwrap()
+        .with_frame_limit(frames);
+    let mut pipeline = Pipeline::new(&config).unwrap();
+    let mut frame = AdcFrame::new(config.layout());
+    let mut out = Vec::new();
+    while let Ok(meta) = sim.read_frame(&mut frame) {
+        let e = pipeline.process(&frame, &meta);
+        out.push((sim.truth(meta.index).velocity_mps, e.phase_velocity_mps, e.velocity_mps));
+    }
+    out
+}
+
+fn reversed(v: [f64; 2], truth: [f64; 2]) -> bool {
+    truth[0].hypot(truth[1]) > 0.05
+        && v[0].hypot(v[1]) > 0.05
+        && v[0] * truth[0] + v[1] * truth[1] < 0.0
+}
+
+#[test]
+fn a_phase_speed_read_backwards_from_one_reflector_is_refused_not_reported_reversed() {
+    // Random world 15 on the 20-loop 2-TX configuration: in some frames the phase stage keeps one
+    // reflector, whose phase runs the wrong way (the Doppler speed's magnitude, the opposite sign).
+    for seed in [1, 2] {
+        for (i, (truth, phase, _)) in
+            velocities(15, "xwr_raw_ros_1843_doppler_v0", seed, 8).into_iter().enumerate()
+        {
+            if let Some(v) = phase {
+                assert!(
+                    !reversed(v, truth),
+                    "seed {seed} frame {i}: phase {v:?} against {truth:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_compact_group_filling_a_short_range_view_is_not_taken_for_the_world() {
+    // Random world 40 on the 5 m-range configuration: four walkers ahead and one static point form the
+    // best rigid set; the three other static reflectors, spread wide, say it is not the world.
+    for (i, (truth, phase, doppler)) in
+        velocities(40, "xwr_raw_ros_1843_range_v0", 1, 4).into_iter().enumerate()
+    {
+        for v in [phase, doppler].into_iter().flatten() {
+            assert!(!reversed(v, truth), "frame {i}: {v:?} against {truth:?}");
+        }
+    }
+}
