@@ -98,6 +98,9 @@ pub(super) fn detect(
 /// pass every other test but are beaten by a cell of the range rows before or after (flagged
 /// [`Detection::beside_stronger`]).
 ///
+/// The cells are powers: none may be negative (NaN and infinite ones are allowed), which the early
+/// rejection of [`fails_for_sure`] relies on.
+///
 /// # Panics
 ///
 /// If `map.len() != range_bins * doppler_bins`.
@@ -196,6 +199,13 @@ struct Cell<'a, const BESIDE_STRONGER: bool> {
 impl<const BESIDE_STRONGER: bool> Cell<'_, BESIDE_STRONGER> {
     #[inline(always)]
     fn test(&self, r: usize, d: usize, out: &mut Vec<Detection>) {
+        self.test_with::<true>(r, d, out);
+    }
+
+    /// [`test`](Self::test); with `QUICK` a cell that [`fails_for_sure`] is dropped before its noise
+    /// estimates are made (the same outcome: test-only callers compare the two).
+    #[inline(always)]
+    fn test_with<const QUICK: bool>(&self, r: usize, d: usize, out: &mut Vec<Detection>) {
         let Self { map, range_bins, doppler_bins, params, scale, sidelobe } = *self;
         let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
         let p = row[d];
@@ -203,6 +213,9 @@ impl<const BESIDE_STRONGER: bool> Cell<'_, BESIDE_STRONGER> {
         // neighbourhood is in the rows before and after.
         let beside_stronger = !beats_adjacent_rows(map, range_bins, doppler_bins, r, d);
         if beside_stronger && !BESIDE_STRONGER {
+            return;
+        }
+        if QUICK && fails_for_sure(map, (range_bins, doppler_bins), r, d, params, scale) {
             return;
         }
         let noise_r = range_noise(map, range_bins, doppler_bins, r, d, params);
@@ -220,6 +233,53 @@ impl<const BESIDE_STRONGER: bool> Cell<'_, BESIDE_STRONGER> {
         }
         out.push(Detection { range_bin: r, doppler_bin: d, power: p, noise, beside_stronger });
     }
+}
+
+/// Training cells per side that [`fails_for_sure`] reads (the nearest, beyond the guard cells).
+const QUICK_CELLS: usize = 2;
+
+/// Whether the cell (r, d) certainly fails the threshold test of [`Cell::test`], told from the
+/// [`QUICK_CELLS`] nearest training cells on each side of each axis: most cells that beat their
+/// neighbours are noise peaks a few dB over the noise, far below the threshold, and need not have
+/// their 4 × 8 training cells summed (about 300 instructions a cell, 3,600 cells a RadarTrack frame).
+///
+/// Exact, not an estimate: the power map's cells are powers (never negative), so each side's running
+/// sum, nearest cell first from zero as in [`range_noise`] and [`doppler_noise`], can only grow (a
+/// rounded sum of a non-negative term is at least the sum before it), and so can the mean, the
+/// smaller or joint mean, its `f32` rounding and its product with `scale` (positive): the noise
+/// estimate with the first [`QUICK_CELLS`] terms of each sum, divided by the full count, is a lower
+/// bound of the full estimate. A cell at or under `scale` times the bound on an axis fails that
+/// axis's test. A NaN term leaves no bound (every comparison with NaN is false: no early answer).
+/// Only where both sides of both axes have all their training cells (the counts are then the
+/// training cells); elsewhere `false`.
+#[inline(always)]
+fn fails_for_sure(
+    map: &[f32],
+    (range_bins, doppler_bins): (usize, usize),
+    r: usize,
+    d: usize,
+    params: &CfarParams,
+    scale: f32,
+) -> bool {
+    let (g, t) = (params.guard_cells, params.training_cells);
+    let reach = g + t;
+    if t < QUICK_CELLS || r < reach || r + reach >= range_bins || 2 * reach >= doppler_bins {
+        return false;
+    }
+    let p = map[r * doppler_bins + d];
+    let row = &map[r * doppler_bins..(r + 1) * doppler_bins];
+    let (mut lead_r, mut lag_r, mut lead_d, mut lag_d) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for k in g + 1..=g + QUICK_CELLS {
+        lead_r += f64::from(map[(r - k) * doppler_bins + d]);
+        lag_r += f64::from(map[(r + k) * doppler_bins + d]);
+        lead_d += f64::from(row[wrap_sub(d, k, doppler_bins)]);
+        lag_d += f64::from(row[wrap_add(d, k, doppler_bins)]);
+    }
+    let below = |lead: f64, lag: f64| {
+        p <= scale * combine(Side { sum: lead, n: t }, Side { sum: lag, n: t }, params.mode)
+    };
+    let (below_r, below_d) = (below(lead_r, lag_r), below(lead_d, lag_d));
+    if params.require_both { below_r || below_d } else { below_r && below_d }
 }
 
 /// Whether a cell within `reach` on the row or column of (r, d) is `factor` times stronger.
@@ -537,6 +597,79 @@ mod tests {
             assert!(nd < 64 || !want.is_empty(), "{nd}: the map has detections");
             assert_eq!(got, want, "{nd} Doppler bins");
         }
+    }
+
+    /// The quick rejection drops exactly the cells the full test drops: random power maps with
+    /// peaks, plateaus, zeros and a few infinite and NaN cells, both modes, either or both axes,
+    /// thresholds from 0 to 20 dB, guard and training cells around [`QUICK_CELLS`], maps too small
+    /// for it, and cells near every edge and across the Doppler wrap.
+    #[test]
+    fn the_quick_rejection_drops_the_cells_the_full_test_drops() {
+        let mut state = 0x4f1b_bcdc_6c4e_3a2du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (mut kept, mut tested) = (0, 0);
+        for (nr, nd) in [(40, 192), (30, 21), (25, 20), (12, 7), (64, 64)] {
+            let map: Vec<f32> = (0..nr * nd)
+                .map(|_| {
+                    let u = next();
+                    match u {
+                        u if u < 0.001 => f32::INFINITY,
+                        u if u < 0.002 => f32::NAN,
+                        u if u < 0.03 => 0.0,
+                        u if u < 0.06 => 1e4 * next(),
+                        u if u < 0.1 => 1.0,
+                        _ => 1.0 + next(),
+                    }
+                })
+                .collect();
+            for (guard_cells, training_cells) in [(2, 8), (0, 2), (1, 3), (2, 1), (4, 16)] {
+                for mode in [CfarMode::SmallestOf, CfarMode::CellAveraging] {
+                    for require_both in [false, true] {
+                        for threshold_db in [0.0, 3.0, 13.0, 20.0] {
+                            let params = CfarParams {
+                                guard_cells,
+                                training_cells,
+                                threshold_db,
+                                mode,
+                                require_both,
+                                ..CfarParams::default()
+                            };
+                            let cell = Cell::<true> {
+                                map: &map,
+                                range_bins: nr,
+                                doppler_bins: nd,
+                                params: &params,
+                                scale: 10f64.powf(threshold_db / 10.0) as f32,
+                                sidelobe: 10f64.powf(params.sidelobe_rejection_db / 10.0) as f32,
+                            };
+                            let (mut quick, mut full) = (Vec::new(), Vec::new());
+                            for r in 0..nr {
+                                for d in 0..nd {
+                                    cell.test_with::<true>(r, d, &mut quick);
+                                    cell.test_with::<false>(r, d, &mut full);
+                                }
+                            }
+                            let same = quick.len() == full.len()
+                                && quick.iter().zip(&full).all(|(a, b)| {
+                                    (a.range_bin, a.doppler_bin, a.beside_stronger)
+                                        == (b.range_bin, b.doppler_bin, b.beside_stronger)
+                                        && a.power.to_bits() == b.power.to_bits()
+                                        && a.noise.to_bits() == b.noise.to_bits()
+                                });
+                            assert!(same, "{nr}×{nd} {params:?}");
+                            kept += full.len();
+                            tested += nr * nd;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(kept > 1000 && kept < tested / 4, "{kept} of {tested} cells kept");
     }
 
     #[test]
