@@ -235,8 +235,10 @@ impl<const BESIDE_STRONGER: bool> Cell<'_, BESIDE_STRONGER> {
     }
 }
 
-/// Training cells per side that [`fails_for_sure`] reads (the nearest, beyond the guard cells).
-const QUICK_CELLS: usize = 2;
+/// Training cells per side that [`fails_for_sure`] reads (the nearest, beyond the guard cells). One
+/// rejects seven in ten candidate cells of a RadarTrack frame, two nine in ten, but two cost more
+/// than they save (24.65 against 24.60 M instructions per frame).
+const QUICK_CELLS: usize = 1;
 
 /// Whether the cell (r, d) certainly fails the threshold test of [`Cell::test`], told from the
 /// [`QUICK_CELLS`] nearest training cells on each side of each axis: most cells that beat their
