@@ -372,12 +372,16 @@ pub struct DspPlan {
     /// Windowed DFT kernel at one detection's refined Doppler frequency, each `t` as the vectors
     /// `[t.re; 4]` and `[−t.im, t.im, −t.im, t.im]` ([`antenna_dfts`]).
     doppler_twiddles: Vec<[[f32; 4]; 2]>,
-    /// `e^{−j2πk/M}` for the Doppler FFT's M bins: the kernel of a second arrival's Doppler DFT.
-    doppler_kernel: Vec<Complex<f32>>,
+    /// `e^{−j2πk/M}` for the Doppler FFT's M bins: the kernel of a second arrival's Doppler DFT,
+    /// each `t` as the vectors `[t.re; 4]` and `[−t.im, t.im, −t.im, t.im]` (as [`antenna_dfts`]'s).
+    doppler_kernel: Vec<[[f32; 4]; 2]>,
     /// Per azimuth element, its offset in a loop of the range cube (its antenna's row).
     element_offsets: Vec<usize>,
     /// Per azimuth element, that beam's weight with the slot's TDM correction.
     second_weights: Vec<Complex<f32>>,
+    /// Per azimuth element, both beams' weights `w₁`, `w₂` as the vectors
+    /// `[w₁.re, w₁.im, w₂.re, w₂.im]` and `[−w₁.im, w₁.re, −w₂.im, w₂.re]`.
+    second_weight_pairs: Vec<[[f32; 4]; 2]>,
     /// Start of each slot after slot 0, in loop periods.
     slot_delay_loops: Vec<f64>,
     /// Per azimuth element, the slot phase of a Doppler one span up and one span down
@@ -501,13 +505,19 @@ impl DspPlan {
             antenna_values: vec![Complex::default(); layout.slots * layout.rx],
             doppler_twiddles: vec![[[0.0; 4]; 2]; layout.loops],
             doppler_kernel: (0..doppler_bins)
-                .map(|k| Complex::from_polar(1.0, (-TAU * k as f64 / doppler_bins as f64) as f32))
+                .map(|k| {
+                    kernel_vectors(Complex::from_polar(
+                        1.0,
+                        (-TAU * k as f64 / doppler_bins as f64) as f32,
+                    ))
+                })
                 .collect(),
             element_offsets: elements
                 .iter()
                 .map(|e| (e.slot * layout.rx + e.rx_idx) * layout.samples)
                 .collect(),
             second_weights: Vec::with_capacity(2 * elements.len()),
+            second_weight_pairs: Vec::with_capacity(elements.len()),
             beam,
             // Each element's phase centre is half its virtual position (TX + RX).
             azimuth_centre_x_m: 0.5 * elements.iter().map(|e| e.x_m).sum::<f64>()
@@ -843,32 +853,20 @@ impl DspPlan {
             }
         }
         let (u1, u2) = self.second_weights.split_at(elements);
+        self.second_weight_pairs.clear();
+        self.second_weight_pairs.extend(u1.iter().zip(u2).map(|(&a, &b)| beam_pair_weights(a, b)));
         // Both beams loop by loop and their windowed DFTs at the five bins, the kernel read from the
         // table of the Doppler FFT's twiddles.
-        let cube = &out.range_cube;
         let bins = [-2isize, -1, 0, 1, 2]
             .map(|k| (d as isize - (m / 2) as isize + k).rem_euclid(m as isize) as usize);
-        let mut at_bins = [0usize; 5];
-        let mut sums = [[Complex::new(0.0f32, 0.0); 5]; 2];
-        for (l, &window) in self.transforms.doppler_window.iter().enumerate() {
-            let at = l * virt * n + r;
-            let (mut b1, mut b2) = (Complex::new(0.0f32, 0.0), Complex::new(0.0f32, 0.0));
-            for ((&offset, &w1), &w2) in self.element_offsets.iter().zip(u1).zip(u2) {
-                let x = cube[at + offset];
-                b1 += w1 * x;
-                b2 += w2 * x;
-            }
-            let (b1, b2) = (b1 * window, b2 * window);
-            for (k, (at_bin, &bin)) in at_bins.iter_mut().zip(&bins).enumerate() {
-                let t = self.doppler_kernel[*at_bin];
-                sums[0][k] += b1 * t;
-                sums[1][k] += b2 * t;
-                *at_bin += bin;
-                if *at_bin >= m {
-                    *at_bin -= m;
-                }
-            }
-        }
+        let sums = two_beam_dfts(
+            &out.range_cube,
+            (virt * n, r),
+            (&self.element_offsets, &self.second_weight_pairs),
+            &self.transforms.doppler_window,
+            &self.doppler_kernel[..m],
+            bins,
+        );
         // Each beam's own peak may be this cell or a neighbour (the map's peak is the two arrivals'
         // sum): its offset from this cell, refined around that peak.
         sums.map(|beam| {
@@ -1073,6 +1071,100 @@ fn antenna_dfts(
         (8, 256) => antenna_dfts_fixed::<4, 256>(cube, r, twiddles, sums),
         _ => antenna_dfts_any(cube, n, r, twiddles, sums),
     }
+}
+
+/// `t` as the vectors `[t.re; 4]` and `[−t.im, t.im, −t.im, t.im]` (the kernels of [`antenna_dfts`]
+/// and [`two_beam_dfts`]).
+fn kernel_vectors(t: Complex<f32>) -> [[f32; 4]; 2] {
+    [[t.re; 4], [-t.im, t.im, -t.im, t.im]]
+}
+
+/// Two beams' weights `a`, `b` as the vectors `[a.re, a.im, b.re, b.im]` and
+/// `[−a.im, a.re, −b.im, b.re]` ([`two_beam_dfts`]).
+fn beam_pair_weights(a: Complex<f32>, b: Complex<f32>) -> [[f32; 4]; 2] {
+    [[a.re, a.im, b.re, b.im], [-a.im, a.re, -b.im, b.re]]
+}
+
+/// Two beams' windowed DFTs at five Doppler bins, in one pass over the loops: on loop `l` each beam
+/// is `Σₑ wₑ·x(l·stride + r + offsetₑ)` over the elements in their order (`weights` from
+/// [`beam_pair_weights`]), times `window[l]`, and its sum at bin `bins[k]` adds the beam times
+/// `kernel[l·bins[k] mod M]` (`kernel` from [`kernel_vectors`] of `e^{−j2πk/M}`, M its length).
+///
+/// The two beams' values and sums lie in one vector `[b₁.re, b₁.im, b₂.re, b₂.im]`, and each complex
+/// product `u·v` is `u.re·v.re + u.im·(−v.im)`, `u.im·v.re + u.re·v.im`: `Complex`'s
+/// `u.re·v.re − u.im·v.im` and `u.re·v.im + u.im·v.re` to the bit (a product's sign is its
+/// factors', `a + (−b)` is `a − b`, and a sum of two terms does not depend on their order), so
+/// the sums are those of the loop with `Complex` values (the test-only `two_beam_dfts_reference`):
+/// 0.99 → 0.64 M instructions per RadarTrack frame for `DspPlan::process`.
+fn two_beam_dfts(
+    cube: &[Complex<f32>],
+    (stride, r): (usize, usize),
+    (element_offsets, weights): (&[usize], &[[[f32; 4]; 2]]),
+    window: &[f32],
+    kernel: &[[[f32; 4]; 2]],
+    bins: [usize; 5],
+) -> [[Complex<f32>; 5]; 2] {
+    let m = kernel.len();
+    let mut at_bins = [0usize; 5];
+    let mut sums = [[0.0f32; 4]; 5];
+    for (l, &window) in window.iter().enumerate() {
+        let at = l * stride + r;
+        let mut b = [0.0f32; 4];
+        for (&offset, [w, w_swapped]) in element_offsets.iter().zip(weights) {
+            let x = cube[at + offset];
+            for j in 0..4 {
+                b[j] += w[j] * x.re + w_swapped[j] * x.im;
+            }
+        }
+        let b = b.map(|v| v * window);
+        let swapped = [b[1], b[0], b[3], b[2]];
+        for (sum, (at_bin, &bin)) in sums.iter_mut().zip(at_bins.iter_mut().zip(&bins)) {
+            let [re, im] = kernel[*at_bin];
+            for j in 0..4 {
+                sum[j] += b[j] * re[j] + swapped[j] * im[j];
+            }
+            *at_bin += bin;
+            if *at_bin >= m {
+                *at_bin -= m;
+            }
+        }
+    }
+    [0, 2].map(|j| sums.map(|s| Complex::new(s[j], s[j + 1])))
+}
+
+/// [`two_beam_dfts`] with `Complex` values (the loop it replaced): the reference of its test.
+#[cfg(test)]
+fn two_beam_dfts_reference(
+    cube: &[Complex<f32>],
+    (stride, r): (usize, usize),
+    (element_offsets, u1, u2): (&[usize], &[Complex<f32>], &[Complex<f32>]),
+    window: &[f32],
+    kernel: &[Complex<f32>],
+    bins: [usize; 5],
+) -> [[Complex<f32>; 5]; 2] {
+    let m = kernel.len();
+    let mut at_bins = [0usize; 5];
+    let mut sums = [[Complex::new(0.0f32, 0.0); 5]; 2];
+    for (l, &window) in window.iter().enumerate() {
+        let at = l * stride + r;
+        let (mut b1, mut b2) = (Complex::new(0.0f32, 0.0), Complex::new(0.0f32, 0.0));
+        for ((&offset, &w1), &w2) in element_offsets.iter().zip(u1).zip(u2) {
+            let x = cube[at + offset];
+            b1 += w1 * x;
+            b2 += w2 * x;
+        }
+        let (b1, b2) = (b1 * window, b2 * window);
+        for (k, (at_bin, &bin)) in at_bins.iter_mut().zip(&bins).enumerate() {
+            let t = kernel[*at_bin];
+            sums[0][k] += b1 * t;
+            sums[1][k] += b2 * t;
+            *at_bin += bin;
+            if *at_bin >= m {
+                *at_bin -= m;
+            }
+        }
+    }
+    sums
 }
 
 /// [`antenna_dfts`] for any number of antennas.

@@ -1035,3 +1035,52 @@ fn a_lone_reflector_gives_one_point_at_any_angle_and_range_offset_with_few_loops
         assert_eq!(near.len(), 1, "{deg}°, {offset} bin: {near:?}");
     }
 }
+
+/// The two beams' DFTs in vectors of both beams are the `Complex` loop's to the bit: random cube
+/// values and weights (signed zeros and zero weights included), the Doppler FFT lengths of the
+/// RadarTrack profile and the fixture configurations, and the five bins around every cell (across
+/// the wrap at both ends).
+#[test]
+fn the_two_beam_dfts_are_the_complex_loops_to_the_bit() {
+    let mut rng = Rng(SEED);
+    let mut draw = move || match rng.next_u64() % 10 {
+        0 => 0.0f32,
+        1 => -0.0,
+        _ => ((rng.uniform() * 2.0 - 1.0) * 1e3) as f32,
+    };
+    for (loops, m, elements) in [(182, 192, 8), (20, 24, 8), (16, 16, 4), (255, 256, 4), (3, 4, 1)]
+    {
+        let (stride, r) = (elements * 3 + 5, 2);
+        let cube: Vec<Complex<f32>> =
+            (0..loops * stride + r + 1).map(|_| Complex::new(draw(), draw())).collect();
+        let offsets: Vec<usize> = (0..elements).map(|e| 3 * e + e % 2).collect();
+        let (u1, u2): (Vec<_>, Vec<_>) = (0..elements)
+            .map(|_| (Complex::new(draw(), draw()), Complex::new(draw(), draw())))
+            .unzip();
+        let pairs: Vec<_> = u1.iter().zip(&u2).map(|(&a, &b)| beam_pair_weights(a, b)).collect();
+        let window: Vec<f32> = (0..loops).map(|_| draw().abs() / 1e3).collect();
+        let kernel: Vec<Complex<f32>> =
+            (0..m).map(|k| Complex::from_polar(1.0, (-TAU * k as f64 / m as f64) as f32)).collect();
+        let vectors: Vec<_> = kernel.iter().map(|&t| kernel_vectors(t)).collect();
+        for d in 0..m {
+            let bins = [-2isize, -1, 0, 1, 2]
+                .map(|k| (d as isize - (m / 2) as isize + k).rem_euclid(m as isize) as usize);
+            let got =
+                two_beam_dfts(&cube, (stride, r), (&offsets, &pairs), &window, &vectors, bins);
+            let want = two_beam_dfts_reference(
+                &cube,
+                (stride, r),
+                (&offsets, &u1, &u2),
+                &window,
+                &kernel,
+                bins,
+            );
+            let bits =
+                |s: [[Complex<f32>; 5]; 2]| s.map(|b| b.map(|z| (z.re.to_bits(), z.im.to_bits())));
+            assert!(
+                bits(got) == bits(want),
+                "{loops} loops, {m} bins, {elements} elements, cell {d}"
+            );
+        }
+    }
+}
