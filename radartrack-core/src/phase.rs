@@ -544,6 +544,13 @@ impl PhaseEstimator {
         &self.options
     }
 
+    /// Whether the array cannot measure elevation (every virtual antenna at one height: two azimuth
+    /// TX), so that the reflectors' unknown elevations bias every radial speed low
+    /// ([`PhaseOptions::unknown_elevation_height_m`]).
+    pub fn elevation_unknown(&self) -> bool {
+        self.elevation_unknown
+    }
+
     /// Forgets the followed reflectors and the last speed (for a new stream).
     pub fn reset(&mut self) {
         self.tracker.clear();

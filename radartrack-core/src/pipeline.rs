@@ -478,6 +478,7 @@ impl Pipeline {
                 self.doppler.labels().iter().filter(|l| **l == PointClass::Moving).count();
             return Err(reason);
         }
+        self.widen_for_unknown_elevations();
         let sigma = self.ego.sigma_mps();
         if let Some((v, s, dt)) = recent {
             let jump = (self.ego.velocity_mps[0] - v[0]).hypot(self.ego.velocity_mps[1] - v[1]);
@@ -513,6 +514,53 @@ impl Pipeline {
             StaticReflector::from_position([p.x_m() + vx * t, p.y_m() + vy * t, p.z_m()])
         }));
         Ok(())
+    }
+
+    /// On an array that cannot measure elevation, every static point's radial speed reads low: at
+    /// elevation `e` and azimuth `θ` the fit's line of sight, from the measured `cos e·sin θ`, makes it
+    /// `1 − e²/(2·cos²θ)` of the truth. With `e` anywhere within `±e_max(r)`,
+    /// `e_max = min(atan(h/r), 20°)` (`h` the phase options' `unknown_elevation_height_m`, the
+    /// antennas' ±20° beam), that is `e_max²/(6·cos²θ)` on average; its mean over the inliers, times
+    /// the speed, is added along the heading to the covariance the estimate reports (not to the fit's
+    /// own, which the phase is tested against: the phase carries the same bias). The residuals do not
+    /// show it: the bias is common to the points.
+    fn widen_for_unknown_elevations(&mut self) {
+        const BEAM_HALF_WIDTH_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
+        let h = self.options.phase.unknown_elevation_height_m;
+        if !self.phase.elevation_unknown()
+            || self.ego.zero_velocity
+            || self.ego.inliers.is_empty()
+            || h.is_nan()
+            || h <= 0.0
+        {
+            return;
+        }
+        let points = self.out.points();
+        let mean = self
+            .ego
+            .inliers
+            .iter()
+            .map(|&i| {
+                let p = &points[i];
+                let e = h.atan2(p.range_m).min(BEAM_HALF_WIDTH_RAD);
+                let c = p.azimuth_rad.cos().max(0.5);
+                e * e / (6.0 * c * c)
+            })
+            .sum::<f64>()
+            / self.ego.inliers.len() as f64;
+        let speed = self.ego.speed_mps;
+        if speed.is_nan() || speed <= 0.0 {
+            return;
+        }
+        let bias = speed * mean;
+        let [vx, vy] = self.ego.velocity_mps;
+        let (ux, uy) = (vx / speed, vy / speed);
+        let b2 = bias * bias;
+        let c = &mut self.ego.covariance;
+        c[0] += b2 * ux * ux;
+        c[1] += b2 * ux * uy;
+        c[2] += b2 * ux * uy;
+        c[3] += b2 * uy * uy;
     }
 
     /// The last frame's estimated IQ image ratio `|ν/μ*|` per RX (see [`MIN_IMAGE_RATIO`](crate::MIN_IMAGE_RATIO): frames

@@ -1,7 +1,8 @@
 //! The integrity contract on the real configurations of `shared/fixtures/cfg/`, in worlds the
 //! simulator's catalogue does not hold (`radartrack-core/tests/worlds.rs`): a 2-TX configuration of
 //! 20 loops (±1.2 m/s unambiguous, 6 m range), where the phase stage is left with one or two
-//! reflectors, and a 5 m-range configuration where a group of walkers fills the view.
+//! reflectors and every reflector's unknown elevation biases the speeds low, and a 5 m-range
+//! configuration where a group of walkers fills the view.
 
 use radar_hal::{AdcFrame, FrameSource as _};
 use radartrack_core::Pipeline;
@@ -73,4 +74,29 @@ fn a_compact_group_filling_a_short_range_view_is_not_taken_for_the_world() {
             assert!(!reversed(v, truth), "frame {i}: {v:?} against {truth:?}");
         }
     }
+}
+
+#[test]
+fn on_an_azimuth_only_array_the_doppler_sigma_covers_the_reflectors_unknown_elevations() {
+    // Random world 1 on the 2-TX configuration: reflectors up to 0.5 m above and below the radar at
+    // 2–6 m read their radial speeds low by up to 1 %, all of them; the residuals do not show it.
+    let config = fixture_config("xwr_raw_ros_1843_doppler_v0");
+    let (mut covered, mut estimates) = (0, 0);
+    for seed in [1, 2] {
+        let mut sim = radar_hal::sim::SimRadar::new(config.clone(), worlds::random(1), seed)
+            .unwrap()
+            .with_frame_limit(40);
+        let mut pipeline = Pipeline::new(&config).unwrap();
+        let mut frame = AdcFrame::new(config.layout());
+        while let Ok(meta) = sim.read_frame(&mut frame) {
+            let e = pipeline.process(&frame, &meta);
+            if let (Some(v), Some(s)) = (e.doppler_speed_mps, e.doppler_sigma_mps) {
+                let truth = sim.truth(meta.index).velocity_mps;
+                estimates += 1;
+                covered += usize::from((v - truth[0].hypot(truth[1])).abs() <= 3.0 * s + 0.001);
+            }
+        }
+    }
+    assert!(estimates >= 40, "{estimates} Doppler estimates");
+    assert!(covered * 10 >= estimates * 9, "{covered} of {estimates} within 3σ + 1 mm/s");
 }
