@@ -648,6 +648,8 @@ fn path_tones(
     let t0 = c.adc_start_time_s;
     let n = c.samples_per_chirp;
     let t_mid = t0 + 0.5 * (n as f64 - 1.0) / fs;
+    const INV_C: f64 = 1.0 / SPEED_OF_LIGHT_MPS;
+    let inv_fs = 1.0 / fs;
     let mut phase = [0.0; RX_LANES];
     let mut step = [0.0; RX_LANES];
     for l in 0..RX_LANES {
@@ -655,8 +657,11 @@ fn path_tones(
         let to = [point[0] - rx[0][l], point[1] - rx[1][l], point[2] - rx[2][l]];
         let d_rx = norm(to);
         let rate_rx = dot(to, velocity) / d_rx;
-        let tau = (d_tx + d_rx) / SPEED_OF_LIGHT_MPS;
-        let tau_rate = (rate_tx + rate_rx) / SPEED_OF_LIGHT_MPS;
+        // Products with the reciprocals instead of divisions (a division's latency is several
+        // multiplications'; the delay's relative error grows by at most one rounding, 1.1e-16, a
+        // phase error below 1e-11 rad at the profile's 5,000 cycles of delay).
+        let tau = (d_tx + d_rx) * INV_C;
+        let tau_rate = (rate_tx + rate_rx) * INV_C;
         // Phase of exp(j2π(f0·τ(t) + S·τ(t)·t − S·τ(t)²/2)) at t = ramp time of a sample,
         // τ(t) = τ + τ̇·t.
         let tau_t = tau + tau_rate * t0;
@@ -667,7 +672,7 @@ fn path_tones(
             * (f0 * tau_rate + slope * (tau + 2.0 * tau_rate * t_mid)
                 - slope * (tau + tau_rate * t_mid) * tau_rate);
         phase[l] = phase_t0 + extra_phase_rad;
-        step[l] = dphase_dt / fs;
+        step[l] = dphase_dt * inv_fs;
     }
     (phase, step)
 }

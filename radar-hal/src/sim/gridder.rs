@@ -22,6 +22,10 @@ const SPREAD: usize = 7;
 const OVERSAMPLING: usize = 2;
 /// Tones whose preparation is interleaved (each step done for all of them before the next).
 const LANES: usize = 4;
+/// Cells of the spreading weights' table over the tone's fraction of a grid step.
+const CELLS: usize = 128;
+/// Floats of a table row: the 2·SPREAD weights, each twice (for the real and the imaginary part).
+const ROW: usize = 4 * SPREAD;
 /// 1.5·2⁵²: adding and subtracting it rounds a double of magnitude below 2⁵² to an integer (ties to
 /// even, the FPU's default mode).
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
@@ -32,13 +36,11 @@ const ROUNDER: f64 = 6_755_399_441_055_744.0;
 pub(crate) struct GridPlan {
     samples: usize,
     grid: usize,
-    /// The Gaussian's parameter t, grid steps².
+    /// The Gaussian's parameter t, grid steps² (the tests'; the table holds it).
+    #[cfg(test)]
     t: f64,
-    /// `e^{−i²/4t}` for i = 0 … 2·SPREAD − 1.
-    e3: [f64; 2 * SPREAD],
-    /// `e^{−(SPREAD−1)²/4t}` and `e^{(SPREAD−1)/2t}`.
-    k1: f64,
-    k2: f64,
+    /// The spreading weights by cells of the fraction (see [`weight_table`]).
+    weights: Box<[WeightCell; CELLS]>,
     /// `1/φ̂(θ_m)` for each output sample, m = n − N/2.
     deconv: Vec<f32>,
     fft: Arc<dyn Fft<f32>>,
@@ -59,9 +61,7 @@ impl GridPlan {
         let grid = OVERSAMPLING * samples;
         let r = OVERSAMPLING as f64;
         let t = SPREAD as f64 * r / (4.0 * PI * (r - 0.5));
-        let e3 = std::array::from_fn(|i| (-((i * i) as f64) / (4.0 * t)).exp());
-        let s1 = (SPREAD - 1) as f64;
-        let (k1, k2) = ((-s1 * s1 / (4.0 * t)).exp(), (s1 / (2.0 * t)).exp());
+        let weights = weight_table(t);
         let half = (samples / 2) as f64;
         let deconv = (0..samples)
             .map(|n| {
@@ -71,7 +71,15 @@ impl GridPlan {
             })
             .collect();
         let fft = FftPlanner::new().plan_fft_inverse(grid);
-        Self { samples, grid, t, e3, k1, k2, deconv, fft }
+        Self {
+            samples,
+            grid,
+            #[cfg(test)]
+            t,
+            weights,
+            deconv,
+            fft,
+        }
     }
 
     /// A gridder (its buffers) for this plan.
@@ -109,9 +117,63 @@ pub(crate) struct ToneBatch {
     /// Each tone's coefficient at the window's centre.
     cr: Vec<f32>,
     ci: Vec<f32>,
-    /// The first weight e1 and the ratio e2 of each tone's weights.
+    /// Each tone's phase at the window's centre, reduced to [−π, π], then its fraction of a grid
+    /// step beyond `first`'s, [0, 1).
     e1: Vec<f64>,
     e2: Vec<f64>,
+    /// Each tone's cell of the weights' table and its offset from the cell's centre.
+    cell: Vec<usize>,
+    delta: Vec<f32>,
+}
+
+/// The weights of one cell of fractions, `frac = (c + ½ + δ)/CELLS`, |δ| ≤ ½·(1/CELLS) in units of
+/// the fraction: tap i's weight is `w0[i] + δ·(w1[i] + δ·w2[i])`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct WeightCell {
+    w0: [f32; ROW],
+    w1: [f32; ROW],
+    w2: [f32; ROW],
+}
+
+/// The spreading weights `e^{−d²/4t}` of the 2·SPREAD taps at distances d = i − (SPREAD − 1) − frac
+/// (i = 0 … 2·SPREAD − 1) as quadratics in frac on each of [`CELLS`] cells of [0, 1): each cell's
+/// Taylor polynomial about its centre (the weight, its first derivative and half its second, which
+/// for the Gaussian are `w`, `d/2t·w` and `(d²/4t² − 1/2t)·w/2` in frac). The remainder is below
+/// (1/2·CELLS)³/6 · max |w'''| = 7.6e-9 for t = 0.7427 (evaluated: `weight_table_is_the_gaussian`),
+/// an eighth of the f32 rounding of a weight near 1; the two series, the sixth power, the division
+/// and the chain of 14 products per tone that the weights took before are a row's 48 floats and
+/// 16 multiply-adds in f32 lanes.
+fn weight_table(t: f64) -> Box<[WeightCell; CELLS]> {
+    let cell = |c: usize| {
+        let centre = (c as f64 + 0.5) / CELLS as f64;
+        let mut w = WeightCell { w0: [0.0; ROW], w1: [0.0; ROW], w2: [0.0; ROW] };
+        for i in 0..2 * SPREAD {
+            let d = i as f64 - (SPREAD - 1) as f64 - centre;
+            let w0 = (-d * d / (4.0 * t)).exp();
+            // In units of frac (d falls as frac grows); the cell's δ is in those units too.
+            let w1 = d / (2.0 * t) * w0;
+            let w2 = (d * d / (4.0 * t * t) - 1.0 / (2.0 * t)) * w0 / 2.0;
+            for part in [2 * i, 2 * i + 1] {
+                (w.w0[part], w.w1[part], w.w2[part]) = (w0 as f32, w1 as f32, w2 as f32);
+            }
+        }
+        w
+    };
+    Box::new(std::array::from_fn(cell))
+}
+
+/// The cell of `frac` ∈ [0, 1) and the offset δ from its centre, in units of frac: the floor of
+/// frac·CELLS from the bits of frac·CELLS + 1.5·2⁵² as in [`grid_point`] (no conversion
+/// instruction, so a loop of it runs in vector lanes).
+#[inline(always)]
+fn cell_of(frac: f64) -> (usize, f32) {
+    let y = frac * CELLS as f64;
+    let shifted = y + ROUNDER;
+    let r = shifted - ROUNDER;
+    let above = r > y;
+    let floor = if above { r - 1.0 } else { r };
+    let c = shifted.to_bits().wrapping_sub(ROUNDER.to_bits()).wrapping_sub(u64::from(above));
+    (c as usize, (frac - (floor + 0.5) * (1.0 / CELLS as f64)) as f32)
 }
 
 impl ToneBatch {
@@ -151,23 +213,25 @@ impl GridPlan {
         self.prepare(batch);
         let n = batch.len();
         let (first, cr, ci) = (&batch.first[..n], &batch.cr[..n], &batch.ci[..n]);
-        let (e1, e2) = (&batch.e1[..n], &batch.e2[..n]);
+        let (cell, delta) = (&batch.cell[..n], &batch.delta[..n]);
         let mut lane = 0;
         for i in 0..n {
             if let Some(grid) = grids.get_mut(lane) {
-                // What the tone adds to its 2·SPREAD grid points, re and im interleaved, from two
-                // interleaved chains of weights (even and odd taps), so the products pair up in
-                // vector registers.
-                let e2_sq = e2[i] * e2[i];
-                let mut chain = [e1[i], e1[i] * e2[i]];
-                let (cr, ci) = (cr[i], ci[i]);
-                let mut terms = [0.0f32; 4 * SPREAD];
-                for (terms, e3) in
-                    terms.as_chunks_mut::<4>().0.iter_mut().zip(self.e3.as_chunks::<2>().0)
+                // What the tone adds to its 2·SPREAD grid points, re and im interleaved: its cell's
+                // quadratics, four taps to a vector.
+                let row = &self.weights[cell[i].min(CELLS - 1)];
+                let d = delta[i];
+                let c = [cr[i], ci[i], cr[i], ci[i]];
+                let mut terms = [0.0f32; ROW];
+                for (((terms, w0), w1), w2) in terms
+                    .as_chunks_mut::<4>()
+                    .0
+                    .iter_mut()
+                    .zip(row.w0.as_chunks::<4>().0)
+                    .zip(row.w1.as_chunks::<4>().0)
+                    .zip(row.w2.as_chunks::<4>().0)
                 {
-                    let w = [(chain[0] * e3[0]) as f32, (chain[1] * e3[1]) as f32];
-                    *terms = [cr * w[0], ci * w[0], cr * w[1], ci * w[1]];
-                    chain = [chain[0] * e2_sq, chain[1] * e2_sq];
+                    *terms = std::array::from_fn(|k| c[k] * (w0[k] + d * (w1[k] + d * w2[k])));
                 }
                 grid.add_terms(first[i], &terms);
             }
@@ -178,7 +242,7 @@ impl GridPlan {
         }
     }
 
-    /// Computes each tone's first grid point, its coefficient and its weights' e1 and e2.
+    /// Computes each tone's first grid point, its coefficient and its fraction of a grid step.
     fn prepare(&self, batch: &mut ToneBatch) {
         let n = batch.len();
         batch.first.resize(n, 0);
@@ -186,6 +250,8 @@ impl GridPlan {
         batch.ci.resize(n, 0.0);
         batch.e1.resize(n, 0.0);
         batch.e2.resize(n, 0.0);
+        batch.cell.resize(n, 0);
+        batch.delta.resize(n, 0.0);
         let tau = 2.0 * PI;
         let grid = self.grid as f64;
         let half = (self.samples / 2) as f64;
@@ -240,27 +306,10 @@ impl GridPlan {
             *cr = (amplitude * cos) as f32;
             *ci = (amplitude * sin) as f32;
         }
-        // Weights e^{−(d0 + i)²/4t} at distances d0 + i, d0 = −(SPREAD − 1) − frac, as
-        // e1·e2ⁱ·e3[i] with e2 = e^{−d0/2t} = k2·E, E = e^{frac/2t}, and
-        // e1 = e^{−d0²/4t} = k1·E^{−(SPREAD−1)}·e^{−frac²/4t}: two exponentials of small arguments.
-        // Four tones at a time, their eight series advanced together, so that the processor always
-        // has independent work (one tone's series is a chain of 14 dependent multiply-adds).
-        let (e1_quads, e1_rest) = e1.as_chunks_mut::<LANES>();
-        let (e2_quads, e2_rest) = e2.as_chunks_mut::<LANES>();
-        for (e1, e2) in e1_quads.iter_mut().zip(e2_quads.iter_mut()) {
-            let frac = *e2;
-            let big_e = exp_taylor_lanes::<LANES, BIG_DEGREE>(frac.map(|f| f / (2.0 * self.t)));
-            let small =
-                exp_taylor_lanes::<LANES, SMALL_DEGREE>(frac.map(|f| -f * f / (4.0 * self.t)));
-            *e1 = std::array::from_fn(|l| self.k1 * small[l] / powi_spread(big_e[l]));
-            *e2 = big_e.map(|e| self.k2 * e);
-        }
-        for (e1, e2) in e1_rest.iter_mut().zip(e2_rest.iter_mut()) {
-            let frac = *e2;
-            let big_e = exp_taylor::<BIG_DEGREE>(frac / (2.0 * self.t));
-            let small = exp_taylor::<SMALL_DEGREE>(-frac * frac / (4.0 * self.t));
-            *e1 = self.k1 * small / powi_spread(big_e);
-            *e2 = self.k2 * big_e;
+        // The weights' cells.
+        for ((&frac, cell), delta) in e2.iter().zip(&mut batch.cell[..n]).zip(&mut batch.delta[..n])
+        {
+            (*cell, *delta) = cell_of(frac);
         }
     }
 }
@@ -457,53 +506,6 @@ fn sin_cos_pi_lanes<const L: usize>(x: [f64; L]) -> ([f64; L], [f64; L]) {
     out
 }
 
-/// `x^(SPREAD − 1)`.
-#[inline(always)]
-fn powi_spread(x: f64) -> f64 {
-    const _: () = assert!(SPREAD == 7, "powi_spread computes x⁶");
-    let x2 = x * x;
-    x2 * x2 * x2
-}
-
-/// Degree of the Taylor series of `E = e^{frac/2t}`, frac ∈ [0, 1), so x ∈ [0, 0.674): the
-/// remainder is below x¹¹/11! = 3.3e-10 of the result.
-const BIG_DEGREE: usize = 10;
-/// Degree of the Taylor series of `e^{−frac²/4t}`, x ∈ (−0.337, 0]: the remainder is below
-/// |x|⁹/9!·e^{|x|} = 2.2e-10 of the result.
-const SMALL_DEGREE: usize = 8;
-
-/// `e^x` by its Taylor series to x^DEG in Horner form (DEG multiply-adds, no library call), for the
-/// spreading weights' small arguments. Accuracy: tap i's weight is `k1·e^{−frac²/4t}·E^{−(SPREAD−1)}
-/// ·(k2·E)^i·e3[i]`, so relative errors δ_E of E and δ_s of the other series give it an error of at
-/// most |i − (SPREAD − 1)|·δ_E + δ_s ≤ 7·3.3e-10 + 2.2e-10 = 2.5e-9, a twenty-fourth of the rounding
-/// of the weight to f32 that follows (half an ulp, 6e-8) and far below the gridding's own error
-/// (about e^{−16} = 1.1e-7 of the tones' total amplitude).
-#[inline(always)]
-fn exp_taylor<const DEG: usize>(x: f64) -> f64 {
-    exp_taylor_lanes::<1, DEG>([x])[0]
-}
-
-/// [`exp_taylor`] of each lane, each Horner step done for every lane before the next (the same
-/// operations per lane, so the same bits), so that the processor overlaps the lanes' chains of
-/// dependent multiply-adds.
-#[inline(always)]
-fn exp_taylor_lanes<const L: usize, const DEG: usize>(x: [f64; L]) -> [f64; L] {
-    const INV_FACTORIAL: [f64; 15] = {
-        let mut inv = [1.0; 15];
-        let mut k = 1;
-        while k < 15 {
-            inv[k] = inv[k - 1] / k as f64;
-            k += 1;
-        }
-        inv
-    };
-    let mut e = [INV_FACTORIAL[DEG]; L];
-    for &c in INV_FACTORIAL[..DEG].iter().rev() {
-        e = std::array::from_fn(|l| c + x[l] * e[l]);
-    }
-    e
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -636,28 +638,44 @@ mod tests {
         for _ in 0..10_000 {
             let x: [f64; LANES] = std::array::from_fn(|_| g.range(-PI, PI));
             let (sin, cos) = sin_cos_pi_lanes(x);
-            let e = exp_taylor_lanes::<LANES, BIG_DEGREE>(x.map(|x| x / 5.0));
             for l in 0..LANES {
                 let (s, c) = sin_cos_pi(x[l]);
                 assert_eq!((sin[l].to_bits(), cos[l].to_bits()), (s.to_bits(), c.to_bits()));
-                assert_eq!(e[l].to_bits(), exp_taylor::<BIG_DEGREE>(x[l] / 5.0).to_bits());
             }
         }
     }
 
     #[test]
-    fn exp_taylor_matches_exp_on_the_weights_arguments() {
+    fn weight_table_is_the_gaussian() {
         let plan = GridPlan::new(256);
-        // frac ∈ [0, 1): E's argument frac/2t and the other's −frac²/4t, ends included.
-        for i in 0..=1000 {
-            let frac = f64::from(i) / 1000.0;
-            let (big, small) = (frac / (2.0 * plan.t), -frac * frac / (4.0 * plan.t));
-            let rel_big = (exp_taylor::<BIG_DEGREE>(big) - big.exp()).abs() / big.exp();
-            let rel_small = (exp_taylor::<SMALL_DEGREE>(small) - small.exp()).abs() / small.exp();
-            // The remainders' bounds of the degrees' notes, and a few ulps of rounding.
-            assert!(rel_big < 3.3e-10 + 1e-15, "{big}: {rel_big}");
-            assert!(rel_small < 2.2e-10 + 1e-15, "{small}: {rel_small}");
+        let t = plan.t;
+        // Every cell's ends and 15 points between, and frac's own ends.
+        let fracs = (0..CELLS * 16).map(|k| k as f64 / (CELLS * 16) as f64).chain([
+            1.0f64.next_down(),
+            0.5 / CELLS as f64,
+            1e-300,
+        ]);
+        let mut worst = 0.0f64;
+        for frac in fracs {
+            let (c, delta) = cell_of(frac);
+            assert!(delta.abs() <= 0.5 / CELLS as f32 * (1.0 + 1e-6), "{frac}: {delta}");
+            let row = &plan.weights[c];
+            for (i, k) in (0..2 * SPREAD).flat_map(|i| [(i, 2 * i), (i, 2 * i + 1)]) {
+                // As `spread` computes it, in f32.
+                let got = row.w0[k] + delta * (row.w1[k] + delta * row.w2[k]);
+                let d = i as f64 - (SPREAD - 1) as f64 - frac;
+                let want = (-d * d / (4.0 * t)).exp();
+                // The Taylor remainder (7.6e-9) and four f32 roundings of the weight.
+                let err = (f64::from(got) - want).abs();
+                assert!(
+                    err <= 7.6e-9 + 4.0 * want * f64::from(f32::EPSILON) / 2.0,
+                    "{frac}, tap {i}: {got} vs {want}"
+                );
+                worst = worst.max(err);
+            }
         }
+        // Near the f32 rounding of the largest weights (half an ulp of 1 is 6e-8).
+        assert!(worst < 1.2e-7, "{worst}");
     }
 
     #[test]
