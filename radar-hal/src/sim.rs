@@ -556,6 +556,9 @@ fn receive(
     }
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
     let (out, signal, noise) = (&mut out[..len], &signal[..len], &noise[..len]);
+    // The sum in f32, four lanes to a vector register (the signal is f32 already; the f32 rounding of
+    // a sum below 32,768 counts is at most 0.002 counts, against a noise of counts).
+    let dc = dc.map(|d| d as f32);
     if ideal {
         // Four samples at a time, as eight lanes: each block's loads are contiguous, so the compiler
         // adds, clamps and rounds them in vector registers and packs them in one store. The block index
@@ -569,23 +572,26 @@ fn receive(
         while let (Some(dst), Some(s), Some(n)) =
             (out_quads.get_mut(i), signal_quads.get(i), noise_quads.get(i))
         {
-            let y: [f64; 8] = std::array::from_fn(|k| {
+            let y: [f32; 8] = std::array::from_fn(|k| {
                 let s = &s[k / 2];
-                f64::from(if k % 2 == 0 { s.re } else { s.im })
+                if k % 2 == 0 { s.re } else { s.im }
             });
-            let q: [i16; 8] = std::array::from_fn(|k| quantize(y[k] + dc[k % 2] + n[k / 2][k % 2]));
+            let n: [f32; 8] = std::array::from_fn(|k| n[k / 2][k % 2] as f32);
+            let q: [i16; 8] = std::array::from_fn(|k| quantize(y[k] + dc[k % 2] + n[k]));
             *dst = std::array::from_fn(|j| Complex::new(q[2 * j], q[2 * j + 1]));
             i = std::hint::black_box(i + 1);
         }
         for ((dst, s), n) in out_rest.iter_mut().zip(signal_rest).zip(noise_rest) {
-            let (yr, yi) = (f64::from(s.re), f64::from(s.im));
-            *dst = Complex::new(quantize(yr + dc[0] + n[0]), quantize(yi + dc[1] + n[1]));
+            let (nr, ni) = (n[0] as f32, n[1] as f32);
+            *dst = Complex::new(quantize(s.re + dc[0] + nr), quantize(s.im + dc[1] + ni));
         }
     } else {
         // μ·s + ν·conj(s): re = μr·sr − μi·si + νr·sr + νi·si, im = μr·si + μi·sr + νi·sr − νr·si,
         // written for both parts as a·p + b·q + c·r + d·t with the signs in the coefficients
         // (x − y·z is x + (−y)·z to the bit), so that the eight lanes of a block of four samples do
         // the same operations; blocks as in the ideal case.
+        let f32_of = |z: Complex<f64>| Complex::new(z.re as f32, z.im as f32);
+        let (mu, nu) = (f32_of(mu), f32_of(nu));
         let a = [mu.re, mu.re];
         let b = [-mu.im, mu.im];
         let c = [nu.re, nu.im];
@@ -597,19 +603,20 @@ fn receive(
         while let (Some(dst), Some(s), Some(n)) =
             (out_quads.get_mut(i), signal_quads.get(i), noise_quads.get(i))
         {
-            let (sr, si): ([f64; 4], [f64; 4]) =
-                (s.map(|s| f64::from(s.re)), s.map(|s| f64::from(s.im)));
+            let (sr, si): ([f32; 4], [f32; 4]) = (s.map(|s| s.re), s.map(|s| s.im));
+            let n: [f32; 8] = std::array::from_fn(|k| n[k / 2][k % 2] as f32);
             let q: [i16; 8] = std::array::from_fn(|k| {
                 let (j, part) = (k / 2, k % 2);
                 let (p, q) = if part == 0 { (sr[j], si[j]) } else { (si[j], sr[j]) };
                 let y = a[part] * p + b[part] * q + c[part] * sr[j] + d[part] * si[j];
-                quantize(y + dc[part] + n[j][part])
+                quantize(y + dc[part] + n[k])
             });
             *dst = std::array::from_fn(|j| Complex::new(q[2 * j], q[2 * j + 1]));
             i = std::hint::black_box(i + 1);
         }
         for ((dst, s), n) in out_rest.iter_mut().zip(signal_rest).zip(noise_rest) {
-            let (sr, si) = (f64::from(s.re), f64::from(s.im));
+            let (sr, si) = (s.re, s.im);
+            let n = [n[0] as f32, n[1] as f32];
             let (yr, yi) = (
                 a[0] * sr + b[0] * si + c[0] * sr + d[0] * si,
                 a[1] * si + b[1] * sr + c[1] * sr + d[1] * si,
@@ -691,13 +698,13 @@ fn antenna_m((x, z): (f64, f64)) -> [f64; 3] {
 
 /// Rounds to the nearest count (ties to even) and saturates (NaN to 0, as `as` does).
 #[inline(always)]
-fn quantize(x: f64) -> i16 {
+fn quantize(x: f32) -> i16 {
     // Clamped first (the bounds are integers, so this is the same as saturating after rounding),
-    // then adding 1.5·2⁵² rounds in the FPU's default mode and leaves the count in the low bits:
-    // far cheaper than `round`, which baseline x86-64 has no instruction for, and no conversion
-    // instruction, so a loop of it runs in vector lanes.
-    const ROUNDER: f64 = 6_755_399_441_055_744.0;
-    let clamped = x.max(f64::from(i16::MIN)).min(f64::from(i16::MAX)); // NaN goes to −32768 here
+    // then adding 1.5·2²³ rounds in the FPU's default mode and leaves the count in the low bits
+    // (|x| ≤ 2¹⁵ < 2²²): far cheaper than `round`, which baseline x86-64 has no instruction for, and
+    // no conversion instruction, so a loop of it runs in vector lanes.
+    const ROUNDER: f32 = 12_582_912.0;
+    let clamped = x.max(f32::from(i16::MIN)).min(f32::from(i16::MAX)); // NaN goes to −32768 here
     let count = (clamped + ROUNDER).to_bits() as u16;
     // All ones but for NaN (a comparison mask, no branch).
     let ordered = (-i16::from(!x.is_nan())).cast_unsigned();

@@ -297,7 +297,7 @@ fn frames_are_the_same_whatever_the_thread_count() {
 #[test]
 fn quantize_rounds_half_even_and_saturates_like_clamping_first() {
     let clamp_first =
-        |x: f64| x.clamp(f64::from(i16::MIN), f64::from(i16::MAX)).round_ties_even() as i16;
+        |x: f32| x.clamp(f32::from(i16::MIN), f32::from(i16::MAX)).round_ties_even() as i16;
     let edges = [
         0.0,
         -0.0,
@@ -325,7 +325,8 @@ fn quantize_rounds_half_even_and_saturates_like_clamping_first() {
     ];
     let mut g = rng::Rng::new(SEED);
     let draws = (0..100_000).map(|_| g.range(-40_000.0, 40_000.0));
-    for x in edges.into_iter().chain(draws) {
+    // In f32, as the receiver sums (the edges all exact there, or infinite).
+    for x in edges.into_iter().chain(draws).map(|x| x as f32) {
         assert_eq!(quantize(x), clamp_first(x), "{x}");
     }
 }
