@@ -557,7 +557,7 @@ fn receive(
     let ideal = nu == Complex::new(0.0, 0.0) && mu == Complex::new(1.0, 0.0);
     let (out, signal, noise) = (&mut out[..len], &signal[..len], &noise[..len]);
     // The sum in f32, four lanes to a vector register (the signal is f32 already; the f32 rounding of
-    // a sum below 32,768 counts is at most 0.002 counts, against a noise of counts).
+    // a sum below 32,768 counts is at most 0.001 counts, against a noise of counts).
     let dc = dc.map(|d| d as f32);
     if ideal {
         // Four samples at a time, as eight lanes: each block's loads are contiguous, so the compiler

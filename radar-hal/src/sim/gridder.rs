@@ -8,8 +8,9 @@
 //! 2·[`SPREAD`] points wide; one inverse FFT of the grid gives the series times the Gaussian's Fourier
 //! transform `√(4πt)·e^{−θ²t}`, which is divided out. With two-fold oversampling and `t = SPREAD/(3π)`
 //! the truncation and aliasing errors are both about e^{−16}, so the sum is exact to about 1e-6 of the
-//! tones' total amplitude, well inside one ADC count. Cost per chirp: 2·SPREAD grid updates and two
-//! exponentials per tone, one FFT of 2N points, N multiplications — against N rotations per tone.
+//! tones' total amplitude, well inside one ADC count. Cost per chirp: 2·SPREAD grid updates per tone
+//! with weights from a table of quadratics ([`weight_table`]), one FFT of 2N points, N multiplications
+//! — against N rotations per tone.
 
 use std::{f64::consts::PI, sync::Arc};
 
@@ -259,7 +260,7 @@ impl GridPlan {
             (&batch.amplitude[..n], &batch.phase_rad[..n], &batch.step_rad[..n]);
         let (first, cr, ci) = (&mut batch.first[..n], &mut batch.cr[..n], &mut batch.ci[..n]);
         let (e1, e2) = (&mut batch.e1[..n], &mut batch.e2[..n]);
-        // Short loops, each of one dependency chain per tone (the polynomials, the series), so that
+        // Short loops, each of one dependency chain per tone (the reductions, the polynomials), so that
         // the processor overlaps the chains of successive tones. First the phase at the window's
         // centre, reduced to [−π, π] (in `e1` for now), and the grid position. The two reductions
         // need only the nearest integer of a quotient by 2π, found from a product with 1/2π where
