@@ -607,18 +607,23 @@ mod tests {
         }
     }
 
-    #[test]
-    fn slope_standard_error_matches_noise() {
-        // Deterministic pseudo-noise of standard deviation 0.1 rad around a slope of 0.05 rad/loop.
-        let mut x = 12345u64;
-        let mut noise = || {
+    /// Deterministic pseudo-noise of standard deviation 0.1 rad (a sum of twelve uniforms), from `seed`.
+    fn noise(seed: u64) -> impl FnMut() -> f64 {
+        let mut x = seed;
+        move || {
             let mut s = 0.0;
             for _ in 0..12 {
                 x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                 s += (x >> 11) as f64 / (1u64 << 53) as f64;
             }
             0.1 * (s - 6.0)
-        };
+        }
+    }
+
+    #[test]
+    fn slope_standard_error_matches_noise() {
+        // 0.1 rad of noise around a slope of 0.05 rad/loop.
+        let mut noise = noise(12345);
         let phase: Vec<f64> = (0..400).map(|l| 0.05 * l as f64 + noise()).collect();
         let (b, se) = slope(&phase).unwrap();
         let expected_se = 0.1 / (400f64.powi(3) / 12.0).sqrt();
@@ -628,15 +633,7 @@ mod tests {
 
     #[test]
     fn the_rms_about_the_parabola_is_the_noise_of_an_accelerating_series() {
-        let mut x = 777u64;
-        let mut noise = || {
-            let mut s = 0.0;
-            for _ in 0..12 {
-                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                s += (x >> 11) as f64 / (1u64 << 53) as f64;
-            }
-            0.1 * (s - 6.0)
-        };
+        let mut noise = noise(777);
         let n = 182;
         let sums = FitSums::for_len(n);
         // 0.1 rad of noise on a line, then on a parabola bending the phase by 4 rad end to end.
