@@ -174,29 +174,27 @@ fn peak_bin_doppler(
     }
 }
 
-/// Static reflectors in view at frame `index` (as [`worlds::static_in_view`] counts them) that the
+/// Static reflectors in view (as [`worlds::static_in_view`] counts them; the radar at `state`) that the
 /// radar detected as static: each matched one-to-one to a detected point within 2 range resolutions,
 /// 0.1 in the sine of azimuth and 0.1 m/s of the radial velocity a static reflector there has (the
 /// Doppler estimator's static gate), with an SNR of 15 dB or more. A reflector in view may sit below
 /// the noise (weak, far, near the IF filter's edge) or share its range–Doppler cell with another;
 /// this count says how many the data holds.
-fn static_detected(sim: &radar_hal::sim::SimRadar, index: u64, points: &[Point]) -> usize {
-    let truth = sim.truth(index);
-    let config = sim.config();
-    let state = sim.scene().trajectory.radar_state_at(truth.timestamp_s);
-    let max_range = 0.9 * config.max_range_m();
-    let range_tolerance_m = 2.0 * config.range_resolution_m();
+fn static_detected(
+    sim: &radar_hal::sim::SimRadar,
+    state: &radar_hal::sim::RadarState,
+    points: &[Point],
+) -> usize {
+    let range_tolerance_m = 2.0 * sim.config().range_resolution_m();
     let mut used = vec![false; points.len()];
     let mut count = 0;
     for t in sim.scene().static_targets() {
         let p = state.to_radar(t.position_m);
-        let [x, y, z] = p;
-        let ground = x.hypot(y);
-        if !(y > 0.0 && ground > 0.5 && ground < max_range && x.atan2(y).abs() < 60f64.to_radians())
-        {
+        if !worlds::in_view(sim, p) {
             continue;
         }
-        let r = (ground * ground + z * z).sqrt();
+        let [x, y, z] = p;
+        let r = (x * x + y * y + z * z).sqrt();
         let rate = state.velocity_to_radar(t.position_m, [0.0; 3]);
         let radial_mps = (p[0] * rate[0] + p[1] * rate[1] + p[2] * rate[2]) / r;
         let sin_az = x / r;
@@ -235,13 +233,14 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
         let mut scratch = Vec::new();
         let mut frame = AdcFrame::new(config.layout());
         while let Ok(meta) = sim.read_frame(&mut frame) {
-            let truth = sim.truth(meta.index).velocity_mps;
+            let frame_truth = sim.truth(meta.index);
+            let truth = frame_truth.velocity_mps;
+            let state = sim.scene().trajectory.radar_state_at(frame_truth.timestamp_s);
             // A frame faster than the configuration can measure has no right estimate to give.
-            let in_view = worlds::static_in_view(&sim, meta.index) >= 8
-                && truth[0].hypot(truth[1]) <= config.max_radial_velocity_mps();
+            let measurable = truth[0].hypot(truth[1]) <= config.max_radial_velocity_mps();
+            let in_view = measurable && worlds::static_in_view(&sim, meta.index) >= 8;
             let e = pipeline.process(&frame, &meta);
-            let detected = static_detected(&sim, meta.index, pipeline.points()) >= 8
-                && truth[0].hypot(truth[1]) <= config.max_radial_velocity_mps();
+            let detected = measurable && static_detected(&sim, &state, pipeline.points()) >= 8;
             if std::env::var_os("INTEGRITY_TRACE").is_some() {
                 let iq: Vec<String> =
                     pipeline.iq_image_ratios().map(|w| format!("{w:.4}")).collect();
@@ -268,8 +267,6 @@ fn run(name: &str, frames: u64, seeds: u64, radar: &MakeRadar) -> (Method, Metho
             if std::env::var("INTEGRITY_POINTS").ok().and_then(|v| v.parse::<u64>().ok())
                 == Some(meta.index)
             {
-                let state =
-                    sim.scene().trajectory.radar_state_at(sim.truth(meta.index).timestamp_s);
                 for t in sim.scene().static_targets() {
                     let [x, y, z] = state.to_radar(t.position_m);
                     let r = (x * x + y * y + z * z).sqrt();

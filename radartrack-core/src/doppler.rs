@@ -555,7 +555,7 @@ impl DopplerEgo {
         // still say that the best one is not the world. Three points are the fewest that test a
         // two-component velocity at all.
         let min_veto = 3;
-        let rival = if pool.len() >= min_veto.max(2) {
+        let rival = if pool.len() >= min_veto {
             let veto_params = DopplerParams { min_inliers: min_veto, ..self.params };
             self.ransac(points, &pool)
                 .ok()

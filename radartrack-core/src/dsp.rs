@@ -764,7 +764,7 @@ impl DspPlan {
         let mut twiddle = Complex::new(1.0f64, 0.0);
         for (t, &w) in self.doppler_twiddles.iter_mut().zip(&self.transforms.doppler_window) {
             let (re, im) = ((twiddle.re * f64::from(w)) as f32, (twiddle.im * f64::from(w)) as f32);
-            *t = [[re; 4], [-im, im, -im, im]];
+            *t = kernel_vectors(Complex::new(re, im));
             twiddle *= step;
         }
         let rx = self.layout.rx;

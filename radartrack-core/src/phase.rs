@@ -474,6 +474,15 @@ pub struct PhaseEstimator {
     amplitudes: Vec<Complex<f32>>,
 }
 
+/// The largest elevation, rad, that a reflector `range_m` away may have on an array that cannot
+/// measure it: `min(atan(h/r), 20°)`, `h` the height the σ allows for
+/// ([`PhaseOptions::unknown_elevation_height_m`]) and 20° the antennas' elevation half-beam. The phase
+/// σ and the pipeline's Doppler σ both allow for it.
+pub(crate) fn unknown_elevation_max_rad(height_m: f64, range_m: f64) -> f64 {
+    const BEAM_HALF_WIDTH_RAD: f64 = 20.0 * PI / 180.0;
+    height_m.atan2(range_m).min(BEAM_HALF_WIDTH_RAD)
+}
+
 impl PhaseEstimator {
     /// An estimator for frames of `config`, with default options.
     pub fn new(config: &RadarConfig) -> Self {
@@ -1037,7 +1046,6 @@ impl PhaseEstimator {
     /// speed. The bias is common to the reflectors (all low), so their spread does not show it. 0 when
     /// the array measures elevation.
     fn elevation_sigma_mps(&self, samples: &[Sample], speed_mps: f64) -> f64 {
-        const BEAM_HALF_WIDTH_RAD: f64 = 20.0 * PI / 180.0;
         let h = self.options.unknown_elevation_height_m;
         if !self.elevation_unknown || samples.is_empty() || h.is_nan() || h <= 0.0 {
             return 0.0;
@@ -1045,7 +1053,7 @@ impl PhaseEstimator {
         let mean: f64 = samples
             .iter()
             .map(|s| {
-                let e = h.atan2(norm(s.position_m)).min(BEAM_HALF_WIDTH_RAD);
+                let e = unknown_elevation_max_rad(h, norm(s.position_m));
                 e * e / 6.0
             })
             .sum::<f64>()

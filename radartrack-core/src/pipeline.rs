@@ -525,13 +525,15 @@ impl Pipeline {
     /// own, which the phase is tested against: the phase carries the same bias). The residuals do not
     /// show it: the bias is common to the points.
     fn widen_for_unknown_elevations(&mut self) {
-        const BEAM_HALF_WIDTH_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
         let h = self.options.phase.unknown_elevation_height_m;
+        let speed = self.ego.speed_mps;
         if !self.phase.elevation_unknown()
             || self.ego.zero_velocity
             || self.ego.inliers.is_empty()
             || h.is_nan()
             || h <= 0.0
+            || speed.is_nan()
+            || speed <= 0.0
         {
             return;
         }
@@ -542,16 +544,12 @@ impl Pipeline {
             .iter()
             .map(|&i| {
                 let p = &points[i];
-                let e = h.atan2(p.range_m).min(BEAM_HALF_WIDTH_RAD);
+                let e = crate::phase::unknown_elevation_max_rad(h, p.range_m);
                 let c = p.azimuth_rad.cos().max(0.5);
                 e * e / (6.0 * c * c)
             })
             .sum::<f64>()
             / self.ego.inliers.len() as f64;
-        let speed = self.ego.speed_mps;
-        if speed.is_nan() || speed <= 0.0 {
-            return;
-        }
         let bias = speed * mean;
         let [vx, vy] = self.ego.velocity_mps;
         let (ux, uy) = (vx / speed, vy / speed);

@@ -197,13 +197,16 @@ pub(crate) fn radar(name: &str, seed: u64, frames: u64) -> SimRadar {
 pub(crate) fn static_in_view(sim: &SimRadar, index: u64) -> usize {
     let truth = sim.truth(index);
     let state = sim.scene().trajectory.radar_state_at(truth.timestamp_s);
-    let max_range = 0.9 * sim.config().max_range_m();
-    sim.scene()
-        .static_targets()
-        .filter(|t| {
-            let [x, y, _] = state.to_radar(t.position_m);
-            let r = x.hypot(y);
-            y > 0.0 && r > 0.5 && r < max_range && x.atan2(y).abs() < 60f64.to_radians()
-        })
-        .count()
+    sim.scene().static_targets().filter(|t| in_view(sim, state.to_radar(t.position_m))).count()
+}
+
+/// Whether a reflector at `radar_m` (the radar frame) is in view as [`static_in_view`] counts: in
+/// front, within ±60°, 0.5 m to 90 % of the maximum range (over the ground).
+pub(crate) fn in_view(sim: &SimRadar, radar_m: [f64; 3]) -> bool {
+    let [x, y, _] = radar_m;
+    let r = x.hypot(y);
+    y > 0.0
+        && r > 0.5
+        && r < 0.9 * sim.config().max_range_m()
+        && x.atan2(y).abs() < 60f64.to_radians()
 }

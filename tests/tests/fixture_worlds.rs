@@ -5,7 +5,7 @@
 //! configuration where a group of walkers fills the view.
 
 use radar_hal::{AdcFrame, FrameSource as _};
-use radartrack_core::Pipeline;
+use radartrack_core::{Pipeline, SpeedEstimate};
 
 use crate::util::fixture;
 
@@ -19,12 +19,9 @@ fn fixture_config(stem: &str) -> radar_hal::RadarConfig {
     iwr1843_config::to_radar_config(&cfg).unwrap()
 }
 
-/// One frame's truth, phase velocity and Doppler velocity, m/s.
-type Velocities = ([f64; 2], Option<[f64; 2]>, Option<[f64; 2]>);
-
-/// Every phase and Doppler velocity of `frames` frames of random world `k` on `cfg`, seed `seed`,
-/// with the truth.
-fn velocities(k: u64, cfg: &str, seed: u64, frames: u64) -> Vec<Velocities> {
+/// The estimates of `frames` frames of random world `k` on `cfg`, noise seed `seed`, each with the
+/// frame's true velocity (m/s).
+fn estimates(k: u64, cfg: &str, seed: u64, frames: u64) -> Vec<([f64; 2], SpeedEstimate)> {
     let config = fixture_config(cfg);
     let mut sim = radar_hal::sim::SimRadar::new(config.clone(), worlds::random(k), seed)
         .unwrap()
@@ -34,7 +31,7 @@ fn velocities(k: u64, cfg: &str, seed: u64, frames: u64) -> Vec<Velocities> {
     let mut out = Vec::new();
     while let Ok(meta) = sim.read_frame(&mut frame) {
         let e = pipeline.process(&frame, &meta);
-        out.push((sim.truth(meta.index).velocity_mps, e.phase_velocity_mps, e.velocity_mps));
+        out.push((sim.truth(meta.index).velocity_mps, e));
     }
     out
 }
@@ -50,10 +47,10 @@ fn a_phase_speed_read_backwards_from_one_reflector_is_refused_not_reported_rever
     // Random world 15 on the 20-loop 2-TX configuration: in some frames the phase stage keeps one
     // reflector, whose phase runs the wrong way (the Doppler speed's magnitude, the opposite sign).
     for seed in [1, 2] {
-        for (i, (truth, phase, _)) in
-            velocities(15, "xwr_raw_ros_1843_doppler_v0", seed, 8).into_iter().enumerate()
+        for (i, (truth, e)) in
+            estimates(15, "xwr_raw_ros_1843_doppler_v0", seed, 8).into_iter().enumerate()
         {
-            if let Some(v) = phase {
+            if let Some(v) = e.phase_velocity_mps {
                 assert!(
                     !reversed(v, truth),
                     "seed {seed} frame {i}: phase {v:?} against {truth:?}"
@@ -67,10 +64,9 @@ fn a_phase_speed_read_backwards_from_one_reflector_is_refused_not_reported_rever
 fn a_compact_group_filling_a_short_range_view_is_not_taken_for_the_world() {
     // Random world 40 on the 5 m-range configuration: four walkers ahead and one static point form the
     // best rigid set; the three other static reflectors, spread wide, say it is not the world.
-    for (i, (truth, phase, doppler)) in
-        velocities(40, "xwr_raw_ros_1843_range_v0", 1, 4).into_iter().enumerate()
+    for (i, (truth, e)) in estimates(40, "xwr_raw_ros_1843_range_v0", 1, 4).into_iter().enumerate()
     {
-        for v in [phase, doppler].into_iter().flatten() {
+        for v in [e.phase_velocity_mps, e.velocity_mps].into_iter().flatten() {
             assert!(!reversed(v, truth), "frame {i}: {v:?} against {truth:?}");
         }
     }
@@ -80,23 +76,15 @@ fn a_compact_group_filling_a_short_range_view_is_not_taken_for_the_world() {
 fn on_an_azimuth_only_array_the_doppler_sigma_covers_the_reflectors_unknown_elevations() {
     // Random world 1 on the 2-TX configuration: reflectors up to 0.5 m above and below the radar at
     // 2–6 m read their radial speeds low by up to 1 %, all of them; the residuals do not show it.
-    let config = fixture_config("xwr_raw_ros_1843_doppler_v0");
-    let (mut covered, mut estimates) = (0, 0);
+    let (mut covered, mut count) = (0, 0);
     for seed in [1, 2] {
-        let mut sim = radar_hal::sim::SimRadar::new(config.clone(), worlds::random(1), seed)
-            .unwrap()
-            .with_frame_limit(40);
-        let mut pipeline = Pipeline::new(&config).unwrap();
-        let mut frame = AdcFrame::new(config.layout());
-        while let Ok(meta) = sim.read_frame(&mut frame) {
-            let e = pipeline.process(&frame, &meta);
+        for (truth, e) in estimates(1, "xwr_raw_ros_1843_doppler_v0", seed, 40) {
             if let (Some(v), Some(s)) = (e.doppler_speed_mps, e.doppler_sigma_mps) {
-                let truth = sim.truth(meta.index).velocity_mps;
-                estimates += 1;
+                count += 1;
                 covered += usize::from((v - truth[0].hypot(truth[1])).abs() <= 3.0 * s + 0.001);
             }
         }
     }
-    assert!(estimates >= 40, "{estimates} Doppler estimates");
-    assert!(covered * 10 >= estimates * 9, "{covered} of {estimates} within 3σ + 1 mm/s");
+    assert!(count >= 40, "{count} Doppler estimates");
+    assert!(covered * 10 >= count * 9, "{covered} of {count} within 3σ + 1 mm/s");
 }

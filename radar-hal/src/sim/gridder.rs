@@ -120,8 +120,8 @@ pub(crate) struct ToneBatch {
     ci: Vec<f32>,
     /// Each tone's phase at the window's centre, reduced to [−π, π], then its fraction of a grid
     /// step beyond `first`'s, [0, 1).
-    e1: Vec<f64>,
-    e2: Vec<f64>,
+    centre_phase: Vec<f64>,
+    frac: Vec<f64>,
     /// Each tone's cell of the weights' table and its offset from the cell's centre.
     cell: Vec<usize>,
     delta: Vec<f32>,
@@ -249,8 +249,8 @@ impl GridPlan {
         batch.first.resize(n, 0);
         batch.cr.resize(n, 0.0);
         batch.ci.resize(n, 0.0);
-        batch.e1.resize(n, 0.0);
-        batch.e2.resize(n, 0.0);
+        batch.centre_phase.resize(n, 0.0);
+        batch.frac.resize(n, 0.0);
         batch.cell.resize(n, 0);
         batch.delta.resize(n, 0.0);
         let tau = 2.0 * PI;
@@ -259,10 +259,10 @@ impl GridPlan {
         let (amplitude, phase_rad, step_rad) =
             (&batch.amplitude[..n], &batch.phase_rad[..n], &batch.step_rad[..n]);
         let (first, cr, ci) = (&mut batch.first[..n], &mut batch.cr[..n], &mut batch.ci[..n]);
-        let (e1, e2) = (&mut batch.e1[..n], &mut batch.e2[..n]);
+        let (centre_phase, frac) = (&mut batch.centre_phase[..n], &mut batch.frac[..n]);
         // Short loops, each of one dependency chain per tone (the reductions, the polynomials), so that
         // the processor overlaps the chains of successive tones. First the phase at the window's
-        // centre, reduced to [−π, π] (in `e1` for now), and the grid position. The two reductions
+        // centre, reduced to [−π, π], and the grid position. The two reductions
         // need only the nearest integer of a quotient by 2π, found from a product with 1/2π where
         // that is sure to round the same (every tone but those within a relative 2⁻⁵⁰ of a tie,
         // about one in 10¹⁰ here; otherwise the whole batch is done again with the divisions):
@@ -274,9 +274,9 @@ impl GridPlan {
             let x = step_rad[i] - tau * turns;
             let phase = phase_rad[i] + x * half;
             let (turns, sure_phase) = round_quotient(phase, inv_tau);
-            e1[i] = phase - tau * turns;
+            centre_phase[i] = phase - tau * turns;
             unsure |= !(sure_step & sure_phase);
-            (e2[i], first[i]) = grid_point(x, grid);
+            (frac[i], first[i]) = grid_point(x, grid);
         }
         if unsure {
             for i in 0..n {
@@ -284,31 +284,35 @@ impl GridPlan {
                 // window's centre.
                 let x = step_rad[i] - tau * round_half_even(step_rad[i] / tau);
                 let phase = phase_rad[i] + x * half;
-                e1[i] = phase - tau * round_half_even(phase / tau);
-                (e2[i], first[i]) = grid_point(x, grid);
+                centre_phase[i] = phase - tau * round_half_even(phase / tau);
+                (frac[i], first[i]) = grid_point(x, grid);
             }
         }
         // The tone's coefficient at the window's centre.
-        let (e1_quads, e1_rest) = e1.as_chunks::<LANES>();
+        let (phase_quads, phase_rest) = centre_phase.as_chunks::<LANES>();
         let (amplitude_quads, amplitude_rest) = amplitude.as_chunks::<LANES>();
         let (cr_quads, cr_rest) = cr.as_chunks_mut::<LANES>();
         let (ci_quads, ci_rest) = ci.as_chunks_mut::<LANES>();
-        for (((e1, amplitude), cr), ci) in
-            e1_quads.iter().zip(amplitude_quads).zip(cr_quads.iter_mut()).zip(ci_quads.iter_mut())
+        for (((phase, amplitude), cr), ci) in phase_quads
+            .iter()
+            .zip(amplitude_quads)
+            .zip(cr_quads.iter_mut())
+            .zip(ci_quads.iter_mut())
         {
-            let (sin, cos) = sin_cos_pi_lanes(*e1);
+            let (sin, cos) = sin_cos_pi_lanes(*phase);
             *cr = std::array::from_fn(|l| (amplitude[l] * cos[l]) as f32);
             *ci = std::array::from_fn(|l| (amplitude[l] * sin[l]) as f32);
         }
-        for (((&e1, &amplitude), cr), ci) in
-            e1_rest.iter().zip(amplitude_rest).zip(cr_rest.iter_mut()).zip(ci_rest.iter_mut())
+        for (((&phase, &amplitude), cr), ci) in
+            phase_rest.iter().zip(amplitude_rest).zip(cr_rest.iter_mut()).zip(ci_rest.iter_mut())
         {
-            let (sin, cos) = sin_cos_pi(e1);
+            let (sin, cos) = sin_cos_pi(phase);
             *cr = (amplitude * cos) as f32;
             *ci = (amplitude * sin) as f32;
         }
         // The weights' cells.
-        for ((&frac, cell), delta) in e2.iter().zip(&mut batch.cell[..n]).zip(&mut batch.delta[..n])
+        for ((&frac, cell), delta) in
+            frac.iter().zip(&mut batch.cell[..n]).zip(&mut batch.delta[..n])
         {
             (*cell, *delta) = cell_of(frac);
         }
