@@ -27,7 +27,8 @@
     info: null,
     received: 0,
     badEvents: 0,
-    frameGaps: 0, // frames missing between consecutive events of one run
+    frameGaps: 0, // frames missing between consecutive events of one run that the program did not report dropping
+    framesReportedDropped: 0, // frames missing that the program reported dropping (estimator or feed behind)
     opens: 0,
     reconnects: 0,
     lastEvent: null,
@@ -141,7 +142,14 @@
     state.received += 1;
     const frame = num(ev.frame);
     const previous = state.lastEvent ? num(state.lastEvent.frame) : null;
-    if (frame !== null && previous !== null && frame > previous + 1) state.frameGaps += frame - previous - 1;
+    if (frame !== null && previous !== null && frame > previous + 1) {
+      // A frame the capture or the feed dropped (and counted) is not one lost on the way here.
+      const dropped = (e) => (num(e.stats && e.stats.frames_dropped) ?? 0) + (num(e.stats && e.stats.updates_dropped) ?? 0);
+      const missing = frame - previous - 1;
+      const reported = Math.min(missing, Math.max(0, dropped(ev) - dropped(state.lastEvent)));
+      state.framesReportedDropped += reported;
+      state.frameGaps += missing - reported;
+    }
     state.lastEvent = ev;
     state.lastEventAt = Date.now();
     const t = num(ev.timestamp_s) ?? num(ev.frame);

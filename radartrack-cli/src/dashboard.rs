@@ -42,7 +42,9 @@
 //! `doppler_sigma_mps`, `static_points`, `dynamic_points`, `complete`, `truth_speed_mps`,
 //! `latency_ms`, `range_profile_db` (one number per range bin), `range_bin_m`, `points`
 //! (`[{x_m, y_m, v_mps, static}]`), `stats` (`{frames, incomplete_frames, packets_lost,
-//! frames_dropped}`), `doppler_bin_mps` (the configuration's Doppler bin, shown beside the speeds)
+//! frames_dropped, updates_dropped}`: the last two count frames the capture dropped because the
+//! estimator fell behind and frames the dashboard's feed dropped unpublished, so the page tells a
+//! frame the program reported dropping from one lost on the way), `doppler_bin_mps` (the configuration's Doppler bin, shown beside the speeds)
 //! and, in the demo, `scene` and `scene_note` (the scene being played and what to look for). With
 //! `truth_speed_mps` the page also plots each method's error against it, in mm/s.
 //!

@@ -102,6 +102,7 @@ function snapshot(page) {
       connection: r.state.connection,
       badEvents: r.state.badEvents,
       frameGaps: r.state.frameGaps,
+      framesReportedDropped: r.state.framesReportedDropped,
       jsHeapBytes: performance.memory ? performance.memory.usedJSHeapSize : null,
       speedTimes: times.length,
       speedPhase: count(speed[1]),
@@ -223,7 +224,7 @@ async function main() {
   const errors = browsers.flatMap((br) => br.errors);
   check(errors.length === 0, `page errors: ${errors.join('; ')}`);
   check(final.badEvents === 0, `${final.badEvents} events could not be parsed`);
-  check(final.frameGaps === 0, `${final.frameGaps} frames never reached the page`);
+  check(final.frameGaps === 0, `${final.frameGaps} frames never reached the page (and ${final.framesReportedDropped} the program reported dropping)`);
   const soak = soakS > 0 ? await soakWatch(a, soakS) : null;
   say({ ok: true, final, soak });
 }

@@ -87,8 +87,14 @@ fn start_dashboard(addr: SocketAddr) -> DashboardUnderTest {
                 Err(_) => break None,
             }
         };
-        // Keep draining the demo's stderr so it never blocks on a full pipe.
-        thread::spawn(move || while rx.recv().is_ok() {});
+        // Keep draining the demo's stderr so it never blocks on a full pipe; its last lines (the
+        // closing report counts dropped frames) go into a failure's message.
+        keep_demo_lines(seen.clone());
+        thread::spawn(move || {
+            while let Ok(line) = rx.recv() {
+                keep_demo_lines([line]);
+            }
+        });
         if let Some(url) = url {
             let addr: SocketAddr = url
                 .trim_start_matches("http://")
@@ -101,6 +107,20 @@ fn start_dashboard(addr: SocketAddr) -> DashboardUnderTest {
         let _ = child.wait();
         assert!(Instant::now() < deadline, "radartrack demo never served the dashboard: {seen:?}");
         thread::sleep(Duration::from_millis(200));
+    }
+}
+
+/// The last lines the demos under test wrote to their stderr, for a failure's message.
+static DEMO_LINES: std::sync::Mutex<std::collections::VecDeque<String>> =
+    std::sync::Mutex::new(std::collections::VecDeque::new());
+
+fn keep_demo_lines(lines: impl IntoIterator<Item = String>) {
+    let mut kept = DEMO_LINES.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    for line in lines {
+        if kept.len() == 60 {
+            kept.pop_front();
+        }
+        kept.push_back(line);
     }
 }
 
@@ -171,9 +191,16 @@ impl Driver {
         let _ = self.child.kill();
         let _ = self.child.wait();
         let stderr = self.stderr.take().map(|h| h.join().unwrap_or_default()).unwrap_or_default();
+        let demo: Vec<String> = DEMO_LINES
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .iter()
+            .cloned()
+            .collect();
         panic!(
-            "browser test failed: {why}\n--- driver output ---\n{}\n--- driver stderr ---\n{stderr}",
-            self.transcript.join("\n")
+            "browser test failed: {why}\n--- driver output ---\n{}\n--- driver stderr ---\n{stderr}\n--- the demos' last stderr lines ---\n{}",
+            self.transcript.join("\n"),
+            demo.join("\n")
         );
     }
 }

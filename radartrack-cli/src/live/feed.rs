@@ -57,6 +57,9 @@ pub(crate) struct DashboardFrame {
     /// Gaps in the card's byte stream and frames the capture dropped, so far.
     pub(crate) packets_lost: u64,
     pub(crate) frames_dropped: u64,
+    /// Frames this feed dropped unpublished so far (set by the feed's thread as it publishes), so
+    /// the page can tell a frame the program reported dropping from one lost on the way to it.
+    pub(crate) updates_dropped: u64,
     /// Overrides the estimate's timestamp: the page plots against time since the run started.
     pub(crate) timestamp_s: Option<f64>,
     /// The configuration's Doppler bin, shown beside the speeds.
@@ -118,6 +121,7 @@ impl DashboardFrame {
             "incomplete_frames": self.incomplete_frames,
             "packets_lost": self.packets_lost,
             "frames_dropped": self.frames_dropped,
+            "updates_dropped": self.updates_dropped,
         });
         if let Some(t) = self.timestamp_s {
             v["timestamp_s"] = t.into();
@@ -244,7 +248,8 @@ fn feed<P: Publish>(shared: &Shared, mut publisher: P) -> P {
         let frame = {
             let mut slot = shared.lock();
             loop {
-                if let Some(frame) = slot.pending.pop_front() {
+                if let Some(mut frame) = slot.pending.pop_front() {
+                    frame.updates_dropped = slot.stats.dropped;
                     break Some(frame);
                 }
                 if slot.closed {
@@ -272,13 +277,15 @@ mod tests {
     /// Records the frame numbers it publishes; with a gate, each publish first waits for a go.
     struct Recorder {
         published: Vec<u64>,
+        /// Each published event's `stats.updates_dropped`.
+        updates_dropped: Vec<u64>,
         entered: Option<Sender<u64>>,
         gate: Option<Receiver<()>>,
     }
 
     impl Recorder {
         fn new() -> Self {
-            Self { published: Vec::new(), entered: None, gate: None }
+            Self { published: Vec::new(), updates_dropped: Vec::new(), entered: None, gate: None }
         }
     }
 
@@ -293,6 +300,7 @@ mod tests {
                 let _ = gate.recv();
             }
             self.published.push(frame);
+            self.updates_dropped.push(v["stats"]["updates_dropped"].as_u64().expect("a count"));
         }
     }
 
@@ -322,11 +330,19 @@ mod tests {
         }
         let (recorder, stats) = feed.finish();
         let newest = (101 - MAX_PENDING as u64..=100).collect::<Vec<_>>();
-        let published = recorder.unwrap().published;
+        let recorder = recorder.unwrap();
+        let published = recorder.published;
         assert_eq!(published[0], 0);
         assert_eq!(published[1..], newest[..], "the oldest waiting frames are dropped");
         let dropped = 100 - MAX_PENDING as u64;
         assert_eq!(stats, FeedStats { published: 1 + MAX_PENDING as u64, dropped });
+        // Each event says how many were dropped before it: the page accounts for the gap.
+        assert_eq!(recorder.updates_dropped[0], 0);
+        assert!(
+            recorder.updates_dropped[1..].iter().all(|&d| d == dropped),
+            "{:?}",
+            recorder.updates_dropped
+        );
     }
 
     #[test]
