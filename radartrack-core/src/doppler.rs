@@ -90,6 +90,13 @@ pub struct DopplerParams {
     /// to a narrow sector also barely constrains the lateral velocity. Default 2; infinite turns the
     /// rule off (such frames stay [`NoEstimate::RivalConsensus`]).
     pub min_spread_ratio: f64,
+    /// A compact best set (its lines of sight within 10°, `1.4826·MAD`) needs at least this many
+    /// inliers to be taken without a temporal prior that agrees with it. A few points sharing one
+    /// velocity within a narrow sector are what a group of people walking together looks like when
+    /// the static reflectors left in view are too few to show it (a short-range configuration, a
+    /// platform facing the group); the static world surrounds the radar. Default 8 (the fewest
+    /// static reflectors in view for which an estimate is required); 0 turns the rule off.
+    pub min_compact_inliers: usize,
     /// The velocity is fitted on the core of the static set: the inliers whose residual is within this
     /// many robust standard deviations (`1.4826·median|residual|`) of the fit, re-selected until they
     /// settle. The static gate ([`inlier_threshold_mps`](Self::inlier_threshold_mps)) is two Doppler
@@ -134,6 +141,7 @@ impl Default for DopplerParams {
             rival_fraction: 0.5,
             skirt_db: 25.0,
             min_spread_ratio: 2.0,
+            min_compact_inliers: 8,
             core_gate_sigmas: 3.5,
             core_gate_floor_mps: 0.002,
         }
@@ -595,6 +603,17 @@ impl DopplerEgo {
             }
         }
         let Some(rival) = rival.filter(|r| r.count >= min_rival && distinct(r)) else {
+            // No rival to compare with: a compact set of a few points is not enough to take for
+            // the world unless the prior vouches for it.
+            if best.count < p.min_compact_inliers
+                && !agrees_with_prior(&best)
+                && self.azimuth_spread(points, best.v) <= COMPACT_SPREAD_RAD
+            {
+                return Err(NoEstimate::TooFewInliers {
+                    inliers: best.count,
+                    needed: p.min_compact_inliers,
+                });
+            }
             return Ok(best);
         };
         // The IQ image set: the forward part reversed, (v_x, −v_y), and much weaker.

@@ -88,3 +88,26 @@ fn on_an_azimuth_only_array_the_doppler_sigma_covers_the_reflectors_unknown_elev
     assert!(count >= 40, "{count} Doppler estimates");
     assert!(covered * 10 >= count * 9, "{covered} of {count} within 3σ + 1 mm/s");
 }
+
+#[test]
+fn a_few_walkers_in_a_narrow_sector_with_no_static_set_beside_them_give_no_estimate() {
+    // Random world 17 on the 5 m-range configuration: from frame 14 a group of five walkers within
+    // 20° is the only rigid set in the ±60° gate (one static reflector left in it, the rest of the
+    // room beyond it). Taken for the world it read 2.1 m/s for 1.5 with σ of 4–50 mm/s.
+    let mut misleading = Vec::new();
+    for (i, (truth, e)) in estimates(17, "xwr_raw_ros_1843_range_v0", 1, 22).into_iter().enumerate()
+    {
+        let speed = truth[0].hypot(truth[1]);
+        for (v, s) in
+            [(e.phase_speed_mps, e.phase_sigma_mps), (e.doppler_speed_mps, e.doppler_sigma_mps)]
+        {
+            if let (Some(v), Some(s)) = (v, s) {
+                let error = (v - speed).abs();
+                if error > 0.05 && error > 5.0 * s {
+                    misleading.push((i, v, s, speed));
+                }
+            }
+        }
+    }
+    assert!(misleading.is_empty(), "(frame, speed, σ, true speed): {misleading:?}");
+}

@@ -265,6 +265,36 @@ fn a_compact_group_is_not_taken_when_a_few_static_points_surround_it() {
 }
 
 #[test]
+fn a_few_points_in_a_narrow_sector_with_nothing_to_compare_are_not_taken_for_the_world() {
+    // A short-range view filled by a group of five walkers in a 20° sector; of the static world one
+    // reflector is left in the field of view and two movers pass: no rival set at all.
+    let group = rigid([0.55, -0.6], &[36.0, 44.0, 48.0, 50.0, 54.0], 2.5);
+    let others = [
+        point(3.2, (-29.0f64).to_radians(), -1.36),
+        point(2.1, 0.37, 2.37),
+        point(2.1, -0.34, 2.37),
+    ];
+    let pts: Vec<Point> = group.iter().chain(&others).copied().collect();
+    let why = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap_err();
+    assert!(matches!(why, NoEstimate::TooFewInliers { inliers: 5, needed: 8 }), "{why:?}");
+    // A prior that vouches for the set (it has been the estimate) keeps it ...
+    let prior = VelocityPrior { velocity_mps: [0.55, -0.6], tolerance_mps: 0.3 };
+    let mut out = EgoVelocity::default();
+    DopplerEgo::new(DopplerParams::default())
+        .estimate_with_prior(&pts, Some(prior), &mut out)
+        .unwrap();
+    assert!((out.velocity_mps[1] + 0.6).abs() < 0.05, "{:?}", out.velocity_mps);
+    // ... as do eight points in the same sector, and five spread across the view.
+    let eight = rigid([0.55, -0.6], &[36.0, 39.0, 42.0, 44.0, 47.0, 48.0, 51.0, 54.0], 2.5);
+    let pts: Vec<Point> = eight.iter().chain(&others).copied().collect();
+    let v = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!((v.velocity_mps[1] + 0.6).abs() < 0.05, "{:?}", v.velocity_mps);
+    let wide = rigid([0.0, 1.5], &[-50.0, -25.0, 0.0, 25.0, 50.0], 2.5);
+    let v = DopplerEgo::new(DopplerParams::default()).estimate(&wide).unwrap();
+    assert!((v.velocity_mps[1] - 1.5).abs() < 1e-3, "{:?}", v.velocity_mps);
+}
+
+#[test]
 fn two_rigid_sets_of_like_spread_stay_ambiguous_without_a_prior() {
     let a = rigid([0.0, 0.5], &[-50.0, -35.0, -20.0, -5.0, 10.0, 25.0, 40.0, 55.0], 2.0);
     let b = rigid([0.9, 0.0], &[-52.0, -37.0, -22.0, -7.0, 8.0, 23.0, 38.0], 2.1);
