@@ -325,6 +325,9 @@ pub struct DopplerEgo {
     params: DopplerParams,
     iterations: usize,
     gated: Vec<usize>,
+    /// Points that pass every gate but the azimuth one, within [`WIDE_AZIMUTH_RAD`]: their angles
+    /// are too coarse to fit on, their radial velocities still say what the world beside the radar does.
+    wide: Vec<usize>,
     pool: Vec<usize>,
     abs_velocity: Vec<f64>,
     /// Scratch of the core gate.
@@ -339,6 +342,7 @@ impl DopplerEgo {
             iterations: params.ransac_iterations(),
             params,
             gated: Vec::new(),
+            wide: Vec::new(),
             pool: Vec::new(),
             abs_velocity: Vec::new(),
             core: CoreScratch::default(),
@@ -421,20 +425,24 @@ impl DopplerEgo {
         let p = &self.params;
         self.labels.clear();
         self.gated.clear();
+        self.wide.clear();
         for (i, pt) in points.iter().enumerate() {
-            let keep = pt.range_m >= p.min_range_m
+            let passes_but_azimuth = pt.range_m >= p.min_range_m
                 && pt.range_m <= p.max_range_m
                 && pt.snr_db >= p.min_snr_db
-                && pt.azimuth_rad.abs() <= p.max_azimuth_rad
+                && pt.azimuth_rad.abs() <= WIDE_AZIMUTH_RAD
                 && pt.radial_velocity_mps.is_finite()
                 && pt.radial_velocity_mps.abs() <= 2.0 * p.max_radial_velocity_mps
                 && !(pt.range_m < p.leakage_range_m
                     && pt.radial_velocity_mps.abs() < p.leakage_velocity_mps)
                 && !self.is_image(points, pt)
                 && !self.is_skirt(points, pt);
+            let keep = passes_but_azimuth && pt.azimuth_rad.abs() <= p.max_azimuth_rad;
             self.labels.push(if keep { PointClass::Moving } else { PointClass::Gated });
             if keep {
                 self.gated.push(i);
+            } else if passes_but_azimuth {
+                self.wide.push(i);
             }
         }
     }
@@ -580,27 +588,10 @@ impl DopplerEgo {
                     <= prior.tolerance_mps
             })
         };
-        // A set below the rival's support (too few points, or not beyond chance) still vetoes a
-        // compact best set (within COMPACT_SPREAD_RAD) whose lines of sight it surrounds: the static
-        // world surrounds the radar, a group walking as one is compact. Say a group of walkers ahead
-        // and the few static reflectors left in the field of view (a narrow-range configuration, a
-        // platform faster than the span, whose unfolded points the chance test does not count):
-        // taking the group would be confidently wrong; the frame is ambiguous unless the temporal
-        // prior vouches for the best set.
-        if let Some(veto) = rival.as_ref().filter(|r| r.count < min_rival && distinct(r))
-            && !agrees_with_prior(&best)
+        if !agrees_with_prior(&best)
+            && let Some(why) = self.veto(points, &best, rival.as_ref(), min_rival)
         {
-            let best_spread = self.azimuth_spread(points, best.v);
-            let veto_spread = self.azimuth_spread(points, veto.v);
-            if best_spread <= COMPACT_SPREAD_RAD && veto_spread >= p.min_spread_ratio * best_spread
-            {
-                return Err(NoEstimate::RivalConsensus {
-                    best: best.count,
-                    best_mps: best.v,
-                    rival: veto.count,
-                    rival_mps: veto.v,
-                });
-            }
+            return Err(why);
         }
         let Some(rival) = rival.filter(|r| r.count >= min_rival && distinct(r)) else {
             // No rival to compare with: a compact set of a few points is not enough to take for
@@ -651,15 +642,109 @@ impl DopplerEgo {
         })
     }
 
+    /// Whether a set that is not the best set's rival (below its support, or found only with the
+    /// points beyond the azimuth gate) makes the frame ambiguous; called when the prior does not
+    /// vouch for the best set.
+    fn veto(
+        &mut self,
+        points: &[Point],
+        best: &Fit,
+        rival: Option<&Fit>,
+        min_rival: usize,
+    ) -> Option<NoEstimate> {
+        let p = self.params;
+        let distinct =
+            |r: &Fit| (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps;
+        let ambiguous = |veto: &Fit| NoEstimate::RivalConsensus {
+            best: best.count,
+            best_mps: best.v,
+            rival: veto.count,
+            rival_mps: veto.v,
+        };
+        // A set below the rival's support (too few points, or not beyond chance) still vetoes a
+        // compact best set (within COMPACT_SPREAD_RAD) whose lines of sight it surrounds: the static
+        // world surrounds the radar, a group walking as one is compact. Say a group of walkers ahead
+        // and the few static reflectors left in the field of view (a narrow-range configuration, a
+        // platform faster than the span, whose unfolded points the chance test does not count):
+        // taking the group would be confidently wrong; the frame is ambiguous unless the temporal
+        // prior vouches for the best set.
+        if let Some(veto) = rival.filter(|r| r.count < min_rival && distinct(r)) {
+            let best_spread = self.azimuth_spread(points, best.v);
+            let veto_spread = self.azimuth_spread(points, veto.v);
+            if best_spread <= COMPACT_SPREAD_RAD && veto_spread >= p.min_spread_ratio * best_spread
+            {
+                return Some(ambiguous(veto));
+            }
+        }
+        // The points beside the radar, beyond the azimuth gate, join what the best set leaves in the
+        // gate: walls along a narrow room seen on a short-range configuration, the group ahead the
+        // largest set within ±60°. Their angles are too coarse to fit on, so a set they complete is
+        // never taken; it only makes the frame ambiguous, by the rules above: as a rival when it has
+        // the rival's support and the best set is not much the wider, as a veto of a compact best set
+        // when it has not.
+        if rival.is_some_and(|r| r.count >= min_rival && distinct(r)) || self.wide.is_empty() {
+            return None;
+        }
+        let (wide, wide_spread) = self.wide_rival(points, best)?;
+        let best_spread = self.azimuth_spread(points, best.v);
+        let vetoes = if wide.count >= min_rival {
+            best_spread < p.min_spread_ratio * wide_spread
+        } else {
+            best_spread <= COMPACT_SPREAD_RAD && wide_spread >= p.min_spread_ratio * best_spread
+        };
+        vetoes.then(|| ambiguous(&wide))
+    }
+
+    /// The best rigid set of at least three points, distinct from `best`, among the points `best`
+    /// leaves out of the gate and those beyond the azimuth gate ([`WIDE_AZIMUTH_RAD`]), with its
+    /// robust azimuth spread.
+    fn wide_rival(&mut self, points: &[Point], best: &Fit) -> Option<(Fit, f64)> {
+        let p = self.params;
+        let mut pool = std::mem::take(&mut self.pool);
+        pool.clear();
+        pool.extend(
+            self.gated
+                .iter()
+                .chain(&self.wide)
+                .copied()
+                .filter(|&i| fit::residual(&points[i], best.v).abs() >= p.inlier_threshold_mps),
+        );
+        let veto_params = DopplerParams { min_inliers: 3, ..p };
+        let veto = (pool.len() >= 3)
+            .then(|| self.ransac(points, &pool).ok())
+            .flatten()
+            .and_then(|v| Self::fit_set(&veto_params, &mut self.core, points, &pool, v).ok())
+            .filter(|r| {
+                (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps
+            });
+        let veto = veto.map(|r| {
+            let spread =
+                Self::spread_of(&mut self.abs_velocity, points, &pool, r.v, p.inlier_threshold_mps);
+            (r, spread)
+        });
+        self.pool = pool;
+        veto
+    }
+
     /// Robust azimuth spread (`1.4826·MAD`, rad) of the gated points that are inliers of velocity `v`;
     /// 0 for fewer than 3 of them.
     fn azimuth_spread(&mut self, points: &[Point], v: [f64; 2]) -> f64 {
         let tau = self.params.inlier_threshold_mps;
-        let scratch = &mut self.abs_velocity;
+        Self::spread_of(&mut self.abs_velocity, points, &self.gated, v, tau)
+    }
+
+    /// Robust azimuth spread (`1.4826·MAD`, rad) of the points of `set` within `tau` of velocity `v`;
+    /// 0 for fewer than 3 of them.
+    fn spread_of(
+        scratch: &mut Vec<f64>,
+        points: &[Point],
+        set: &[usize],
+        v: [f64; 2],
+        tau: f64,
+    ) -> f64 {
         scratch.clear();
         scratch.extend(
-            self.gated
-                .iter()
+            set.iter()
                 .filter(|&&i| fit::residual(&points[i], v).abs() < tau)
                 .map(|&i| points[i].azimuth_rad),
         );
@@ -898,6 +983,10 @@ const CHANCE_FALSE_ALARM: f64 = 0.01;
 /// set can be vetoed by a wider one too small to be a rival ([`DopplerEgo::estimate_with_prior`]); a
 /// wider set cannot (a static world across the view is not vetoed by three movers around it).
 const COMPACT_SPREAD_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
+
+/// Points beyond the azimuth gate up to this, 85°, still vote against a compact best set
+/// ([`DopplerEgo::estimate_with_prior`]); nearer ±90° the arcsine of the phase difference saturates.
+const WIDE_AZIMUTH_RAD: f64 = 85.0 * std::f64::consts::PI / 180.0;
 
 /// The narrower gates (τ/2, τ/4, … τ/2^this) at which a static set is also tested against chance.
 const TIGHT_GATES: u32 = 3;

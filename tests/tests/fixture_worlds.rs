@@ -111,3 +111,26 @@ fn a_few_walkers_in_a_narrow_sector_with_no_static_set_beside_them_give_no_estim
     }
     assert!(misleading.is_empty(), "(frame, speed, σ, true speed): {misleading:?}");
 }
+
+#[test]
+fn the_walls_of_a_narrow_room_beyond_the_azimuth_gate_keep_a_group_ahead_from_being_taken() {
+    // Random world 45 on the 5 m-range configuration: a narrow room whose walls lie beyond ±60°, a
+    // group of nine walkers ahead the largest rigid set within it, two static reflectors beside them.
+    // Taken for the world the group read 0.85 m/s for 1.41 with σ of 5 mm/s, every frame.
+    let mut misleading = Vec::new();
+    for (i, (truth, e)) in estimates(45, "xwr_raw_ros_1843_range_v0", 1, 12).into_iter().enumerate()
+    {
+        let speed = truth[0].hypot(truth[1]);
+        for (v, s) in
+            [(e.phase_speed_mps, e.phase_sigma_mps), (e.doppler_speed_mps, e.doppler_sigma_mps)]
+        {
+            if let (Some(v), Some(s)) = (v, s)
+                && (v - speed).abs() > 0.05
+                && (v - speed).abs() > 5.0 * s
+            {
+                misleading.push((i, v, s, speed));
+            }
+        }
+    }
+    assert!(misleading.is_empty(), "(frame, speed, σ, true speed): {misleading:?}");
+}

@@ -295,6 +295,31 @@ fn a_few_points_in_a_narrow_sector_with_nothing_to_compare_are_not_taken_for_the
 }
 
 #[test]
+fn the_walls_beyond_the_azimuth_gate_say_a_compact_group_is_not_the_world() {
+    // A narrow room on a short-range configuration: nine walkers ahead within 20°, two static
+    // reflectors left within ±60°, the walls at 64–80° (their angles coarse, their radial speeds not).
+    let world = [0.07, 1.41];
+    let group =
+        rigid([-0.45, 0.71], &[-17.0, -15.6, -10.3, -8.9, -5.4, -5.0, -4.8, -2.6, -1.6], 2.0);
+    let inside = rigid(world, &[-26.2, -22.8], 2.4);
+    let walls = rigid(world, &[-80.1, -78.6, 64.0, 74.2], 4.0);
+    let pts: Vec<Point> = group.iter().chain(&inside).chain(&walls).copied().collect();
+    let why = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap_err();
+    assert!(matches!(why, NoEstimate::RivalConsensus { rival: 3.., .. }), "{why:?}");
+    // Without the walls nothing says so: the group is taken (the case this rule is for).
+    let pts: Vec<Point> = group.iter().chain(&inside).copied().collect();
+    let v = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!((v.velocity_mps[1] - 0.71).abs() < 0.01, "{:?}", v.velocity_mps);
+    // Walls that move as the compact set does (a corridor seen far ahead) leave it the world.
+    let far = rigid(world, &[-17.0, -15.6, -10.3, -8.9, -5.4, -5.0, -4.8, -2.6, -1.6], 6.0);
+    let walls_too = rigid(world, &[-80.1, -78.6, 64.0, 74.2, -70.0, 68.0], 1.0);
+    let movers = rigid([-0.45, 0.71], &[-26.2, -22.8, 30.0], 2.4);
+    let pts: Vec<Point> = far.iter().chain(&walls_too).chain(&movers).copied().collect();
+    let v = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!((v.velocity_mps[1] - world[1]).abs() < 1e-3, "{:?}", v.velocity_mps);
+}
+
+#[test]
 fn two_rigid_sets_of_like_spread_stay_ambiguous_without_a_prior() {
     let a = rigid([0.0, 0.5], &[-50.0, -35.0, -20.0, -5.0, 10.0, 25.0, 40.0, 55.0], 2.0);
     let b = rigid([0.9, 0.0], &[-52.0, -37.0, -22.0, -7.0, 8.0, 23.0, 38.0], 2.1);
