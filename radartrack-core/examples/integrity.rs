@@ -6,7 +6,9 @@
 //! reasons given for the frames without an estimate.
 //!
 //! `cargo run --release -p radartrack-core --example integrity -- [FRAMES] [SEEDS] [SCENE…]`
-//! (defaults 40 and 3, every named scene; `random:N` adds the random worlds `random-1` … `random-N`). The truth of a frame is the radar's mean velocity over its chirps.
+//! (defaults 40 and 3, every named scene; `random:N` adds the random worlds `random-1` …
+//! `random-N`, `random:A-B` those from `random-A` to `random-B`). The truth of a frame is the
+//! radar's mean velocity over its chirps.
 //!
 //! The availability in brackets counts the frames with at least 8 static reflectors in view (in front,
 //! within ±60°, 0.5 m to 90 % of the maximum range) and slower than the configuration's unambiguous
@@ -324,12 +326,19 @@ fn main() {
     table(&all, frames, seeds, &worlds::radar);
 }
 
-/// A scene argument: `random:N` stands for `random-1` … `random-N` (the random worlds of
-/// [`worlds::random`]), anything else for itself.
+/// A scene argument: `random:N` stands for `random-1` … `random-N` and `random:A-B` for
+/// `random-A` … `random-B` (the random worlds of [`worlds::random`]), anything else for itself.
 pub(crate) fn expand_random(arg: &str) -> Vec<String> {
-    match arg.strip_prefix("random:").and_then(|n| n.parse().ok()) {
-        Some(n) => worlds::random_names(n),
-        None => vec![arg.to_owned()],
+    let Some(range) = arg.strip_prefix("random:") else { return vec![arg.to_owned()] };
+    let (first, last) = match range.split_once('-') {
+        Some((a, b)) => (a.parse().ok(), b.parse().ok()),
+        None => (Some(1), range.parse().ok()),
+    };
+    match (first, last) {
+        (Some(first), Some(last)) => {
+            worlds::random_names(last).into_iter().skip(first.max(1) as usize - 1).collect()
+        }
+        _ => vec![arg.to_owned()],
     }
 }
 
