@@ -620,26 +620,46 @@ impl DopplerEgo {
                 return self.fit_gated(points, rival.v);
             }
         }
-        match (agrees_with_prior(&best), agrees_with_prior(&rival)) {
-            (true, false) => return Ok(best),
-            (false, true) => return self.fit_gated(points, rival.v),
-            _ => {}
-        }
-        // Neither the image relation nor the prior tells them apart: the wider set is the world.
+        let agree = (agrees_with_prior(&best), agrees_with_prior(&rival));
+        self.choose(points, best, &rival, agree)
+    }
+
+    /// The world of two distinct rigid sets neither of which is the other's IQ image, by the prior
+    /// (`agree`: whether each agrees with it) and their spreads in azimuth.
+    fn choose(
+        &mut self,
+        points: &[Point],
+        best: Fit,
+        rival: &Fit,
+        agree: (bool, bool),
+    ) -> Result<Fit, NoEstimate> {
+        let ratio = self.params.min_spread_ratio;
         let best_spread = self.azimuth_spread(points, best.v);
         let rival_spread = self.azimuth_spread(points, rival.v);
-        if best_spread >= p.min_spread_ratio * rival_spread {
-            return Ok(best);
-        }
-        if rival_spread >= p.min_spread_ratio * best_spread {
-            return self.fit_gated(points, rival.v);
-        }
-        Err(NoEstimate::RivalConsensus {
+        let ambiguous = NoEstimate::RivalConsensus {
             best: best.count,
             best_mps: best.v,
             rival: rival.count,
             rival_mps: rival.v,
-        })
+        };
+        // The prior picks the set it agrees with, unless the other is much the wider: then the two
+        // say different things (a group the estimate has been following, the world around it), and a
+        // prior once taken from a group would hold it for as long as the group stays in view.
+        match agree {
+            (true, false) if rival_spread >= ratio * best_spread => return Err(ambiguous),
+            (true, false) => return Ok(best),
+            (false, true) if best_spread >= ratio * rival_spread => return Err(ambiguous),
+            (false, true) => return self.fit_gated(points, rival.v),
+            _ => {}
+        }
+        // Neither the image relation nor the prior tells them apart: the wider set is the world.
+        if best_spread >= ratio * rival_spread {
+            return Ok(best);
+        }
+        if rival_spread >= ratio * best_spread {
+            return self.fit_gated(points, rival.v);
+        }
+        Err(ambiguous)
     }
 
     /// Whether a set that is not the best set's rival (below its support, or found only with the

@@ -320,6 +320,30 @@ fn the_walls_beyond_the_azimuth_gate_say_a_compact_group_is_not_the_world() {
 }
 
 #[test]
+fn a_prior_taken_from_a_group_does_not_hold_it_against_a_much_wider_world() {
+    // Eight walkers within 14° and six static reflectors across the view, each set rigid. The prior
+    // agrees with the group (the estimate has been following it): the sets say different things.
+    let world = [0.0, 0.3];
+    let group = rigid([-0.5, -0.4], &[0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 14.0], 3.0);
+    let statics = rigid(world, &[-47.0, -40.0, -25.0, -6.0, 18.0, 46.0], 2.0);
+    let pts: Vec<Point> = group.iter().chain(&statics).copied().collect();
+    let estimate = |prior: Option<[f64; 2]>| {
+        let mut out = EgoVelocity::default();
+        let prior = prior.map(|velocity_mps| VelocityPrior { velocity_mps, tolerance_mps: 0.3 });
+        DopplerEgo::new(DopplerParams::default())
+            .estimate_with_prior(&pts, prior, &mut out)
+            .map(|()| out.velocity_mps)
+    };
+    let why = estimate(Some([-0.5, -0.4])).unwrap_err();
+    assert!(matches!(why, NoEstimate::RivalConsensus { .. }), "{why:?}");
+    // Without a prior, or with one that agrees with the world, the wide set is the world.
+    for prior in [None, Some(world)] {
+        let v = estimate(prior).unwrap();
+        assert!((v[1] - world[1]).abs() < 1e-3 && v[0].abs() < 1e-3, "{prior:?}: {v:?}");
+    }
+}
+
+#[test]
 fn two_rigid_sets_of_like_spread_stay_ambiguous_without_a_prior() {
     let a = rigid([0.0, 0.5], &[-50.0, -35.0, -20.0, -5.0, 10.0, 25.0, 40.0, 55.0], 2.0);
     let b = rigid([0.9, 0.0], &[-52.0, -37.0, -22.0, -7.0, 8.0, 23.0, 38.0], 2.1);
