@@ -89,37 +89,11 @@ fn on_an_azimuth_only_array_the_doppler_sigma_covers_the_reflectors_unknown_elev
     assert!(covered * 10 >= count * 9, "{covered} of {count} within 3σ + 1 mm/s");
 }
 
-#[test]
-fn a_few_walkers_in_a_narrow_sector_with_no_static_set_beside_them_give_no_estimate() {
-    // Random world 17 on the 5 m-range configuration: from frame 14 a group of five walkers within
-    // 20° is the only rigid set in the ±60° gate (one static reflector left in it, the rest of the
-    // room beyond it). Taken for the world it read 2.1 m/s for 1.5 with σ of 4–50 mm/s.
-    let mut misleading = Vec::new();
-    for (i, (truth, e)) in estimates(17, "xwr_raw_ros_1843_range_v0", 1, 22).into_iter().enumerate()
-    {
-        let speed = truth[0].hypot(truth[1]);
-        for (v, s) in
-            [(e.phase_speed_mps, e.phase_sigma_mps), (e.doppler_speed_mps, e.doppler_sigma_mps)]
-        {
-            if let (Some(v), Some(s)) = (v, s) {
-                let error = (v - speed).abs();
-                if error > 0.05 && error > 5.0 * s {
-                    misleading.push((i, v, s, speed));
-                }
-            }
-        }
-    }
-    assert!(misleading.is_empty(), "(frame, speed, σ, true speed): {misleading:?}");
-}
-
-#[test]
-fn the_walls_of_a_narrow_room_beyond_the_azimuth_gate_keep_a_group_ahead_from_being_taken() {
-    // Random world 45 on the 5 m-range configuration: a narrow room whose walls lie beyond ±60°, a
-    // group of nine walkers ahead the largest rigid set within it, two static reflectors beside them.
-    // Taken for the world the group read 0.85 m/s for 1.41 with σ of 5 mm/s, every frame.
-    let mut misleading = Vec::new();
-    for (i, (truth, e)) in estimates(45, "xwr_raw_ros_1843_range_v0", 1, 12).into_iter().enumerate()
-    {
+/// The misleading speeds (error > 0.05 m/s and > 5σ) of `frames` frames of random world `k` on
+/// `cfg`, noise seed 1, as (frame, speed, σ, true speed), phase and Doppler.
+fn misleading(k: u64, cfg: &str, frames: u64) -> Vec<(usize, f64, f64, f64)> {
+    let mut out = Vec::new();
+    for (i, (truth, e)) in estimates(k, cfg, 1, frames).into_iter().enumerate() {
         let speed = truth[0].hypot(truth[1]);
         for (v, s) in
             [(e.phase_speed_mps, e.phase_sigma_mps), (e.doppler_speed_mps, e.doppler_sigma_mps)]
@@ -128,9 +102,27 @@ fn the_walls_of_a_narrow_room_beyond_the_azimuth_gate_keep_a_group_ahead_from_be
                 && (v - speed).abs() > 0.05
                 && (v - speed).abs() > 5.0 * s
             {
-                misleading.push((i, v, s, speed));
+                out.push((i, v, s, speed));
             }
         }
     }
-    assert!(misleading.is_empty(), "(frame, speed, σ, true speed): {misleading:?}");
+    out
+}
+
+#[test]
+fn a_few_walkers_in_a_narrow_sector_with_no_static_set_beside_them_give_no_estimate() {
+    // Random world 17 on the 5 m-range configuration: from frame 14 a group of five walkers within
+    // 20° is the only rigid set in the ±60° gate (one static reflector left in it, the rest of the
+    // room beyond it). Taken for the world it read 2.1 m/s for 1.5 with σ of 4–50 mm/s.
+    let wrong = misleading(17, "xwr_raw_ros_1843_range_v0", 22);
+    assert!(wrong.is_empty(), "(frame, speed, σ, true speed): {wrong:?}");
+}
+
+#[test]
+fn the_walls_of_a_narrow_room_beyond_the_azimuth_gate_keep_a_group_ahead_from_being_taken() {
+    // Random world 45 on the 5 m-range configuration: a narrow room whose walls lie beyond ±60°, a
+    // group of nine walkers ahead the largest rigid set within it, two static reflectors beside them.
+    // Taken for the world the group read 0.85 m/s for 1.41 with σ of 5 mm/s, every frame.
+    let wrong = misleading(45, "xwr_raw_ros_1843_range_v0", 12);
+    assert!(wrong.is_empty(), "(frame, speed, σ, true speed): {wrong:?}");
 }
