@@ -588,6 +588,19 @@ impl DopplerEgo {
                     <= prior.tolerance_mps
             })
         };
+        // A set below the rival's support that stayed with the prior while the best set jumped from
+        // it makes the frame ambiguous: the platform did not change its velocity by the jump in one
+        // frame period just as a group came into view.
+        if let Some(veto) = rival.as_ref().filter(|r| r.count < min_rival && distinct(r))
+            && stayed_with_prior(&best, veto, prior, 2.0 * p.inlier_threshold_mps)
+        {
+            return Err(NoEstimate::RivalConsensus {
+                best: best.count,
+                best_mps: best.v,
+                rival: veto.count,
+                rival_mps: veto.v,
+            });
+        }
         if !agrees_with_prior(&best)
             && let Some(why) = self.veto(points, &best, rival.as_ref(), min_rival)
         {
@@ -1010,6 +1023,15 @@ const WIDE_AZIMUTH_RAD: f64 = 85.0 * std::f64::consts::PI / 180.0;
 
 /// The narrower gates (τ/2, τ/4, … τ/2^this) at which a static set is also tested against chance.
 const TIGHT_GATES: u32 = 3;
+
+/// Whether `set` agrees with the prior and `best` is farther from it than `set` by more than
+/// `margin` (within the prior's tolerance or not).
+fn stayed_with_prior(best: &Fit, set: &Fit, prior: Option<VelocityPrior>, margin: f64) -> bool {
+    prior.is_some_and(|prior| {
+        let from = |f: &Fit| (f.v[0] - prior.velocity_mps[0]).hypot(f.v[1] - prior.velocity_mps[1]);
+        from(set) <= prior.tolerance_mps && from(best) > from(set) + margin
+    })
+}
 
 /// The fewest points `k` such that `draws` velocity hypotheses, each meeting each of `others` points with
 /// probability `p`, have together less than [`CHANCE_FALSE_ALARM`] of collecting `k` or more of them

@@ -344,6 +344,31 @@ fn a_prior_taken_from_a_group_does_not_hold_it_against_a_much_wider_world() {
 }
 
 #[test]
+fn a_best_set_that_jumps_from_the_prior_while_a_smaller_set_stays_with_it_is_not_taken() {
+    // Ten walkers and two static points that happen to fit them make the best set; four static
+    // reflectors across the view, too few to be a rival, still move as the last estimate did. At 10
+    // frames/s the prior allows 1 m/s of change, and the walkers are 0.8 m/s from it.
+    let world = [-0.08, 0.29];
+    let group = rigid([-0.5, -0.4], &[-2.0, 0.0, 1.0, 3.0, 4.0, 5.0, 8.0, 10.0, 12.0, 14.0], 3.0);
+    let statics = rigid(world, &[-47.0, -25.0, 18.0, 46.0], 2.0);
+    let pts: Vec<Point> = group.iter().chain(&statics).copied().collect();
+    let estimate = |velocity_mps: [f64; 2]| {
+        let mut out = EgoVelocity::default();
+        let prior = VelocityPrior { velocity_mps, tolerance_mps: 1.0 };
+        DopplerEgo::new(DopplerParams::default())
+            .estimate_with_prior(&pts, Some(prior), &mut out)
+            .map(|()| out.velocity_mps)
+    };
+    let why = estimate(world).unwrap_err();
+    let NoEstimate::RivalConsensus { rival: 3.., rival_mps, .. } = why else { panic!("{why:?}") };
+    assert!((rival_mps[0] - world[0]).hypot(rival_mps[1] - world[1]) < 0.01, "{why:?}");
+    // A prior the walkers stay with keeps them (one static point fits them within the gate and
+    // pulls the fit a little).
+    let v = estimate([-0.45, -0.35]).unwrap();
+    assert!((v[0] + 0.5).hypot(v[1] + 0.4) < 0.25, "{v:?}");
+}
+
+#[test]
 fn two_rigid_sets_of_like_spread_stay_ambiguous_without_a_prior() {
     let a = rigid([0.0, 0.5], &[-50.0, -35.0, -20.0, -5.0, 10.0, 25.0, 40.0, 55.0], 2.0);
     let b = rigid([0.9, 0.0], &[-52.0, -37.0, -22.0, -7.0, 8.0, 23.0, 38.0], 2.1);
