@@ -335,9 +335,7 @@ pub(crate) fn expand_random(arg: &str) -> Vec<String> {
         None => (Some(1), range.parse().ok()),
     };
     match (first, last) {
-        (Some(first), Some(last)) => {
-            worlds::random_names(last).into_iter().skip(first.max(1) as usize - 1).collect()
-        }
+        (Some(first), Some(last)) => worlds::random_names(first.max(1)..=last),
         _ => vec![arg.to_owned()],
     }
 }

@@ -568,25 +568,13 @@ impl DopplerEgo {
         );
         let min_rival = needed.max((p.rival_fraction * best.count as f64).ceil() as usize);
         // The rival is searched for down to the veto's size (below): a set too small to be taken can
-        // still say that the best one is not the world. Three points are the fewest that test a
-        // two-component velocity at all.
-        let min_veto = 3;
-        let rival = if pool.len() >= min_veto {
-            let veto_params = DopplerParams { min_inliers: min_veto, ..self.params };
-            self.ransac(points, &pool)
-                .ok()
-                .and_then(|v| Self::fit_set(&veto_params, &mut self.core, points, &pool, v).ok())
-        } else {
-            None
-        };
+        // still say that the best one is not the world.
+        let rival = self.smallest_set(points, &pool);
         self.pool = pool;
-        let distinct =
-            |r: &Fit| (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps;
+        let distinct = |r: &Fit| distinct_sets(r, &best, p.inlier_threshold_mps);
         let agrees_with_prior = |f: &Fit| {
-            prior.is_some_and(|prior| {
-                (f.v[0] - prior.velocity_mps[0]).hypot(f.v[1] - prior.velocity_mps[1])
-                    <= prior.tolerance_mps
-            })
+            prior
+                .is_some_and(|prior| separation_mps(f.v, prior.velocity_mps) <= prior.tolerance_mps)
         };
         // A set below the rival's support that stayed with the prior while the best set jumped from
         // it makes the frame ambiguous: the platform did not change its velocity by the jump in one
@@ -594,12 +582,7 @@ impl DopplerEgo {
         if let Some(veto) = rival.as_ref().filter(|r| r.count < min_rival && distinct(r))
             && stayed_with_prior(&best, veto, prior, 2.0 * p.inlier_threshold_mps)
         {
-            return Err(NoEstimate::RivalConsensus {
-                best: best.count,
-                best_mps: best.v,
-                rival: veto.count,
-                rival_mps: veto.v,
-            });
+            return Err(ambiguous(&best, veto));
         }
         if !agrees_with_prior(&best)
             && let Some(why) = self.veto(points, &best, rival.as_ref(), min_rival)
@@ -649,12 +632,7 @@ impl DopplerEgo {
         let ratio = self.params.min_spread_ratio;
         let best_spread = self.azimuth_spread(points, best.v);
         let rival_spread = self.azimuth_spread(points, rival.v);
-        let ambiguous = NoEstimate::RivalConsensus {
-            best: best.count,
-            best_mps: best.v,
-            rival: rival.count,
-            rival_mps: rival.v,
-        };
+        let ambiguous = ambiguous(&best, rival);
         // The prior picks the set it agrees with, unless the other is much the wider: then the two
         // say different things (a group the estimate has been following, the world around it), and a
         // prior once taken from a group would hold it for as long as the group stays in view.
@@ -686,14 +664,8 @@ impl DopplerEgo {
         min_rival: usize,
     ) -> Option<NoEstimate> {
         let p = self.params;
-        let distinct =
-            |r: &Fit| (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps;
-        let ambiguous = |veto: &Fit| NoEstimate::RivalConsensus {
-            best: best.count,
-            best_mps: best.v,
-            rival: veto.count,
-            rival_mps: veto.v,
-        };
+        let distinct = |r: &Fit| distinct_sets(r, best, p.inlier_threshold_mps);
+        let best_spread = self.azimuth_spread(points, best.v);
         // A set below the rival's support (too few points, or not beyond chance) still vetoes a
         // compact best set (within COMPACT_SPREAD_RAD) whose lines of sight it surrounds: the static
         // world surrounds the radar, a group walking as one is compact. Say a group of walkers ahead
@@ -702,11 +674,10 @@ impl DopplerEgo {
         // taking the group would be confidently wrong; the frame is ambiguous unless the temporal
         // prior vouches for the best set.
         if let Some(veto) = rival.filter(|r| r.count < min_rival && distinct(r)) {
-            let best_spread = self.azimuth_spread(points, best.v);
             let veto_spread = self.azimuth_spread(points, veto.v);
             if best_spread <= COMPACT_SPREAD_RAD && veto_spread >= p.min_spread_ratio * best_spread
             {
-                return Some(ambiguous(veto));
+                return Some(ambiguous(best, veto));
             }
         }
         // The points beside the radar, beyond the azimuth gate, join what the best set leaves in the
@@ -719,13 +690,12 @@ impl DopplerEgo {
             return None;
         }
         let (wide, wide_spread) = self.wide_rival(points, best)?;
-        let best_spread = self.azimuth_spread(points, best.v);
         let vetoes = if wide.count >= min_rival {
             best_spread < p.min_spread_ratio * wide_spread
         } else {
             best_spread <= COMPACT_SPREAD_RAD && wide_spread >= p.min_spread_ratio * best_spread
         };
-        vetoes.then(|| ambiguous(&wide))
+        vetoes.then(|| ambiguous(best, &wide))
     }
 
     /// The best rigid set of at least three points, distinct from `best`, among the points `best`
@@ -742,21 +712,33 @@ impl DopplerEgo {
                 .copied()
                 .filter(|&i| fit::residual(&points[i], best.v).abs() >= p.inlier_threshold_mps),
         );
-        let veto_params = DopplerParams { min_inliers: 3, ..p };
-        let veto = (pool.len() >= 3)
-            .then(|| self.ransac(points, &pool).ok())
-            .flatten()
-            .and_then(|v| Self::fit_set(&veto_params, &mut self.core, points, &pool, v).ok())
-            .filter(|r| {
-                (r.v[0] - best.v[0]).hypot(r.v[1] - best.v[1]) > 2.0 * p.inlier_threshold_mps
+        let veto = self
+            .smallest_set(points, &pool)
+            .filter(|r| distinct_sets(r, best, p.inlier_threshold_mps))
+            .map(|r| {
+                let spread = Self::spread_of(
+                    &mut self.abs_velocity,
+                    points,
+                    &pool,
+                    r.v,
+                    p.inlier_threshold_mps,
+                );
+                (r, spread)
             });
-        let veto = veto.map(|r| {
-            let spread =
-                Self::spread_of(&mut self.abs_velocity, points, &pool, r.v, p.inlier_threshold_mps);
-            (r, spread)
-        });
         self.pool = pool;
         veto
+    }
+
+    /// The best rigid set among `pool` down to three points, the fewest that test a two-component
+    /// velocity at all (the sets that may veto the best one, [`veto`](Self::veto)).
+    fn smallest_set(&mut self, points: &[Point], pool: &[usize]) -> Option<Fit> {
+        const MIN_VETO: usize = 3;
+        if pool.len() < MIN_VETO {
+            return None;
+        }
+        let params = DopplerParams { min_inliers: MIN_VETO, ..self.params };
+        let v = self.ransac(points, pool).ok()?;
+        Self::fit_set(&params, &mut self.core, points, pool, v).ok()
     }
 
     /// Robust azimuth spread (`1.4826·MAD`, rad) of the gated points that are inliers of velocity `v`;
@@ -1017,8 +999,9 @@ const CHANCE_FALSE_ALARM: f64 = 0.01;
 /// wider set cannot (a static world across the view is not vetoed by three movers around it).
 const COMPACT_SPREAD_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
 
-/// Points beyond the azimuth gate up to this, 85°, still vote against a compact best set
-/// ([`DopplerEgo::estimate_with_prior`]); nearer ±90° the arcsine of the phase difference saturates.
+/// Points beyond the azimuth gate up to this, 85°, still vote against a best set the prior does not
+/// vouch for ([`DopplerEgo::estimate_with_prior`]); nearer ±90° the arcsine of the phase difference
+/// saturates.
 const WIDE_AZIMUTH_RAD: f64 = 85.0 * std::f64::consts::PI / 180.0;
 
 /// The narrower gates (τ/2, τ/4, … τ/2^this) at which a static set is also tested against chance.
@@ -1028,9 +1011,29 @@ const TIGHT_GATES: u32 = 3;
 /// `margin` (within the prior's tolerance or not).
 fn stayed_with_prior(best: &Fit, set: &Fit, prior: Option<VelocityPrior>, margin: f64) -> bool {
     prior.is_some_and(|prior| {
-        let from = |f: &Fit| (f.v[0] - prior.velocity_mps[0]).hypot(f.v[1] - prior.velocity_mps[1]);
+        let from = |f: &Fit| separation_mps(f.v, prior.velocity_mps);
         from(set) <= prior.tolerance_mps && from(best) > from(set) + margin
     })
+}
+
+/// The distance between two velocities, m/s.
+fn separation_mps(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Whether two rigid sets are two velocities, not one: farther apart than two static gates `tau`.
+fn distinct_sets(a: &Fit, b: &Fit, tau: f64) -> bool {
+    separation_mps(a.v, b.v) > 2.0 * tau
+}
+
+/// The frame is ambiguous between the best set and `other`.
+fn ambiguous(best: &Fit, other: &Fit) -> NoEstimate {
+    NoEstimate::RivalConsensus {
+        best: best.count,
+        best_mps: best.v,
+        rival: other.count,
+        rival_mps: other.v,
+    }
 }
 
 /// The fewest points `k` such that `draws` velocity hypotheses, each meeting each of `others` points with

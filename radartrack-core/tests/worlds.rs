@@ -44,9 +44,9 @@ pub(crate) fn scene(name: &str) -> Scene {
     }
 }
 
-/// `random-1` … `random-n`.
-pub(crate) fn random_names(n: u64) -> Vec<String> {
-    (1..=n).map(|k| format!("random-{k}")).collect()
+/// `random-k` for each `k` of `ks`.
+pub(crate) fn random_names(ks: std::ops::RangeInclusive<u64>) -> Vec<String> {
+    ks.map(|k| format!("random-{k}")).collect()
 }
 
 /// SplitMix64: the random worlds' own generator (the simulator's is private to it).
