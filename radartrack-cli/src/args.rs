@@ -197,6 +197,12 @@ pub(crate) struct EstimateArgs {
     /// The DCA1000's address in a pcap that holds other senders; default: the first sender of data packets.
     #[arg(long, value_name = "ADDR")]
     pub(crate) dca_ip: Option<std::net::IpAddr>,
+    /// Threads that transform frames, one frame each, while another estimates them in order (the
+    /// estimates are the same whatever the number); 1 runs everything on one thread, as a replay at
+    /// the recording's pace (--dashboard, --ros2) always does. Default: the cores available, at most
+    /// 3 (each more holds one more frame, about 7 MB for the RadarTrack profile); at most 16.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=16))]
+    pub(crate) threads: Option<u64>,
     #[command(flatten)]
     pub(crate) ros2: crate::ros2::Ros2Args,
 }

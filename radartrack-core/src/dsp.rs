@@ -1675,6 +1675,11 @@ impl DspOutput {
         }
     }
 
+    /// The frame layout these buffers are sized for.
+    pub fn layout(&self) -> FrameLayout {
+        self.layout
+    }
+
     /// The complex range spectra, loop × slot × RX × range bin (see [`RangeCube`]).
     pub fn range_cube(&self) -> RangeCube<'_> {
         RangeCube::new(&self.range_cube, self.layout)

@@ -80,9 +80,42 @@ impl IqCorrector {
     /// of fewer than [`MIN_PARTED_LOOPS`] loops fill every part from its own loops: the estimate is then the
     /// whole frame's, as if each frame were estimated alone.
     pub(crate) fn correct<'a>(&'a mut self, frame: &'a AdcFrame, index: u64) -> &'a AdcFrame {
+        if !self.estimate(frame, index) {
+            return frame;
+        }
+        let samples = frame.layout().samples.max(1);
+        let chirps = self.corrected.samples_mut().chunks_exact_mut(samples);
+        for (c, (dst, src)) in chirps.zip(frame.samples().chunks_exact(samples)).enumerate() {
+            let w = self.ratios[c % self.ratios.len()];
+            for (o, y) in dst.iter_mut().zip(src) {
+                *o = corrected_sample(w, *y);
+            }
+        }
+        &self.corrected
+    }
+
+    /// As [`correct`](Self::correct), writing the corrected samples over `frame`'s own (the same
+    /// values: each corrected sample depends on its own raw sample only).
+    pub(crate) fn correct_in_place(&mut self, frame: &mut AdcFrame, index: u64) {
+        if !self.estimate(frame, index) {
+            return;
+        }
+        let samples = frame.layout().samples.max(1);
+        let rx = self.ratios.len();
+        for (c, chirp) in frame.samples_mut().chunks_exact_mut(samples).enumerate() {
+            let w = self.ratios[c % rx];
+            for y in chirp {
+                *y = corrected_sample(w, *y);
+            }
+        }
+    }
+
+    /// Refreshes the moments with `frame` and estimates every RX's ratio; whether any RX needs the
+    /// correction (never for a frame of another layout).
+    fn estimate(&mut self, frame: &AdcFrame, index: u64) -> bool {
         let layout = frame.layout();
         if self.corrected.layout() != layout {
-            return frame;
+            return false;
         }
         let restart =
             layout.loops < MIN_PARTED_LOOPS || self.last_index.is_none_or(|last| index <= last);
@@ -122,20 +155,15 @@ impl IqCorrector {
             self.ratios[r] = if w.norm().is_finite() { w } else { Complex::new(0.0, 0.0) };
             any |= self.ratios[r].norm() > MIN_IMAGE_RATIO;
         }
-        if !any {
-            return frame;
-        }
-        let chirps = self.corrected.samples_mut().chunks_exact_mut(samples);
-        for (c, (dst, src)) in chirps.zip(frame.samples().chunks_exact(samples)).enumerate() {
-            let w = self.ratios[c % rx];
-            for (o, y) in dst.iter_mut().zip(src) {
-                let y = Complex::new(f64::from(y.re), f64::from(y.im));
-                let z = y - w * y.conj();
-                *o = Complex::new(quantize(z.re), quantize(z.im));
-            }
-        }
-        &self.corrected
+        any
     }
+}
+
+/// One raw sample `y` corrected for the image ratio `w`: `y − w·y*`, back on the `i16` grid.
+fn corrected_sample(w: Complex<f64>, y: Complex<i16>) -> Complex<i16> {
+    let y = Complex::new(f64::from(y.re), f64::from(y.im));
+    let z = y - w * y.conj();
+    Complex::new(quantize(z.re), quantize(z.im))
 }
 
 /// `[Σ dr², Σ di², Σ dr·di]` over the first differences `d[n] = y[n+1] − y[n]` of one chirp.

@@ -23,5 +23,7 @@ pub use crate::{
     phase::{
         PhaseEstimator, PhaseMethod, PhaseNoEstimate, PhaseOptions, PhaseSpeed, StaticReflector,
     },
-    pipeline::{Estimators, IF_EDGE_FRACTION, Pipeline, PipelineOptions, lossy},
+    pipeline::{
+        DspWorkers, Estimators, IF_EDGE_FRACTION, Pipeline, PipelineOptions, WorkerStopped, lossy,
+    },
 };

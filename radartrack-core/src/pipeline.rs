@@ -10,8 +10,10 @@ use crate::{
 
 pub mod lossy;
 mod range_rate;
+mod workers;
 mod yaw;
 
+pub use self::workers::{DspWorkers, WorkerStopped};
 use self::yaw::{YawRate, YawTracker, at_origin};
 
 /// The fastest yaw the frame-to-frame azimuth match follows, rad/s (a matched reflector's azimuth may
@@ -250,6 +252,54 @@ impl Pipeline {
         }
         let input = self.iq.correct(frame, meta.index);
         self.dsp.process(input, &mut self.out);
+        self.estimate_points(meta, e)
+    }
+
+    /// Whether `frame` can be estimated from a DSP output made elsewhere ([`prepare`](Self::prepare),
+    /// [`process_dsp`](Self::process_dsp)): it is complete and of this pipeline's layout. Any other
+    /// frame goes through [`process`](Self::process), after the frames before it.
+    pub fn can_process_apart(&self, frame: &AdcFrame, meta: &FrameMeta) -> bool {
+        meta.is_complete() && frame.layout() == self.dsp.layout()
+    }
+
+    /// The first stage of [`process`](Self::process), for a frame whose DSP runs elsewhere (another
+    /// thread's [`DspPlan`], see [`DspWorkers`]): the receiver's IQ imbalance,
+    /// estimated from this and the last frames, corrected in `frame` itself. Frames must come here in
+    /// their order, and each must then reach [`process_dsp`](Self::process_dsp), before any later
+    /// frame does.
+    pub fn prepare(&mut self, frame: &mut AdcFrame, meta: &FrameMeta) {
+        self.iq.correct_in_place(frame, meta.index);
+    }
+
+    /// The rest of [`process`](Self::process) on `out`, the DSP output of a frame [`prepare`]d here
+    /// (made by a [`DspPlan`] with this pipeline's DSP parameters): the same estimate `process` gives.
+    /// `out` is swapped with the pipeline's own output, so it comes back holding an earlier frame's,
+    /// for reuse.
+    ///
+    /// [`prepare`]: Self::prepare
+    ///
+    /// # Panics
+    ///
+    /// If `out` was made for another layout.
+    pub fn process_dsp(&mut self, meta: &FrameMeta, out: &mut DspOutput) -> SpeedEstimate {
+        assert_eq!(out.layout(), self.dsp.layout(), "DspOutput was made for another plan");
+        std::mem::swap(&mut self.out, out);
+        let e = SpeedEstimate {
+            frame: meta.index,
+            timestamp_s: meta.timestamp_s,
+            complete: meta.is_complete(),
+            ..SpeedEstimate::default()
+        };
+        self.estimate_points(meta, e)
+    }
+
+    /// The DSP parameters (for a [`DspPlan`] whose output goes to [`process_dsp`](Self::process_dsp)).
+    pub fn dsp_params(&self) -> &crate::DspParams {
+        self.dsp.params()
+    }
+
+    /// Everything after the DSP: the Doppler fit, the phase speed and their checks, on `self.out`.
+    fn estimate_points(&mut self, meta: &FrameMeta, mut e: SpeedEstimate) -> SpeedEstimate {
         self.reflectors.clear();
         let doppler_fit = if !meta.is_complete() {
             e.doppler_reason = Some(Reason::FrameIncomplete);

@@ -9,6 +9,7 @@
 
 mod accuracy;
 mod alloc;
+mod frame_workers;
 mod integrity;
 #[allow(dead_code, reason = "examples/integrity.rs includes this file too and uses the rest of it")]
 mod worlds;

@@ -286,3 +286,42 @@ fn a_capture_through_the_emulated_card_at_one_percent_loss_is_estimated_within_s
     assert!(all.iter().all(|r| r[complete] == "false"), "all flagged incomplete");
     assert_most_frames_estimated_within_sigma(&res.stdout, &truth);
 }
+
+/// Frames transformed on worker threads (`--threads`, radartrack_core::DspWorkers) give the same
+/// estimates and point clouds as one thread, byte for byte, with whole frames, repairable ones and
+/// one beyond repair mixed: those are estimated on the calling thread after the frames before them,
+/// and the IQ correction and the priors see every frame in order.
+#[test]
+fn the_estimates_and_points_are_the_same_on_one_thread_and_on_three_with_lost_frames_among_whole_ones()
+ {
+    let (_d, cap) = lossy_capture_with("12", |frame, packets, next| match frame {
+        // Little lost (repaired), then most of a frame (beyond repair); the rest whole.
+        3 | 4 | 9 => (0..4).map(|_| (next() % packets as u64) as usize).collect(),
+        6 => (packets / 10..packets).collect(),
+        _ => Vec::new(),
+    });
+    let dir = cap.parent().unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "3"] {
+        let mcap = dir.join(format!("t{threads}.mcap"));
+        let csv = run(&["estimate", cap.to_str().unwrap(), "--threads", threads]);
+        assert!(csv.status.success(), "{}", stderr(&csv));
+        let res = run(&[
+            "estimate",
+            cap.to_str().unwrap(),
+            "--threads",
+            threads,
+            "--out",
+            mcap.to_str().unwrap(),
+        ]);
+        assert!(res.status.success(), "{}", stderr(&res));
+        outputs.push((csv.stdout, fs::read(&mcap).unwrap()));
+    }
+    let all = rows(&outputs[0].0);
+    assert_eq!(all.len(), 12);
+    let complete = column(&outputs[0].0, "complete");
+    let flags: Vec<&str> = all.iter().map(|r| r[complete].as_str()).collect();
+    assert_eq!(flags.iter().filter(|f| **f == "false").count(), 4, "{flags:?}");
+    assert!(outputs[0].0 == outputs[1].0, "the CSVs differ");
+    assert!(outputs[0].1 == outputs[1].1, "the MCAP files (estimates and point clouds) differ");
+}

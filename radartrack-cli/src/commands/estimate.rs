@@ -3,13 +3,18 @@
 use std::io::IsTerminal as _;
 
 use radar_hal::{AdcFrame, ErrorKind};
-use radartrack_core::{Estimators, Pipeline, PipelineOptions};
+use radartrack_core::{DspWorkers, Estimators, Pipeline, PipelineOptions};
 
 use crate::{
     args::{EstimateArgs, Method},
     commands::{StopFlag, input, replay::Replay},
     output::Plan,
 };
+
+/// The most frame threads by default: with the caller's estimation beside them three keep four
+/// cores busy, and each one more holds a frame and its DSP output (peak RSS 43 MB with two, for the
+/// RadarTrack profile; the target is 64 MB).
+const MAX_FRAME_THREADS: usize = 3;
 
 pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     // Every output is checked before the work starts, so a wrong --out fails at once.
@@ -36,8 +41,28 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
         );
     }
 
+    // On more than one core, frames are estimated several at a time: their DSP on worker threads
+    // (radartrack_core::DspWorkers), the rest on this one in frame order, with the same results. On
+    // one core this thread runs the whole chain, and so it does for a replay at the recording's
+    // pace (the dashboard, ROS 2), where frames come one per frame period and each one's processing
+    // time is reported.
+    let workers = match args.threads {
+        _ if args.dashboard.is_some() || args.ros2.ros2 => 1,
+        Some(n) => usize::try_from(n).unwrap_or(1),
+        None => options.dsp.threads.min(MAX_FRAME_THREADS),
+    };
+    if workers > 1 {
+        options.dsp.threads = 1;
+    }
     let mut pipeline = Pipeline::with_options(&input.config, options)
         .map_err(|e| crate::exit::usage(format!("cannot process this configuration: {e}")))?;
+    let mut overlap =
+        match workers {
+            0 | 1 => None,
+            n => Some(DspWorkers::new(&input.config, pipeline.dsp_params(), n).map_err(|e| {
+                crate::exit::usage(format!("cannot process this configuration: {e}"))
+            })?),
+        };
     let mut output = plan.open(false)?;
     let stop = StopFlag::install()?;
     let mut replay = match &args.dashboard {
@@ -50,40 +75,58 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     let mut pace = ros2.as_ref().map(|_| crate::ros2::Pace::new(input.config.frame_period_s));
     let mut health = radartrack_ros2::convert::CaptureHealth::default();
     let progress = progress_bar(input.frames, plan.is_file() && replay.is_none());
-    let mut reader = Prefetch::start(input.source);
+    let buffers = 2 + overlap.as_ref().map_or(0, DspWorkers::capacity);
+    let (mut reader, recycle) = Prefetch::start(input.source, buffers);
     let (mut frames, mut incomplete) = (0u64, 0u64);
     let mut summary = radartrack_core::EstimateSummary::default();
-    let interrupted = loop {
+    let mut interrupted = false;
+    // When each frame in flight was read, for the processing time the ROS 2 health reports.
+    let read_at = std::cell::RefCell::new(std::collections::VecDeque::new());
+    // The next frame; `None` at the end of the input and on Ctrl-C.
+    let next = || -> anyhow::Result<Option<(AdcFrame, radar_hal::FrameMeta)>> {
         if stop.is_set() {
-            break true;
+            interrupted = true;
+            return Ok(None);
         }
-        let (frame, meta) = match reader.next() {
-            Ok(x) => x,
-            Err(e) if e.kind() == ErrorKind::EndOfStream => break false,
-            Err(e) => return Err(anyhow::anyhow!(input::naming(&args.input, &e))),
-        };
-        let started = std::time::Instant::now();
-        // An incomplete frame is repaired and estimated by the pipeline when it lost little enough
-        // (radartrack_core::lossy), with or without the old --allow-incomplete.
-        let estimate = pipeline.process(&frame, &meta);
+        match reader.next() {
+            Ok(x) => {
+                read_at.borrow_mut().push_back(std::time::Instant::now());
+                Ok(Some(x))
+            }
+            Err(e) if e.kind() == ErrorKind::EndOfStream => Ok(None),
+            Err(e) => Err(anyhow::anyhow!(input::naming(&args.input, &e))),
+        }
+    };
+    // What becomes of one estimate, `pipeline` holding its frame's points.
+    let each = |pipeline: &Pipeline,
+                estimate: &radartrack_core::SpeedEstimate,
+                frame: AdcFrame,
+                meta: &radar_hal::FrameMeta|
+     -> anyhow::Result<bool> {
+        let started = read_at.borrow_mut().pop_front().unwrap_or_else(std::time::Instant::now);
         if let Some(r) = replay.as_mut() {
-            r.publish(&estimate, &meta, &pipeline, &stop);
+            r.publish(estimate, meta, pipeline, &stop);
         }
-        reader.recycle(frame);
+        recycle.recycle(frame);
         incomplete += u64::from(!estimate.complete);
-        summary.add(&estimate);
-        output.write(&estimate)?;
+        summary.add(estimate);
+        output.write(estimate)?;
         output.write_points(estimate.timestamp_s, pipeline.points(), pipeline.labels())?;
         if let Some(r) = ros2.as_mut() {
-            health.record(&estimate, started.elapsed().as_secs_f64() * 1e3);
+            health.record(estimate, started.elapsed().as_secs_f64() * 1e3);
             if let Some(p) = pace.as_mut() {
                 p.wait(meta.index, &stop);
             }
-            r.frame(&estimate, &pipeline, &health);
+            r.frame(estimate, pipeline, &health);
         }
         frames += 1;
         progress.inc(1);
+        Ok(true)
     };
+    match overlap.as_mut() {
+        Some(workers) => workers.run(&mut pipeline, next, each)?,
+        None => one_at_a_time(&mut pipeline, next, each)?,
+    }
     progress.finish_and_clear();
     if let Some(r) = ros2.take() {
         r.finish();
@@ -119,20 +162,43 @@ fn progress_bar(frames: Option<u64>, to_file: bool) -> indicatif::ProgressBar {
     bar
 }
 
-/// Reads and decodes frames on a second thread while the pipeline estimates the previous one; two
-/// buffers circulate, so memory stays at two frames whatever the input's length.
+/// Every frame through `pipeline.process` on this thread, in order, as [`DspWorkers::run`] does
+/// with workers.
+fn one_at_a_time<N, E>(pipeline: &mut Pipeline, mut next: N, mut each: E) -> anyhow::Result<()>
+where
+    N: FnMut() -> anyhow::Result<Option<(AdcFrame, radar_hal::FrameMeta)>>,
+    E: FnMut(
+        &Pipeline,
+        &radartrack_core::SpeedEstimate,
+        AdcFrame,
+        &radar_hal::FrameMeta,
+    ) -> anyhow::Result<bool>,
+{
+    while let Some((frame, meta)) = next()? {
+        let estimate = pipeline.process(&frame, &meta);
+        if !each(pipeline, &estimate, frame, &meta)? {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// Reads and decodes frames on a second thread while the pipeline estimates earlier ones; a fixed
+/// number of buffers circulate, so memory stays the same whatever the input's length.
 struct Prefetch {
     full: std::sync::mpsc::Receiver<Result<(AdcFrame, radar_hal::FrameMeta), radar_hal::Error>>,
-    empty: std::sync::mpsc::SyncSender<AdcFrame>,
     _reader: std::thread::JoinHandle<()>,
 }
 
+/// Gives a frame's buffer back to the [`Prefetch`] thread.
+struct Recycle(std::sync::mpsc::SyncSender<AdcFrame>);
+
 impl Prefetch {
-    fn start(mut source: Box<dyn radar_hal::FrameSource>) -> Self {
+    fn start(mut source: Box<dyn radar_hal::FrameSource>, buffers: usize) -> (Self, Recycle) {
         let layout = source.layout();
         let (full_tx, full) = std::sync::mpsc::sync_channel(1);
-        let (empty, empty_rx) = std::sync::mpsc::sync_channel::<AdcFrame>(2);
-        for _ in 0..2 {
+        let (empty, empty_rx) = std::sync::mpsc::sync_channel::<AdcFrame>(buffers);
+        for _ in 0..buffers {
             let _ = empty.send(AdcFrame::new(layout));
         }
         let reader = std::thread::spawn(move || {
@@ -144,14 +210,16 @@ impl Prefetch {
                 }
             }
         });
-        Self { full, empty, _reader: reader }
+        (Self { full, _reader: reader }, Recycle(empty))
     }
 
     fn next(&mut self) -> Result<(AdcFrame, radar_hal::FrameMeta), radar_hal::Error> {
         self.full.recv().unwrap_or_else(|_| Err(radar_hal::Error::end_of_stream()))
     }
+}
 
-    fn recycle(&mut self, frame: AdcFrame) {
-        let _ = self.empty.send(frame);
+impl Recycle {
+    fn recycle(&self, frame: AdcFrame) {
+        let _ = self.0.send(frame);
     }
 }
