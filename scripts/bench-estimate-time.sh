@@ -1,19 +1,22 @@
 #!/usr/bin/env bash
-# Per-frame wall and CPU time of `radartrack estimate` on the RadarTrack profile, start-up left out:
-# (T40 − T1)/39 of a 40-frame and a 1-frame capture of the walk scene, RUNS times, medians printed.
+# Per-frame wall and CPU time of `radartrack estimate` on the RadarTrack profile (or CFG), start-up left
+# out: (T40 − T1)/39 of a 40-frame and a 1-frame capture of the walk scene, RUNS times, medians printed.
 #
-#   scripts/bench-estimate-time.sh RADARTRACK_BINARY RUNS [PREFIX]
+#   scripts/bench-estimate-time.sh RADARTRACK_BINARY RUNS [PREFIX [CFG [SCENE]]]
 #
-# PREFIX runs each estimate under a command, e.g. "taskset -c 0" for one core. CPU time is perf's
+# PREFIX runs each estimate under a command, e.g. "taskset -c 0" for one core ("" for none). CFG is
+# a .cfg to simulate instead of the RadarTrack profile, SCENE a scene other than walk. CPU time is perf's
 # task-clock (Debian's linux-perf). Timings on a shared machine are noisy: quote the load (uptime).
 set -euo pipefail
 bin=$1
 runs=$2
 prefix=${3:-}
+cfg=${4:-}
+scene=${5:-walk}
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 for n in 1 40; do
-  "$bin" simulate --scene walk --frames "$n" --out "$dir/rt$n" >/dev/null 2>&1
+  "$bin" simulate --scene "$scene" --frames "$n" ${cfg:+--cfg "$cfg"} --out "$dir/rt$n" >/dev/null 2>&1
 done
 for _ in $(seq 1 "$runs"); do
   line=""
