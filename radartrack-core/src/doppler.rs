@@ -333,6 +333,8 @@ pub struct DopplerEgo {
     /// Scratch of the core gate.
     core: CoreScratch,
     labels: Vec<PointClass>,
+    /// Scratch of [`own_spread`](Self::own_spread).
+    own: Vec<usize>,
 }
 
 impl DopplerEgo {
@@ -347,6 +349,7 @@ impl DopplerEgo {
             abs_velocity: Vec::new(),
             core: CoreScratch::default(),
             labels: Vec::new(),
+            own: Vec::new(),
         }
     }
 
@@ -566,11 +569,13 @@ impl DopplerEgo {
                 .copied()
                 .filter(|&i| fit::residual(&points[i], best.v).abs() >= p.inlier_threshold_mps),
         );
-        let min_rival = needed.max((p.rival_fraction * best.count as f64).ceil() as usize);
         // The rival is searched for down to the veto's size (below): a set too small to be taken can
         // still say that the best one is not the world.
         let rival = self.smallest_set(points, &pool);
         self.pool = pool;
+        // The rival needs a share of the best set's own support (see `own_support`).
+        let own = self.own_support(points, &best, rival.as_ref());
+        let min_rival = needed.max((p.rival_fraction * own as f64).ceil() as usize);
         let distinct = |r: &Fit| distinct_sets(r, &best, p.inlier_threshold_mps);
         let agrees_with_prior = |f: &Fit| {
             prior
@@ -583,6 +588,12 @@ impl DopplerEgo {
             && stayed_with_prior(&best, veto, prior, 2.0 * p.inlier_threshold_mps)
         {
             return Err(ambiguous(&best, veto));
+        }
+        let has_rival = rival.as_ref().is_some_and(|r| r.count >= min_rival && distinct(r));
+        if let Some(prior) = prior.filter(|_| !has_rival)
+            && let Some(why) = self.stayed_points(points, &best, prior)
+        {
+            return Err(why);
         }
         if !agrees_with_prior(&best)
             && let Some(why) = self.veto(points, &best, rival.as_ref(), min_rival)
@@ -620,6 +631,72 @@ impl DopplerEgo {
         self.choose(points, best, &rival, agree)
     }
 
+    /// The best set's inliers that `rival`'s velocity does not explain too. The points both explain
+    /// lie where the two fits' radial speeds cross (a wall at one angle) and vouch for neither: a
+    /// group walking away beside a wall at 55° took the wall's seven points into a 15-point best set,
+    /// against a world of 13 whose rival count left the seven out (random-67, RadarTrack profile).
+    fn own_support(&self, points: &[Point], best: &Fit, rival: Option<&Fit>) -> usize {
+        let tau = self.params.inlier_threshold_mps;
+        let shared = rival.map_or(0, |r| {
+            self.gated
+                .iter()
+                .filter(|&&i| {
+                    fit::residual(&points[i], best.v).abs() < tau
+                        && fit::residual(&points[i], r.v).abs() < tau
+                })
+                .count()
+        });
+        best.count.saturating_sub(shared)
+    }
+
+    /// With no rival to choose by: whether points that stayed with the prior, while the best set is
+    /// more than two gates and three of its σ from it, make the frame ambiguous, when they are too few or too close
+    /// together in azimuth for a fit of their own (the set rule of `stayed_with_prior`). At least
+    /// three of them, within the gate or beyond it (where the world goes as the platform passes
+    /// it), that the prior's velocity explains and the best set's does not; more than chance puts
+    /// near one velocity among the points left over; and more than twice those near the velocity as
+    /// far from the best set's on the other side (the clutter about the static profile: ghosts,
+    /// cells mixing a reflector with a mover, the skirts of strong reflectors). A platform at
+    /// 2.5 m/s whose world had shrunk to a wall at 50–54°, five walkers wider than the wall taken at
+    /// 2.13 m/s (random-185, RadarTrack profile).
+    fn stayed_points(
+        &self,
+        points: &[Point],
+        best: &Fit,
+        prior: VelocityPrior,
+    ) -> Option<NoEstimate> {
+        let p = &self.params;
+        let tau = p.inlier_threshold_mps;
+        let from = prior.velocity_mps;
+        // Beyond two gates and three of the best fit's σ (a loosely held fit wanders that far).
+        let var = best.sse / best.core.saturating_sub(2).max(1) as f64;
+        let sigma = (var * best.inv[0].max(best.inv[3])).sqrt();
+        if separation_mps(best.v, from) <= 2.0 * tau + 3.0 * sigma {
+            return None;
+        }
+        let mirror = [2.0 * best.v[0] - from[0], 2.0 * best.v[1] - from[1]];
+        let (mut candidates, mut stayed, mut beside) = (0, 0, 0);
+        for &i in self.pool.iter().chain(&self.wide) {
+            if fit::residual(&points[i], best.v).abs() >= tau {
+                candidates += 1;
+                stayed += usize::from(fit::residual(&points[i], from).abs() < tau);
+                beside += usize::from(fit::residual(&points[i], mirror).abs() < tau);
+            }
+        }
+        // The prior's velocity is one hypothesis, not drawn from the points.
+        let span = 2.0 * p.max_radial_velocity_mps;
+        let by_chance =
+            if span.is_finite() { chance_inliers(candidates, 2.0 * tau / span, 1) } else { 0 };
+        (stayed >= MIN_VETO.max(by_chance).max(2 * beside + 1)).then_some(
+            NoEstimate::RivalConsensus {
+                best: best.count,
+                best_mps: best.v,
+                rival: stayed,
+                rival_mps: from,
+            },
+        )
+    }
+
     /// The world of two distinct rigid sets neither of which is the other's IQ image, by the prior
     /// (`agree`: whether each agrees with it) and their spreads in azimuth.
     fn choose(
@@ -630,8 +707,10 @@ impl DopplerEgo {
         agree: (bool, bool),
     ) -> Result<Fit, NoEstimate> {
         let ratio = self.params.min_spread_ratio;
-        let best_spread = self.azimuth_spread(points, best.v);
-        let rival_spread = self.azimuth_spread(points, rival.v);
+        // Each set's spread over its own points: those both velocities explain lie where their
+        // radial speeds cross and say nothing of which set surrounds the radar.
+        let best_spread = self.own_spread(points, best.v, rival.v);
+        let rival_spread = self.own_spread(points, rival.v, best.v);
         let ambiguous = ambiguous(&best, rival);
         // The prior picks the set it agrees with, unless the other is much the wider: then the two
         // say different things (a group the estimate has been following, the world around it), and a
@@ -732,13 +811,25 @@ impl DopplerEgo {
     /// The best rigid set among `pool` down to three points, the fewest that test a two-component
     /// velocity at all (the sets that may veto the best one, [`veto`](Self::veto)).
     fn smallest_set(&mut self, points: &[Point], pool: &[usize]) -> Option<Fit> {
-        const MIN_VETO: usize = 3;
         if pool.len() < MIN_VETO {
             return None;
         }
         let params = DopplerParams { min_inliers: MIN_VETO, ..self.params };
         let v = self.ransac(points, pool).ok()?;
         Self::fit_set(&params, &mut self.core, points, pool, v).ok()
+    }
+
+    /// As [`azimuth_spread`](Self::azimuth_spread), leaving out the points `other` explains too.
+    fn own_spread(&mut self, points: &[Point], v: [f64; 2], other: [f64; 2]) -> f64 {
+        let tau = self.params.inlier_threshold_mps;
+        let mut own = std::mem::take(&mut self.own);
+        own.clear();
+        own.extend(
+            self.gated.iter().copied().filter(|&i| fit::residual(&points[i], other).abs() >= tau),
+        );
+        let spread = Self::spread_of(&mut self.abs_velocity, points, &own, v, tau);
+        self.own = own;
+        spread
     }
 
     /// Robust azimuth spread (`1.4826·MAD`, rad) of the gated points that are inliers of velocity `v`;
@@ -1003,6 +1094,10 @@ const COMPACT_SPREAD_RAD: f64 = 10.0 * std::f64::consts::PI / 180.0;
 /// vouch for ([`DopplerEgo::estimate_with_prior`]); nearer ±90° the arcsine of the phase difference
 /// saturates.
 const WIDE_AZIMUTH_RAD: f64 = 85.0 * std::f64::consts::PI / 180.0;
+
+/// The fewest points that test a two-component velocity at all: the smallest set that may say the
+/// best one is not the world.
+const MIN_VETO: usize = 3;
 
 /// The narrower gates (τ/2, τ/4, … τ/2^this) at which a static set is also tested against chance.
 const TIGHT_GATES: u32 = 3;

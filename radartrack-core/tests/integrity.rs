@@ -91,6 +91,31 @@ fn random_worlds_mixing_every_hazard_are_never_confidently_wrong_nor_reversed() 
 }
 
 #[test]
+fn a_group_beside_a_wall_that_both_velocities_explain_is_not_taken_for_the_world() {
+    // Random world 67 on the RadarTrack profile, braking from 2.8 m/s: from frame 24 seven walkers
+    // walking away right of the boresight and a wall at 50–58° that their velocity explains as well
+    // as the world's were the largest set. With the wall counted for the group, the world's own
+    // points were no rival: 0.64 m/s backwards for a true 0.36 forwards, for 16 frames.
+    let (frames, _) = run("random-67", 1, 40);
+    assert_never_confidently_wrong("random-67", &frames);
+    for (i, f) in frames.iter().enumerate() {
+        for v in [f.estimate.phase_velocity_mps, f.estimate.velocity_mps].into_iter().flatten() {
+            assert!(!reversed(v, f.truth), "frame {i}: {v:?} against {:?}", f.truth);
+        }
+    }
+}
+
+#[test]
+fn three_points_that_stay_with_the_prior_keep_a_wider_group_from_being_taken() {
+    // Random world 185 on the RadarTrack profile at 2.5 m/s: from frame 34 the static world in the
+    // gate is three points of a wall at 51–54° (then beyond the gate), five walkers wider than them
+    // the largest set, 2.13 m/s for 2.50 with σ of 5–20 mm/s. Left: from frame 39 the wall is
+    // beyond 85° too, the prior has gone, and the group is taken (BENCHMARKS.md, stop 30).
+    let (frames, _) = run("random-185", 1, 39);
+    assert_never_confidently_wrong("random-185", &frames);
+}
+
+#[test]
 fn braking_hard_within_a_frame_keeps_the_phase_estimate_and_its_sigma_covers_it() {
     // 5 m/s² from 2.5 m/s to a stop: a static reflector's phase bends by about half a radian over
     // the chirp train, beyond the straight line's noise limit, yet the series is clean about its

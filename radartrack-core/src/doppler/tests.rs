@@ -601,3 +601,66 @@ fn the_small_sample_widening_is_students_t_over_the_normal() {
         (1..200).all(|d| small_sample_variance_factor(d + 1) < small_sample_variance_factor(d))
     );
 }
+
+#[test]
+fn the_points_both_sets_explain_count_for_neither_in_their_support_and_spread() {
+    // A wall at 52–58° left, seen by both velocities alike (their radial speeds cross there); seven
+    // walkers walking away just right of the boresight, with the wall a 14-point set; the rest of
+    // the world, six points across the view. Counted with the wall, the world's own six were under
+    // half the group's fourteen (no rival) and, as a rival, the wall made the world the narrower
+    // set: the group was taken, 0.64 m/s backwards for a true 0.36 forwards (random-67 on the
+    // RadarTrack profile, frame 24). On their own points the world is the wider set.
+    let world = [-0.101, 0.349];
+    let group = [-0.53, -0.30];
+    let tau = DopplerParams::default().inlier_threshold_mps;
+    let wall = rigid(world, &[-52.0, -53.0, -54.5, -55.5, -56.5, -57.5, -58.0], 4.5);
+    for p in &wall {
+        assert!(fit::residual(p, group).abs() < tau, "the wall fits the group's velocity too");
+    }
+    let own = rigid(world, &[-41.0, -33.0, -18.0, 0.0, 18.0, 51.0], 1.7);
+    let walkers = rigid(group, &[5.0, 8.0, 9.0, 9.5, 10.0, 17.0, 17.5], 3.0);
+    let pts: Vec<Point> = wall.iter().chain(&own).chain(&walkers).copied().collect();
+    let v = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap();
+    assert!(separation_mps(v.velocity_mps, world) < 1e-3, "{:?}", v.velocity_mps);
+    // Walkers spread as wide as the world's own points leave the frame ambiguous.
+    let walkers = rigid(group, &[-20.0, -5.0, 5.0, 20.0, 30.0, 40.0, 55.0], 3.0);
+    let pts: Vec<Point> = wall.iter().chain(&own).chain(&walkers).copied().collect();
+    let why = DopplerEgo::new(DopplerParams::default()).estimate(&pts).unwrap_err();
+    assert!(matches!(why, NoEstimate::RivalConsensus { .. }), "{why:?}");
+}
+
+#[test]
+fn a_best_set_that_jumps_from_the_prior_while_three_points_stay_with_it_is_not_taken() {
+    // At 2.5 m/s the static world has shrunk to a wall at 51–54°, one of its points already beyond
+    // the azimuth gate: too few and too close together for a fit of their own. Five walkers wider
+    // than the wall give a set 0.4 m/s from the prior (random-185, RadarTrack profile).
+    let world = [0.14, 2.49];
+    let group = [0.29, 2.11];
+    let wall = rigid(world, &[-51.0, -53.5, -63.0], 3.0);
+    let walkers = rigid(group, &[-41.0, -29.3, -28.8, -13.0, -9.2], 3.5);
+    let tau = DopplerParams::default().inlier_threshold_mps;
+    for p in &wall {
+        assert!(fit::residual(p, group).abs() >= tau, "the wall does not fit the group");
+    }
+    let pts: Vec<Point> = wall.iter().chain(&walkers).copied().collect();
+    let estimate = |prior: Option<VelocityPrior>| {
+        let mut out = EgoVelocity::default();
+        DopplerEgo::new(DopplerParams::default())
+            .estimate_with_prior(&pts, prior, &mut out)
+            .map(|()| out.velocity_mps)
+    };
+    let prior = VelocityPrior { velocity_mps: world, tolerance_mps: 1.0 };
+    let why = estimate(Some(prior)).unwrap_err();
+    assert!(matches!(why, NoEstimate::RivalConsensus { rival: 3, .. }), "{why:?}");
+    // Two points are not enough to say so ...
+    let two: Vec<Point> = wall[..2].iter().chain(&walkers).copied().collect();
+    let mut out = EgoVelocity::default();
+    DopplerEgo::new(DopplerParams::default())
+        .estimate_with_prior(&two, Some(prior), &mut out)
+        .unwrap();
+    assert!(separation_mps(out.velocity_mps, group) < 1e-3, "{:?}", out.velocity_mps);
+    // ... and a prior the group's set agrees with keeps it.
+    let with_group = VelocityPrior { velocity_mps: [0.3, 2.1], tolerance_mps: 1.0 };
+    let v = estimate(Some(with_group)).unwrap();
+    assert!(separation_mps(v, group) < 1e-3, "{v:?}");
+}
