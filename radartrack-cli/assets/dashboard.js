@@ -25,6 +25,7 @@
   const state = {
     runId: null,
     info: null,
+    infoFailures: 0, // /info requests that failed (each is retried after RECONNECT_MS)
     received: 0,
     badEvents: 0,
     frameGaps: 0, // frames missing between consecutive events of one run that the program did not report dropping
@@ -303,7 +304,11 @@
         if (info.truth_available) showTruth();
       })
       .catch(() => {
-        /* The page still works without the header text. */
+        // The page works without the header text meanwhile; a busy or restarting server is asked again.
+        state.infoFailures += 1;
+        setTimeout(() => {
+          if (state.info === null) loadInfo();
+        }, RECONNECT_MS);
       });
   }
 

@@ -97,6 +97,8 @@ function snapshot(page) {
     const times = speed[0] || [];
     return {
       runId: r.state.runId,
+      infoLoaded: r.state.info !== null,
+      infoFailures: r.state.infoFailures,
       received: r.state.received,
       reconnects: r.state.reconnects,
       connection: r.state.connection,
@@ -169,7 +171,8 @@ async function main() {
   const a = await launch('a');
   say({ step: 'loading the page in browser a' });
   await a.page.goto(url, { waitUntil: 'load' });
-  const a1 = await waitFor(a, 'the plots hold points', hasData);
+  // The header comes from /info, fetched beside the event stream: it may land after the first events.
+  const a1 = await waitFor(a, 'the plots hold points and /info has been read', (s) => hasData(s) && s.infoLoaded);
   // Speeds with mm/s resolution (three decimals of m/s): the phase method's sub-cm/s advantage shows.
   check(/^-?\d+\.\d{3}$/.test(a1.shown.phase), `phase speed shown as ${JSON.stringify(a1.shown.phase)}`);
   check(/^-?\d+\.\d{3}$/.test(a1.shown.doppler), `Doppler speed shown as ${JSON.stringify(a1.shown.doppler)}`);
