@@ -589,8 +589,8 @@ impl DopplerEgo {
         {
             return Err(ambiguous(&best, veto));
         }
-        let has_rival = rival.as_ref().is_some_and(|r| r.count >= min_rival && distinct(r));
-        if let Some(prior) = prior.filter(|_| !has_rival)
+        let is_rival = |r: &Fit| r.count >= min_rival && distinct(r);
+        if let Some(prior) = prior.filter(|_| !rival.as_ref().is_some_and(is_rival))
             && let Some(why) = self.stayed_points(points, &best, prior)
         {
             return Err(why);
@@ -600,7 +600,7 @@ impl DopplerEgo {
         {
             return Err(why);
         }
-        let Some(rival) = rival.filter(|r| r.count >= min_rival && distinct(r)) else {
+        let Some(rival) = rival.filter(is_rival) else {
             // No rival to compare with: a compact set of a few points is not enough to take for
             // the world unless the prior vouches for it.
             if best.count < p.min_compact_inliers

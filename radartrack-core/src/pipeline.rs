@@ -239,12 +239,7 @@ impl Pipeline {
         {
             return e;
         }
-        let mut e = SpeedEstimate {
-            frame: meta.index,
-            timestamp_s: meta.timestamp_s,
-            complete: meta.is_complete(),
-            ..SpeedEstimate::default()
-        };
+        let mut e = blank_estimate(meta);
         if frame.layout() != self.dsp.layout() {
             e.phase_reason = Some(Reason::LayoutMismatch);
             e.doppler_reason = e.phase_reason;
@@ -284,13 +279,7 @@ impl Pipeline {
     pub fn process_dsp(&mut self, meta: &FrameMeta, out: &mut DspOutput) -> SpeedEstimate {
         assert_eq!(out.layout(), self.dsp.layout(), "DspOutput was made for another plan");
         std::mem::swap(&mut self.out, out);
-        let e = SpeedEstimate {
-            frame: meta.index,
-            timestamp_s: meta.timestamp_s,
-            complete: meta.is_complete(),
-            ..SpeedEstimate::default()
-        };
-        self.estimate_points(meta, e)
+        self.estimate_points(meta, blank_estimate(meta))
     }
 
     /// The DSP parameters (for a [`DspPlan`] whose output goes to [`process_dsp`](Self::process_dsp)).
@@ -661,6 +650,16 @@ impl Pipeline {
                 Err(e) => return Err(e),
             }
         }
+    }
+}
+
+/// The estimate of the frame `meta` describes before any stage has filled it.
+fn blank_estimate(meta: &FrameMeta) -> SpeedEstimate {
+    SpeedEstimate {
+        frame: meta.index,
+        timestamp_s: meta.timestamp_s,
+        complete: meta.is_complete(),
+        ..SpeedEstimate::default()
     }
 }
 

@@ -125,7 +125,7 @@ pub(crate) fn run(args: &EstimateArgs) -> anyhow::Result<Option<u8>> {
     };
     match overlap.as_mut() {
         Some(workers) => workers.run(&mut pipeline, next, each)?,
-        None => one_at_a_time(&mut pipeline, next, each)?,
+        None => pipeline.process_each(next, each)?,
     }
     progress.finish_and_clear();
     if let Some(r) = ros2.take() {
@@ -160,27 +160,6 @@ fn progress_bar(frames: Option<u64>, to_file: bool) -> indicatif::ProgressBar {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar
-}
-
-/// Every frame through `pipeline.process` on this thread, in order, as [`DspWorkers::run`] does
-/// with workers.
-fn one_at_a_time<N, E>(pipeline: &mut Pipeline, mut next: N, mut each: E) -> anyhow::Result<()>
-where
-    N: FnMut() -> anyhow::Result<Option<(AdcFrame, radar_hal::FrameMeta)>>,
-    E: FnMut(
-        &Pipeline,
-        &radartrack_core::SpeedEstimate,
-        AdcFrame,
-        &radar_hal::FrameMeta,
-    ) -> anyhow::Result<bool>,
-{
-    while let Some((frame, meta)) = next()? {
-        let estimate = pipeline.process(&frame, &meta);
-        if !each(pipeline, &estimate, frame, &meta)? {
-            break;
-        }
-    }
-    Ok(())
 }
 
 /// Reads and decodes frames on a second thread while the pipeline estimates earlier ones; a fixed

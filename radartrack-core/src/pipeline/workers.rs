@@ -193,13 +193,7 @@ impl DspWorkers {
         E: FnMut(&Pipeline, &SpeedEstimate, AdcFrame, &FrameMeta) -> Result<bool, X>,
     {
         if self.workers.is_empty() {
-            while let Some((frame, meta)) = next()? {
-                let estimate = pipeline.process(&frame, &meta);
-                if !each(pipeline, &estimate, frame, &meta)? {
-                    break;
-                }
-            }
-            return Ok(());
+            return pipeline.process_each(next, each);
         }
         let mut ended = false;
         loop {
@@ -228,6 +222,28 @@ impl DspWorkers {
                 return Ok(());
             }
         }
+    }
+}
+
+impl Pipeline {
+    /// Every frame `next` gives (`None` at the end) through [`process`](Self::process) on the calling
+    /// thread, in order, calling `each` as [`DspWorkers::run`] does; `each` returns whether to go on.
+    ///
+    /// # Errors
+    ///
+    /// The first error of `next` or `each`.
+    pub fn process_each<X, N, E>(&mut self, mut next: N, mut each: E) -> Result<(), X>
+    where
+        N: FnMut() -> Result<Option<(AdcFrame, FrameMeta)>, X>,
+        E: FnMut(&Pipeline, &SpeedEstimate, AdcFrame, &FrameMeta) -> Result<bool, X>,
+    {
+        while let Some((frame, meta)) = next()? {
+            let estimate = self.process(&frame, &meta);
+            if !each(self, &estimate, frame, &meta)? {
+                break;
+            }
+        }
+        Ok(())
     }
 }
 
